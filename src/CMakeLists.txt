@@ -9,7 +9,7 @@ target_compile_definitions(p2cws_core PRIVATE
   P2CWS_DEFAULT_DATA_DIR="${P2CWS_DATA_DIR}"
   P2CWS_DEFAULT_DEMO_VIDEO="${P2CWS_DEMO_VIDEO}")
 
-foreach(stage io detect track pose analysis features intent service)
+foreach(stage io site nn detect track pose analysis features intent warn v2x service)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
     add_subdirectory(${stage})
   endif()

@@ -3,7 +3,7 @@ file(GLOB P2CWS_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*
 add_executable(p2cws main.cpp progress.cpp ${P2CWS_CLI_COMMANDS})
 set_target_properties(p2cws PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 target_link_libraries(p2cws PRIVATE p2cws_core CLI11::CLI11 nlohmann_json::nlohmann_json)
-foreach(stage io detect track pose analysis features intent service)
+foreach(stage io site nn detect track pose analysis features intent warn v2x service)
   if(TARGET p2cws_${stage})
     target_link_libraries(p2cws PRIVATE p2cws_${stage})
   endif()
