@@ -18,7 +18,7 @@ option(P2CWS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(P2CWS_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(P2CWS_WITH_TORCH "Build the LibTorch intention stage" ON)
 
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio dnn)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio dnn calib3d)
 find_package(spdlog REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
