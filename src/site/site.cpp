@@ -1,0 +1,454 @@
+#include "site/site.h"
+
+#include <cmath>
+#include <set>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "core/error.h"
+
+namespace p2cws::site {
+
+namespace {
+
+// "file:line: key" for messages; yaml-cpp marks are 0-based.
+std::string At(const std::string& path, const YAML::Node& node, const std::string& key) {
+  const int line = node.Mark().line;
+  return path + (line >= 0 ? ":" + std::to_string(line + 1) : std::string()) + ": " + key;
+}
+
+[[noreturn]] void Fail(const std::string& path, const YAML::Node& node, const std::string& key,
+                       const std::string& what) {
+  throw core::Error(At(path, node, key) + ": " + what);
+}
+
+double Number(const std::string& path, const YAML::Node& n, const std::string& key) {
+  double v = 0;
+  try {
+    if (!n.IsScalar()) Fail(path, n, key, "expected a number");
+    v = n.as<double>();
+  } catch (const YAML::Exception&) {
+    Fail(path, n, key, "expected a number, got '" + n.Scalar() + "'");
+  }
+  if (!std::isfinite(v)) Fail(path, n, key, "must be finite");
+  return v;
+}
+
+double Positive(const std::string& path, const YAML::Node& n, const std::string& key) {
+  const double v = Number(path, n, key);
+  if (!(v > 0)) Fail(path, n, key, "must be > 0");
+  return v;
+}
+
+int Integer(const std::string& path, const YAML::Node& n, const std::string& key) {
+  const double v = Number(path, n, key);
+  if (v != std::floor(v) || std::abs(v) > 1e9) Fail(path, n, key, "expected an integer");
+  return static_cast<int>(v);
+}
+
+std::string Text(const std::string& path, const YAML::Node& n, const std::string& key) {
+  if (!n.IsScalar() || n.Scalar().empty()) Fail(path, n, key, "expected a non-empty string");
+  return n.Scalar();
+}
+
+cv::Point2d Point(const std::string& path, const YAML::Node& n, const std::string& key) {
+  if (!n.IsSequence() || n.size() != 2) Fail(path, n, key, "expected a point [x, y]");
+  return {Number(path, n[0], key + "[0]"), Number(path, n[1], key + "[1]")};
+}
+
+std::vector<cv::Point2d> Points(const std::string& path, const YAML::Node& n,
+                                const std::string& key, size_t min_points) {
+  if (!n.IsSequence()) Fail(path, n, key, "expected a list of points [[x, y], ...]");
+  std::vector<cv::Point2d> pts;
+  for (size_t i = 0; i < n.size(); ++i)
+    pts.push_back(Point(path, n[i], key + "[" + std::to_string(i) + "]"));
+  if (pts.size() < min_points)
+    Fail(path, n, key, "needs at least " + std::to_string(min_points) + " points, has " +
+                           std::to_string(pts.size()));
+  return pts;
+}
+
+void CheckInImage(const Site& s, const std::string& path, const YAML::Node& n,
+                  const std::string& key, const std::vector<cv::Point2d>& pts) {
+  // Points may lie on the border (a polygon running off-screen is clicked at the edge).
+  for (size_t i = 0; i < pts.size(); ++i) {
+    if (pts[i].x < 0 || pts[i].y < 0 || pts[i].x > s.width_px || pts[i].y > s.height_px) {
+      Fail(path, n, key + "[" + std::to_string(i) + "]",
+           "point (" + std::to_string(pts[i].x) + ", " + std::to_string(pts[i].y) +
+               ") is outside the image (image_size_px " + std::to_string(s.width_px) + "x" +
+               std::to_string(s.height_px) + ")");
+    }
+  }
+}
+
+core::Polygon2d PolygonKey(const Site& s, const std::string& path, const YAML::Node& n,
+                           const std::string& key, bool pixels) {
+  core::Polygon2d poly = Points(path, n, key, 3);
+  if (pixels) CheckInImage(s, path, n, key, poly);
+  const std::string problem = core::PolygonProblem(poly);
+  if (!problem.empty()) Fail(path, n, key, problem);
+  return poly;
+}
+
+void CheckKeys(const std::string& path, const YAML::Node& map, const std::string& where,
+               const std::set<std::string>& known) {
+  if (!map.IsMap()) Fail(path, map, where, "expected a map");
+  for (const auto& kv : map) {
+    const std::string k = kv.first.as<std::string>();
+    if (!known.count(k)) {
+      std::string list;
+      for (const auto& s : known) list += (list.empty() ? "" : ", ") + s;
+      Fail(path, kv.first, where.empty() ? k : where + "." + k, "unknown key (known: " + list + ")");
+    }
+  }
+}
+
+const YAML::Node Required(const std::string& path, const YAML::Node& map, const std::string& where,
+                          const std::string& key) {
+  const YAML::Node n = map[key];
+  if (!n) Fail(path, map, where, "missing key '" + key + "'");
+  return n;
+}
+
+template <typename F>
+void ForEachItem(const std::string& path, const YAML::Node& list, const std::string& key, F f) {
+  if (!list.IsSequence()) Fail(path, list, key, "expected a list");
+  for (size_t i = 0; i < list.size(); ++i) f(list[i], key + "[" + std::to_string(i) + "]");
+}
+
+void ParseEntrances(const Site& s, const std::string& path, const YAML::Node& n,
+                    const std::string& key, Crosswalk* cw) {
+  // One entrance [[u1, v1], [u2, v2]], or a list of them [[[u1, v1], [u2, v2]], ...].
+  if (!n.IsSequence() || n.size() == 0) Fail(path, n, key, "expected [[u1, v1], [u2, v2]]");
+  const bool many = n[0].IsSequence() && n[0].size() > 0 && n[0][0].IsSequence();
+  auto one = [&](const YAML::Node& e, const std::string& k) {
+    const std::vector<cv::Point2d> pts = Points(path, e, k, 2);
+    if (pts.size() != 2) Fail(path, e, k, "an entrance is exactly two points [[u1, v1], [u2, v2]]");
+    CheckInImage(s, path, e, k, pts);
+    if (pts[0] == pts[1]) Fail(path, e, k, "the two entrance points are the same");
+    cw->entrances.push_back({pts[0], pts[1]});
+  };
+  if (many) {
+    for (size_t i = 0; i < n.size(); ++i) one(n[i], key + "[" + std::to_string(i) + "]");
+  } else {
+    one(n, key);
+  }
+}
+
+core::Polygon2d MapPolygon(const GroundPlane& g, const core::Polygon2d& px) {
+  core::Polygon2d m;
+  for (const auto& p : px) m.push_back(g.ToM(p));
+  return m;
+}
+
+}  // namespace
+
+cv::Point2d GroundPlane::ToM(const cv::Point2d& px) const {
+  const cv::Vec3d h = px_to_m * cv::Vec3d(px.x, px.y, 1.0);
+  return {h[0] / h[2], h[1] / h[2]};
+}
+
+cv::Point2d GroundPlane::ToPx(const cv::Point2d& m) const {
+  const cv::Vec3d h = m_to_px * cv::Vec3d(m.x, m.y, 1.0);
+  return {h[0] / h[2], h[1] / h[2]};
+}
+
+double ObjectHeights::For(core::ObjectClass c) const {
+  switch (c) {
+    case core::ObjectClass::kPerson: return person_m;
+    case core::ObjectClass::kCyclist: return cyclist_m;
+    case core::ObjectClass::kCar: return car_m;
+    case core::ObjectClass::kBus: return bus_m;
+    case core::ObjectClass::kTruck: return truck_m;
+  }
+  return person_m;
+}
+
+int Site::SemanticAt(int u, int v) const {
+  if (u < 0 || v < 0 || u >= width_px || v >= height_px) return -1;
+  if (!label_map.empty()) return label_map.at<int16_t>(v, u);
+  int label = default_ade20k;
+  for (const auto& r : regions)
+    if (core::PointInPolygon(r.polygon_px, {u + 0.5, v + 0.5})) label = r.ade20k;
+  return label;
+}
+
+bool Site::InRoadPx(const cv::Point2d& p) const {
+  for (const auto& r : roads)
+    if (core::PointInPolygon(r.polygon_px, p)) return true;
+  for (const auto& c : crosswalks)
+    if (!c.polygon_px.empty() && core::PointInPolygon(c.polygon_px, p)) return true;
+  return false;
+}
+
+const std::vector<std::string>& OtherSectionKeys() {
+  static const std::vector<std::string> keys = {
+      "detector", "pose", "schedule", "tracker", "tracking", "features", "intent", "warnings",
+      "description"};
+  return keys;
+}
+
+GroundPlane FitGroundPlane(const std::vector<GroundPlane::Pair>& points, const std::string& where) {
+  if (points.size() < 4)
+    throw core::Error(where + ": a homography needs at least 4 point pairs, has " +
+                      std::to_string(points.size()));
+  std::vector<cv::Point2d> px, m;
+  for (const auto& p : points) {
+    px.push_back(p.px);
+    m.push_back(p.m);
+  }
+  // Degenerate layouts: all points on one line (in either frame), or — with exactly 4 — three
+  // of them on one line; the homography is then not determined.
+  auto collinear3 = [](const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& c) {
+    const double area2 = std::abs(core::Cross(b - a, c - a));
+    const double scale = std::max({core::Norm(b - a), core::Norm(c - a), core::Norm(c - b)});
+    return area2 <= 1e-3 * scale * scale;  // < ~0.06 degrees of spread
+  };
+  for (const auto* set : {&px, &m}) {
+    const char* frame = set == &px ? "px" : "m";
+    const size_t n = set->size();
+    bool all_on_line = true;
+    for (size_t i = 2; i < n && all_on_line; ++i)
+      for (size_t j = 1; j < i && all_on_line; ++j)
+        all_on_line = collinear3((*set)[0], (*set)[j], (*set)[i]);
+    if (all_on_line)
+      throw core::Error(where + ": the " + std::string(frame) +
+                        " points are collinear (all on one line): a homography needs points "
+                        "spread over the ground plane");
+    if (n == 4) {
+      for (size_t a = 0; a < 4; ++a) {
+        std::vector<cv::Point2d> three;
+        for (size_t k = 0; k < 4; ++k)
+          if (k != a) three.push_back((*set)[k]);
+        if (collinear3(three[0], three[1], three[2]))
+          throw core::Error(where + ": with 4 pairs no three may be collinear, but the " +
+                            std::string(frame) + " points other than points[" +
+                            std::to_string(a) + "] are on one line");
+      }
+    }
+  }
+  const cv::Mat h = cv::findHomography(px, m, 0);
+  if (h.empty()) throw core::Error(where + ": the homography could not be fitted");
+  GroundPlane g;
+  g.points = points;
+  g.px_to_m = cv::Matx33d(h);
+  g.m_to_px = g.px_to_m.inv();
+  double sum2 = 0;
+  for (const auto& p : points) {
+    const double e = core::Norm(g.ToM(p.px) - p.m);
+    sum2 += e * e;
+    g.max_error_m = std::max(g.max_error_m, e);
+  }
+  g.rms_error_m = std::sqrt(sum2 / static_cast<double>(points.size()));
+  // The horizon must not pass through the calibrated area: every point in front of the camera.
+  for (const auto& p : points) {
+    const cv::Vec3d v = g.px_to_m * cv::Vec3d(p.px.x, p.px.y, 1.0);
+    const cv::Vec3d v0 = g.px_to_m * cv::Vec3d(points[0].px.x, points[0].px.y, 1.0);
+    if (v[2] * v0[2] <= 0)
+      throw core::Error(where + ": the fitted homography puts the horizon between the points "
+                        "(check the pairing of px and m)");
+  }
+  return g;
+}
+
+cv::Mat RenderLabelMap(const Site& site) {
+  cv::Mat map(site.height_px, site.width_px, CV_16S, cv::Scalar(site.default_ade20k));
+  for (const auto& r : site.regions) {
+    // Pixel (u, v) is labelled when its centre (u + 0.5, v + 0.5) is inside, as SemanticAt's
+    // fallback does; fillPoly with a half-pixel shift gives the same coverage up to boundary
+    // pixels, so do the exact test inside the polygon's bounding box.
+    double x0 = site.width_px, y0 = site.height_px, x1 = 0, y1 = 0;
+    for (const auto& p : r.polygon_px) {
+      x0 = std::min(x0, p.x);
+      y0 = std::min(y0, p.y);
+      x1 = std::max(x1, p.x);
+      y1 = std::max(y1, p.y);
+    }
+    const int u0 = std::max(0, static_cast<int>(std::floor(x0)) - 1);
+    const int v0 = std::max(0, static_cast<int>(std::floor(y0)) - 1);
+    const int u1 = std::min(site.width_px - 1, static_cast<int>(std::ceil(x1)) + 1);
+    const int v1 = std::min(site.height_px - 1, static_cast<int>(std::ceil(y1)) + 1);
+    for (int v = v0; v <= v1; ++v) {
+      int16_t* row = map.ptr<int16_t>(v);
+      for (int u = u0; u <= u1; ++u)
+        if (core::PointInPolygon(r.polygon_px, {u + 0.5, v + 0.5}))
+          row[u] = static_cast<int16_t>(r.ade20k);
+    }
+  }
+  return map;
+}
+
+Site ParseSite(const YAML::Node& root, const std::string& path) {
+  Site s;
+  s.path = path;
+  if (!root.IsMap()) throw core::Error(path + ": a site file is a YAML map");
+  const YAML::Node size = Required(path, root, "", "image_size_px");
+  if (!size.IsSequence() || size.size() != 2)
+    Fail(path, size, "image_size_px", "expected [width, height]");
+  s.width_px = Integer(path, size[0], "image_size_px[0]");
+  s.height_px = Integer(path, size[1], "image_size_px[1]");
+  if (s.width_px < 16 || s.height_px < 16 || s.width_px > 16384 || s.height_px > 16384)
+    Fail(path, size, "image_size_px", "width and height must be in [16, 16384]");
+  if (root["name"]) s.name = Text(path, root["name"], "name");
+
+  if (const YAML::Node n = root["default_ade20k"]) {
+    s.default_ade20k = Integer(path, n, "default_ade20k");
+    if (s.default_ade20k < 0 || s.default_ade20k > 149)
+      Fail(path, n, "default_ade20k", "ADE20K class indices are 0..149");
+  }
+  if (const YAML::Node n = root["reference_position"]) {
+    CheckKeys(path, n, "reference_position", {"lat_deg", "lon_deg", "alt_m"});
+    core::GeoPosition g;
+    g.lat_deg = Number(path, Required(path, n, "reference_position", "lat_deg"),
+                       "reference_position.lat_deg");
+    g.lon_deg = Number(path, Required(path, n, "reference_position", "lon_deg"),
+                       "reference_position.lon_deg");
+    if (n["alt_m"]) g.alt_m = Number(path, n["alt_m"], "reference_position.alt_m");
+    if (!core::ValidGeoPosition(g))
+      Fail(path, n, "reference_position", "latitude must be in [-90, 90], longitude in [-180, 180]");
+    s.reference = g;
+  }
+  if (const YAML::Node n = root["object_heights_m"]) {
+    CheckKeys(path, n, "object_heights_m", {"person", "cyclist", "car", "bus", "truck"});
+    auto h = [&](const char* k, double* v) {
+      if (n[k]) *v = Positive(path, n[k], std::string("object_heights_m.") + k);
+    };
+    h("person", &s.heights.person_m);
+    h("cyclist", &s.heights.cyclist_m);
+    h("car", &s.heights.car_m);
+    h("bus", &s.heights.bus_m);
+    h("truck", &s.heights.truck_m);
+  }
+  if (const YAML::Node n = root["normalisers"]) {
+    CheckKeys(path, n, "normalisers",
+              {"group", "ped_speed_mps", "vehicle_dist_m", "vehicle_speed_mps", "crosswalk_dist_m",
+               "group_diameter_m"});
+    auto f = [&](const char* k, double* v) {
+      if (n[k]) *v = Positive(path, n[k], std::string("normalisers.") + k);
+    };
+    f("group", &s.norm.group);
+    f("ped_speed_mps", &s.norm.ped_speed_mps);
+    f("vehicle_dist_m", &s.norm.vehicle_dist_m);
+    f("vehicle_speed_mps", &s.norm.vehicle_speed_mps);
+    f("crosswalk_dist_m", &s.norm.crosswalk_dist_m);
+    f("group_diameter_m", &s.norm.group_diameter_m);
+  }
+  // The homography first: the other sections map their pixel geometry through it.
+  if (const YAML::Node n = root["ground_plane"]) {
+    CheckKeys(path, n, "ground_plane", {"points"});
+    const YAML::Node pts = Required(path, n, "ground_plane", "points");
+    std::vector<GroundPlane::Pair> pairs;
+    ForEachItem(path, pts, "ground_plane.points", [&](const YAML::Node& p, const std::string& k) {
+      CheckKeys(path, p, k, {"px", "m"});
+      GroundPlane::Pair pair;
+      pair.px = Point(path, Required(path, p, k, "px"), k + ".px");
+      pair.m = Point(path, Required(path, p, k, "m"), k + ".m");
+      CheckInImage(s, path, p, k + ".px", {pair.px});
+      pairs.push_back(pair);
+    });
+    s.ground = FitGroundPlane(pairs, At(path, pts, "ground_plane.points"));
+  }
+  std::set<std::string> ids;
+  auto unique_id = [&](const YAML::Node& n, const std::string& k, const std::string& id) {
+    if (!ids.insert(id).second) Fail(path, n, k, "id '" + id + "' is used twice");
+  };
+  if (const YAML::Node list = root["crosswalks"]) {
+    ForEachItem(path, list, "crosswalks", [&](const YAML::Node& n, const std::string& k) {
+      CheckKeys(path, n, k, {"id", "entrance_px", "polygon_px", "polygon_m"});
+      Crosswalk cw;
+      cw.id = Text(path, Required(path, n, k, "id"), k + ".id");
+      unique_id(n["id"], k + ".id", cw.id);
+      ParseEntrances(s, path, Required(path, n, k, "entrance_px"), k + ".entrance_px", &cw);
+      if (n["polygon_px"]) cw.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
+      if (n["polygon_m"]) {
+        cw.polygon_m = PolygonKey(s, path, n["polygon_m"], k + ".polygon_m", false);
+      } else if (s.ground && !cw.polygon_px.empty()) {
+        cw.polygon_m = MapPolygon(*s.ground, cw.polygon_px);
+      }
+      s.crosswalks.push_back(std::move(cw));
+    });
+  }
+  if (const YAML::Node list = root["regions"]) {
+    ForEachItem(path, list, "regions", [&](const YAML::Node& n, const std::string& k) {
+      CheckKeys(path, n, k, {"label", "ade20k", "polygon_px"});
+      Region r;
+      r.label = Text(path, Required(path, n, k, "label"), k + ".label");
+      r.ade20k = Integer(path, Required(path, n, k, "ade20k"), k + ".ade20k");
+      if (r.ade20k < 0 || r.ade20k > 149) Fail(path, n["ade20k"], k + ".ade20k", "ADE20K class indices are 0..149");
+      r.polygon_px = PolygonKey(s, path, Required(path, n, k, "polygon_px"), k + ".polygon_px", true);
+      s.regions.push_back(std::move(r));
+    });
+  }
+  if (const YAML::Node list = root["roads"]) {
+    ForEachItem(path, list, "roads", [&](const YAML::Node& n, const std::string& k) {
+      CheckKeys(path, n, k, {"id", "polygon_px", "polygon_m"});
+      Road r;
+      r.id = Text(path, Required(path, n, k, "id"), k + ".id");
+      unique_id(n["id"], k + ".id", r.id);
+      if (!n["polygon_px"] && !n["polygon_m"]) Fail(path, n, k, "needs polygon_px or polygon_m");
+      if (n["polygon_px"]) r.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
+      if (n["polygon_m"]) r.polygon_m = PolygonKey(s, path, n["polygon_m"], k + ".polygon_m", false);
+      else if (s.ground) r.polygon_m = MapPolygon(*s.ground, r.polygon_px);
+      if (r.polygon_px.empty() && s.ground) {
+        for (const auto& m : r.polygon_m) r.polygon_px.push_back(s.ground->ToPx(m));
+      }
+      s.roads.push_back(std::move(r));
+    });
+  }
+  if (const YAML::Node list = root["lanes"]) {
+    ForEachItem(path, list, "lanes", [&](const YAML::Node& n, const std::string& k) {
+      CheckKeys(path, n, k, {"id", "centerline_px", "centerline_m", "width_m"});
+      Lane l;
+      l.id = Text(path, Required(path, n, k, "id"), k + ".id");
+      unique_id(n["id"], k + ".id", l.id);
+      if (!n["centerline_px"] && !n["centerline_m"]) Fail(path, n, k, "needs centerline_px or centerline_m");
+      if (n["centerline_px"]) {
+        l.centerline_px = Points(path, n["centerline_px"], k + ".centerline_px", 2);
+        CheckInImage(s, path, n["centerline_px"], k + ".centerline_px", l.centerline_px);
+      }
+      if (n["centerline_m"]) {
+        l.centerline_m = Points(path, n["centerline_m"], k + ".centerline_m", 2);
+      } else if (s.ground) {
+        for (const auto& p : l.centerline_px) l.centerline_m.push_back(s.ground->ToM(p));
+      }
+      if (l.centerline_px.empty() && s.ground)
+        for (const auto& m : l.centerline_m) l.centerline_px.push_back(s.ground->ToPx(m));
+      if (n["width_m"]) l.width_m = Positive(path, n["width_m"], k + ".width_m");
+      s.lanes.push_back(std::move(l));
+    });
+  }
+  s.label_map = RenderLabelMap(s);
+  return s;
+}
+
+Site LoadSite(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw core::Error("site '" + path + "': cannot read file");
+  } catch (const YAML::ParserException& e) {
+    throw core::Error(path + ":" + std::to_string(e.mark.line + 1) + ": YAML error: " + e.msg);
+  }
+  if (!root.IsMap()) throw core::Error(path + ": a site file is a YAML map");
+  std::set<std::string> known = {"name",          "image_size_px", "default_ade20k",
+                                 "reference_position", "object_heights_m", "normalisers",
+                                 "ground_plane",  "crosswalks",    "regions",
+                                 "roads",         "lanes"};
+  for (const auto& k : OtherSectionKeys()) known.insert(k);
+  CheckKeys(path, root, "", known);
+  return ParseSite(root, path);
+}
+
+void CheckImageSize(const Site& site, int width_px, int height_px, const std::string& video) {
+  if (width_px != site.width_px || height_px != site.height_px) {
+    throw core::Error(site.path + ": image_size_px: the site is drawn for " +
+                      std::to_string(site.width_px) + "x" + std::to_string(site.height_px) +
+                      " but '" + video + "' is " + std::to_string(width_px) + "x" +
+                      std::to_string(height_px) + " (redraw the site or use the matching video)");
+  }
+}
+
+}  // namespace p2cws::site
