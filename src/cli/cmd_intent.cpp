@@ -53,7 +53,7 @@ std::vector<double> ParseHorizons(const std::string& text) {
 // Training flags shared by `train` and `cv`; a preset fills the recipe first, and every flag
 // given on the command line overrides it.
 struct TrainFlags {
-  std::string drop, preset, arch = "gru", horizons = "1.5", stride = "reference",
+  std::string drop, preset, arch = "gru", horizons = "1.5", stride = "reference", mode = "pcnc",
                       select = "val-accuracy", target = "state";
   int layers = 2, hidden = 64, heads = 4, epochs = 10, batch = 4, lr_step = 5, ensemble = 1,
       threads = 1;
@@ -72,6 +72,7 @@ struct TrainFlags {
     opt["dropout"] = cmd->add_option("--dropout", dropout, "Dropout (transformer default 0.1, else 0)");
     opt["context"] = cmd->add_option("--context", context, "Context length c in seconds")->capture_default_str();
     opt["horizons"] = cmd->add_option("--horizons", horizons, "Horizons in seconds, comma separated (one head each)")->capture_default_str();
+    opt["feature-mode"] = cmd->add_option("--feature-mode", mode, "Which extractor made the CSV rows: pcnc (the released PCNC data) | metric (`p2cws extract --features metric`); recorded in the model, checked at run time")->capture_default_str();
     opt["no-state"] = cmd->add_flag("--no-state", no_state, "Without the current-state input (50-d F_t)");
     opt["no-pose"] = cmd->add_flag("--no-pose", no_pose, "Drop the 42 pose values from F_t (beyond the paper)");
     opt["location-onehot"] = cmd->add_flag("--location-onehot", loc_onehot, "e_loc one-hot (road, sidewalk, person, car, none, other)");
@@ -108,6 +109,8 @@ struct TrainFlags {
     else if (!Given("preset")) p.spec.dropout = p.spec.arch == in::Arch::kTransformer ? 0.1f : 0.f;
     if (Given("context") || !Given("preset")) p.protocol.context_s = context;
     if (Given("horizons") || !Given("preset")) p.protocol.horizons_s = ParseHorizons(horizons);
+    if (Given("feature-mode")) p.features.mode = mode;
+    features::ValidateFeatureConfig(p.features);
     if (Given("no-state")) p.features.with_state = !no_state;
     if (Given("no-pose")) p.features.pose = !no_pose;
     if (Given("location-onehot")) p.features.location_onehot = loc_onehot;

@@ -53,7 +53,7 @@ void RunMain(const RunArgs& a) {
   service::PipelineConfig cfg = service::LoadPipelineConfig(a.config);
   if (a.no_pose) cfg.schedule.pose = false;
   if (!a.variant.empty()) cfg.pose.variant = a.variant;
-  if (a.threads > 0) cfg.detector.num_threads = cfg.pose.num_threads = a.threads;
+  if (a.threads > 0) cfg.threads = a.threads;
 
   io::VideoSourceConfig src_cfg;
   src_cfg.uri = input;

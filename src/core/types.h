@@ -11,6 +11,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/feature_values.h"
+
 namespace p2cws::core {
 
 // Axis-aligned box, top-left corner plus size, image pixels.
@@ -98,10 +100,30 @@ struct WorldLandmark {
 
 struct Pose3D {
   int track_id = -1;       // -1 when not associated with a track
+  int detection_index = -1;  // index into FrameResult::detections when made from a detection
   BoxTlwhPx person_box;    // the box the crop was made from
   float pose_score = 0;    // the model's person-presence flag, [0,1]
   std::array<Landmark, kNumPoseLandmarks> image;
   std::array<WorldLandmark, kNumPoseLandmarks> world;
+};
+
+// What the scene, feature and intention stages know of one pedestrian track in one frame.
+struct PedestrianResult {
+  int track_id = -1;
+  int64_t t_us = 0;           // the frame's time (the observation these values describe)
+  BoxTlwhPx box;              // the track's box
+  int pose_index = -1;        // into FrameResult::poses when this frame has a pose for it
+  bool pose_held = false;     // the pose columns are the track's last valid pose (no pose now)
+  bool has_pose = false;      // the track has had a valid pose (pose columns are meaningful)
+  FeatureValues features{};   // F_t, PCNC encoding (core/feature_values.h)
+  bool in_road = false;       // foot point inside a road or crosswalk polygon (the state)
+  std::optional<cv::Point2d> ground_m;  // foot point on the ground plane (site homography)
+  cv::Point2d velocity_mps;   // ground-plane velocity (0 without a homography / history)
+  std::optional<double> body_deg, head_deg;  // track-smoothed orientation, paper convention
+  std::vector<float> p_cross;  // P(crossing) per horizon (FrameResult::horizons_s), smoothed;
+                               // empty until the track covers the model's context
+  std::vector<float> p_cross_raw;  // the same, before smoothing
+  std::vector<uint8_t> crossing;   // per horizon, the decision with hysteresis
 };
 
 // All results for one frame; stages fill their part.
@@ -111,6 +133,8 @@ struct FrameResult {
   std::vector<Detection> detections;
   std::vector<Track> tracks;
   std::vector<Pose3D> poses;
+  std::vector<PedestrianResult> pedestrians;  // with a site: every reported pedestrian track
+  std::vector<double> horizons_s;             // of p_cross (the intention model's)
 };
 
 }  // namespace p2cws::core

@@ -16,6 +16,8 @@ bool Dropped(const FeatureConfig& c, int col) {
 }  // namespace
 
 void ValidateFeatureConfig(const FeatureConfig& c) {
+  if (c.mode != "pcnc" && c.mode != "metric")
+    throw core::Error("feature config: mode '" + c.mode + "' is not pcnc or metric");
   for (const auto& d : c.drop) {
     bool known = false;
     for (int i = kNumPoseValues; i < kNumFeatureColumns; ++i) known |= d == FeatureColumnName(i);
@@ -56,24 +58,34 @@ void AssembleFt(const PcncRow& row, const FeatureConfig& config, float* out) {
   if (config.with_state) out[k] = static_cast<float>(row.crossing);
 }
 
-PcncRow EncodePcncRow(const PedestrianMeasurement& m, const PcncEncoding& enc) {
-  constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-  PcncRow r;
-  r.frame = m.frame;
-  for (int i = 0; i < kNumPoseValues; ++i) r.values[i] = m.pose[i];
-  r.values[kColNGroup] = static_cast<float>(m.group_size);
-  r.values[kColPSpeed] = m.speed_mps / enc.ped_speed_norm_mps;
+core::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m, const PcncEncoding& enc) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  core::FeatureValues v;
+  for (int i = 0; i < kNumPoseValues; ++i) v[i] = m.pose[i];
+  v[kColNGroup] = static_cast<double>(m.group_size);
+  v[kColPSpeed] = static_cast<double>(m.speed_mps) / enc.ped_speed_norm_mps;
   // No approaching vehicle: the reference writes 0 for distance, angle and speed.
   const bool has_vehicle = m.vehicle_distance_m.has_value();
-  r.values[kColVDist] = has_vehicle ? std::exp(-*m.vehicle_distance_m / enc.vehicle_dist_scale_m) : 0.f;
-  r.values[kColVAngle] = has_vehicle ? (m.v2p_cos ? 1.f - *m.v2p_cos : kNaN) : 0.f;
-  r.values[kColVSpeed] = has_vehicle ? m.vehicle_speed_mps / enc.vehicle_speed_norm_mps : 0.f;
+  v[kColVDist] = has_vehicle ? std::exp(-static_cast<double>(*m.vehicle_distance_m) / enc.vehicle_dist_scale_m) : 0.0;
+  v[kColVAngle] = has_vehicle ? (m.v2p_cos ? 1.0 - static_cast<double>(*m.v2p_cos) : kNaN) : 0.0;
+  v[kColVSpeed] = has_vehicle ? static_cast<double>(m.vehicle_speed_mps) / enc.vehicle_speed_norm_mps : 0.0;
   const bool has_cw = m.crosswalk_distance_m.has_value();
-  r.values[kColEDist] = has_cw ? std::exp(-*m.crosswalk_distance_m / enc.crosswalk_dist_scale_m) : 0.f;
-  r.values[kColEAngle] = has_cw ? (m.crosswalk_cos ? 1.f - *m.crosswalk_cos : kNaN) : 0.f;
-  r.values[kColELoc] = static_cast<float>(m.location_class);
-  r.crossing = m.crossing ? 1 : 0;
+  v[kColEDist] = has_cw ? std::exp(-static_cast<double>(*m.crosswalk_distance_m) / enc.crosswalk_dist_scale_m) : 0.0;
+  v[kColEAngle] = has_cw ? (m.crosswalk_cos ? 1.0 - static_cast<double>(*m.crosswalk_cos) : kNaN) : 0.0;
+  v[kColELoc] = static_cast<double>(m.location_class);
+  return v;
+}
+
+PcncRow ToPcncRow(int64_t frame, const core::FeatureValues& v, int crossing) {
+  PcncRow r;
+  r.frame = frame;
+  for (int i = 0; i < kNumFeatureColumns; ++i) r.values[i] = static_cast<float>(v[i]);
+  r.crossing = crossing ? 1 : 0;
   return r;
+}
+
+PcncRow EncodePcncRow(const PedestrianMeasurement& m, const PcncEncoding& enc) {
+  return ToPcncRow(m.frame, EncodeFeatureValues(m, enc), m.crossing);
 }
 
 }  // namespace p2cws::features

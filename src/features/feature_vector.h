@@ -14,11 +14,16 @@
 #include <string>
 #include <vector>
 
+#include "core/feature_values.h"
 #include "features/pcnc_csv.h"
 
 namespace p2cws::features {
 
 struct FeatureConfig {
+  // Which extractor computed the rows (docs/FEATURES.md): "pcnc" (the reference's pixel
+  // arithmetic; the released PCNC CSVs) or "metric" (the paper's equations in metres). A model
+  // records it; the run-time pipeline refuses to feed it rows of the other mode.
+  std::string mode = "pcnc";
   bool with_state = true;      // append `crossing` of the same row (Table III "with state")
   float missing_value = 0.f;   // a missing cell (NaN) becomes this (reference: nan_to_num)
   float e_loc_divisor = 50.f;  // ADE20K class index / 50, as the reference code scales it
@@ -53,21 +58,14 @@ struct PcncEncoding {
   float crosswalk_dist_scale_m = 10.f;  // Table II factor 10, as exp(-d / 10 m)
 };
 
-struct PedestrianMeasurement {
-  int64_t frame = 0;
-  std::array<float, kNumPoseValues> pose{};  // 14 joints (order in pcnc_csv.h), body frame
-  int group_size = 0;                        // other pedestrians within the group circle
-  float speed_mps = 0.f;
-  std::optional<float> vehicle_distance_m;   // closest approaching vehicle; none -> 0 / 0 / 0
-  std::optional<float> v2p_cos;              // cos(body direction, vehicle direction)
-  float vehicle_speed_mps = 0.f;
-  std::optional<float> crosswalk_distance_m;  // closest crosswalk entrance
-  std::optional<float> crosswalk_cos;         // cos(body direction, entrance line)
-  int location_class = -1;                    // ADE20K class index under the feet, -1 = none
-  int crossing = 0;
-};
+// Measured quantities of the `metric` feature mode (core/feature_values.h).
+using PedestrianMeasurement = core::PedestrianMeasurement;
 
 // Encodes one measurement as a CSV row (missing angles stay NaN, as in the released data).
 PcncRow EncodePcncRow(const PedestrianMeasurement& m, const PcncEncoding& enc = {});
+// The same encoding in double precision (what `p2cws extract` writes).
+core::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m, const PcncEncoding& enc = {});
+// A row of model input values from double-precision feature values (float, NaN kept).
+PcncRow ToPcncRow(int64_t frame, const core::FeatureValues& v, int crossing);
 
 }  // namespace p2cws::features

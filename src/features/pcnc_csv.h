@@ -29,6 +29,8 @@
 #include <string>
 #include <vector>
 
+#include "core/feature_values.h"
+
 namespace p2cws::features {
 
 constexpr int kNumPoseValues = 42;  // 14 joints x (x, y, z)
@@ -42,6 +44,9 @@ constexpr int kColEDist = 47;
 constexpr int kColEAngle = 48;
 constexpr int kColELoc = 49;
 constexpr int kNumFeatureColumns = 50;
+static_assert(kColNGroup == core::kFeatNGroup && kColELoc == core::kFeatELoc &&
+                  kNumFeatureColumns == core::kNumFeatureValues,
+              "PCNC columns and core::FeatureValues share one layout");
 
 // "pose_3_y", "v_dist", ... for feature column i in [0, kNumFeatureColumns).
 const std::string& FeatureColumnName(int i);

@@ -17,6 +17,7 @@ add_library(p2cws_intent
   study.cpp
   plot.cpp
   runtime.cpp
+  live.cpp
   intent_model.cpp
   trainer.cpp
 )

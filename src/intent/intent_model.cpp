@@ -249,7 +249,8 @@ nlohmann::json InfoToJson(const ModelInfo& i) {
   j["hidden"] = i.spec.hidden;
   j["heads"] = i.spec.heads;
   j["dropout"] = i.spec.dropout;
-  j["features"] = {{"with_state", i.features.with_state},
+  j["features"] = {{"mode", i.features.mode},
+                   {"with_state", i.features.with_state},
                    {"missing_value", i.features.missing_value},
                    {"e_loc_divisor", i.features.e_loc_divisor},
                    {"n_group_divisor", i.features.n_group_divisor},
@@ -298,6 +299,8 @@ ModelInfo InfoFromJson(const nlohmann::json& j, const std::string& where) {
   i.spec.dropout = Get<float>(j, "dropout", where);
   const auto f = Get<nlohmann::json>(j, "features", where);
   const std::string fw = where + " [features]";
+  // Files written before the mode was recorded were all trained on PCNC rows.
+  i.features.mode = f.contains("mode") ? Get<std::string>(f, "mode", fw) : "pcnc";
   i.features.with_state = Get<bool>(f, "with_state", fw);
   i.features.missing_value = Get<float>(f, "missing_value", fw);
   i.features.e_loc_divisor = Get<float>(f, "e_loc_divisor", fw);

@@ -54,6 +54,8 @@ struct ModelInfo {
   std::string training_json;        // free-form record of how it was trained (JSON object)
 
   void Validate(const std::string& where) const;  // throws core::Error naming `where`
+  // Rows per second the model's windows were built from (PCNC: one row per 30 fps frame).
+  double RowRateHz() const { return protocol.video_fps; }
 };
 
 class IntentModel {

@@ -2,14 +2,23 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <numeric>
+#include <set>
 
+#include <opencv2/core/utility.hpp>
 #include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
+#include "analysis/orientation.h"
 #include "core/error.h"
+#include "core/paths.h"
+#include "features/feature_vector.h"
 #ifdef P2CWS_HAVE_TRACK
 #include "track/tracker.h"
+#endif
+#ifdef P2CWS_HAVE_INTENT
+#include "intent/live.h"
 #endif
 
 namespace p2cws::service {
@@ -21,67 +30,167 @@ double NowMs() {
       .count();
 }
 
-void LoadSchedule(const YAML::Node& node, const std::string& where, ScheduleConfig* s) {
+// Calls f(key, value, "file: section.key") for every entry of a map section, turning yaml-cpp's
+// conversion errors into core::Error naming the key.
+template <typename F>
+void ForKeys(const YAML::Node& node, const std::string& where, F f) {
   if (!node || node.IsNull()) return;
   if (!node.IsMap()) throw core::Error(where + ": expected a map");
   for (const auto& kv : node) {
     const std::string key = kv.first.as<std::string>();
     const std::string at = where + "." + key;
     try {
-      if (key == "detect_every_n_frames") s->detect_every_n_frames = kv.second.as<int>();
-      else if (key == "pose") s->pose = kv.second.as<bool>();
-      else if (key == "pose_min_box_height_px") s->pose_min_box_height_px = kv.second.as<float>();
-      else if (key == "max_poses_per_frame") s->max_poses_per_frame = kv.second.as<int>();
-      else if (key == "pose_rate_hz") s->pose_rate_hz = kv.second.as<double>();
-      else throw core::Error(at + ": unknown key");
+      if (!f(key, kv.second, at)) throw core::Error(at + ": unknown key");
     } catch (const YAML::Exception& e) {
       throw core::Error(at + ": bad value (" + e.msg + ")");
     }
   }
+}
+
+void LoadSchedule(const YAML::Node& node, const std::string& where, ScheduleConfig* s) {
+  ForKeys(node, where, [&](const std::string& key, const YAML::Node& v, const std::string&) {
+    if (key == "detect_every_n_frames") s->detect_every_n_frames = v.as<int>();
+    else if (key == "pose") s->pose = v.as<bool>();
+    else if (key == "pose_min_box_height_px") s->pose_min_box_height_px = v.as<float>();
+    else if (key == "max_poses_per_frame") s->max_poses_per_frame = v.as<int>();
+    else if (key == "pose_rate_hz") s->pose_rate_hz = v.as<double>();
+    else return false;
+    return true;
+  });
   if (s->detect_every_n_frames < 1) throw core::Error(where + ".detect_every_n_frames: must be >= 1");
   if (s->max_poses_per_frame < 0) throw core::Error(where + ".max_poses_per_frame: must be >= 0");
   if (!(s->pose_rate_hz >= 0 && s->pose_rate_hz <= 1000)) {
     throw core::Error(where + ".pose_rate_hz: must be in [0, 1000] Hz");
   }
 }
-}  // namespace
 
-const char* StageName(int s) {
-  static const char* names[kNumStages] = {"detect", "track", "pose"};
-  return s >= 0 && s < kNumStages ? names[s] : "?";
+void LoadScene(const YAML::Node& node, const std::string& where, SceneConfig* s) {
+  ForKeys(node, where, [&](const std::string& key, const YAML::Node& v, const std::string& at) {
+    if (key == "mode") {
+      s->mode = v.as<std::string>();
+      if (s->mode != "pcnc" && s->mode != "metric")
+        throw core::Error(at + ": '" + s->mode + "' (expected pcnc or metric)");
+    } else if (key == "pose_scale") {
+      s->pose_mapping.scale = v.as<double>();
+      if (!(s->pose_mapping.scale > 0 && s->pose_mapping.scale < 10))
+        throw core::Error(at + ": must be in (0, 10)");
+    } else if (key == "pose_offset_m") {
+      const auto o = v.as<std::vector<double>>();
+      if (o.size() != 3) throw core::Error(at + ": expected [x, y, z]");
+      s->pose_mapping.offset_m = {o[0], o[1], o[2]};
+    } else if (key == "min_speed_dt_s") {
+      s->metric.min_speed_dt_s = v.as<double>();
+      if (!(s->metric.min_speed_dt_s > 0 && s->metric.min_speed_dt_s <= 5))
+        throw core::Error(at + ": must be in (0, 5] s");
+    } else if (key == "orientation_tau_s") {
+      s->orientation.tau_s = v.as<double>();
+      if (!(s->orientation.tau_s >= 0 && s->orientation.tau_s <= 10))
+        throw core::Error(at + ": must be in [0, 10] s");
+    } else if (key == "orientation_motion_weight") {
+      s->orientation.motion_weight = v.as<double>();
+      if (!(s->orientation.motion_weight >= 0 && s->orientation.motion_weight <= 1))
+        throw core::Error(at + ": must be in [0, 1]");
+    } else if (key == "stale_track_s") {
+      s->stale_track_s = v.as<double>();
+      if (!(s->stale_track_s > 0)) throw core::Error(at + ": must be > 0");
+    } else {
+      return false;
+    }
+    return true;
+  });
 }
 
-PipelineConfig LoadPipelineConfig(const std::string& path) {
-  PipelineConfig c;
-  c.config_path = path;
-  if (path.empty()) return c;
-  YAML::Node root;
+void LoadIntent(const YAML::Node& node, const std::string& where, IntentStageConfig* c) {
+  ForKeys(node, where, [&](const std::string& key, const YAML::Node& v, const std::string& at) {
+    if (key == "enabled") c->enabled = v.as<bool>();
+    else if (key == "model") c->model_path = v.as<std::string>();
+    else if (key == "threads") {
+      c->threads = v.as<int>();
+      if (c->threads < 1 || c->threads > 64) throw core::Error(at + ": must be in [1, 64]");
+    } else if (key == "smoothing_tau_s") {
+      c->smoothing_tau_s = v.as<double>();
+      if (!(c->smoothing_tau_s >= 0 && c->smoothing_tau_s <= 10))
+        throw core::Error(at + ": must be in [0, 10] s");
+    } else if (key == "on_threshold") c->on_threshold = v.as<double>();
+    else if (key == "off_threshold") c->off_threshold = v.as<double>();
+    else return false;
+    return true;
+  });
+  if (!(c->off_threshold >= 0 && c->off_threshold <= c->on_threshold && c->on_threshold <= 1))
+    throw core::Error(where + ": need 0 <= off_threshold <= on_threshold <= 1");
+}
+
+YAML::Node ReadYaml(const std::string& path, const char* what) {
   try {
-    root = YAML::LoadFile(path);
+    return YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
-    throw core::Error("config '" + path + "': cannot read file");
+    throw core::Error(std::string(what) + " '" + path + "': cannot read file");
   } catch (const YAML::ParserException& e) {
-    throw core::Error("config '" + path + "': YAML error at line " + std::to_string(e.mark.line + 1) +
-                      ", column " + std::to_string(e.mark.column + 1) + ": " + e.msg);
+    throw core::Error(std::string(what) + " '" + path + "': YAML error at line " +
+                      std::to_string(e.mark.line + 1) + ", column " +
+                      std::to_string(e.mark.column + 1) + ": " + e.msg);
   }
-  if (root.IsNull()) return c;
-  if (!root.IsMap()) throw core::Error("config '" + path + "': top level must be a map");
+}
+
+// Applies the pipeline sections of `root` to `c`; site keys are accepted when `site_keys_ok`.
+void ApplySections(const YAML::Node& root, const std::string& path, PipelineConfig* c) {
+  static const std::set<std::string> kSiteKeys = {
+      "name",          "image_size_px", "default_ade20k", "reference_position", "object_heights_m",
+      "normalisers",   "ground_plane",  "crosswalks",     "regions",            "roads",
+      "lanes",         "site",          "description",    "warnings"};
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
     const std::string where = path + ": " + key;
-    if (key == "detector") detect::LoadDetectorConfig(kv.second, where, &c.detector);
-    else if (key == "pose") pose::LoadPoseConfig(kv.second, where, &c.pose);
-    else if (key == "schedule") LoadSchedule(kv.second, where, &c.schedule);
+    if (key == "detector") detect::LoadDetectorConfig(kv.second, where, &c->detector);
+    else if (key == "pose") pose::LoadPoseConfig(kv.second, where, &c->pose);
+    else if (key == "schedule") LoadSchedule(kv.second, where, &c->schedule);
+    else if (key == "features") LoadScene(kv.second, where, &c->scene);
+    else if (key == "intent") LoadIntent(kv.second, where, &c->intent);
     else if (key == "tracker") {
       YAML::Emitter e;
       e << kv.second;
-      c.tracker_yaml = e.c_str();
-    } else if (key == "tracking") c.tracking = kv.second.as<bool>();
-    else if (key == "site" || key == "name" || key == "description") continue;  // informational
-    else throw core::Error(where + ": unknown key");
+      c->tracker_yaml = e.c_str();
+    } else if (key == "tracking") {
+      try {
+        c->tracking = kv.second.as<bool>();
+      } catch (const YAML::Exception&) {
+        throw core::Error(where + ": expected true or false");
+      }
+    } else if (kSiteKeys.count(key)) {
+      continue;  // the site's own keys (site::ParseSite) and other stages' sections
+    } else {
+      throw core::Error(where + ": unknown key");
+    }
   }
+}
+}  // namespace
+
+std::string DefaultIntentModel() { return core::ModelDir() + "/intent-best-nostate.p2int"; }
+
+const char* StageName(int s) {
+  static const char* names[kNumStages] = {"detect", "track", "pose", "scene", "intent"};
+  return s >= 0 && s < kNumStages ? names[s] : "?";
+}
+
+PipelineConfig LoadRunConfig(const std::string& site_path, const std::string& config_path) {
+  PipelineConfig c;
+  c.config_path = !config_path.empty() ? config_path : site_path;
+  for (const std::string* path : {&site_path, &config_path}) {
+    if (path->empty()) continue;
+    const YAML::Node root = ReadYaml(*path, path == &site_path ? "site" : "config");
+    if (root.IsNull()) continue;
+    if (!root.IsMap()) throw core::Error("config '" + *path + "': top level must be a map");
+    ApplySections(root, *path, &c);
+    if (root["image_size_px"] && (path == &site_path || site_path.empty())) {
+      c.site = std::make_shared<site::Site>(site::ParseSite(root, *path));
+    }
+  }
+  if (!site_path.empty() && !c.site)
+    throw core::Error(site_path + ": missing key 'image_size_px' (is this a site file?)");
   return c;
 }
+
+PipelineConfig LoadPipelineConfig(const std::string& path) { return LoadRunConfig("", path); }
 
 // The tracker's own defaults suit detectors whose scores spread over 0..1 (the MOT15 Faster
 // R-CNN detections it was tuned on). CenterNet's person scores are lower — clearly visible
@@ -101,6 +210,8 @@ Pipeline::~Pipeline() = default;
 std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
   std::unique_ptr<Pipeline> p(new Pipeline());
   p->config_ = config;
+  // Threads are the service's: set once here, never inside a stage.
+  if (config.threads > 0) cv::setNumThreads(config.threads);
   p->detector_ = detect::Detector::Create(config.detector);
   if (config.schedule.pose) p->pose_ = pose::PoseEstimator::Create(config.pose);
 #ifdef P2CWS_HAVE_TRACK
@@ -119,7 +230,331 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
 #else
   if (config.tracking) spdlog::warn("tracking requested but this build has no tracking stage");
 #endif
+  if (config.site) {
+    if (!config.tracking)
+      throw core::Error("the scene stage (a site) needs tracking: remove `tracking: false` / --no-track");
+    std::string mode = config.scene.mode;
+#ifdef P2CWS_HAVE_INTENT
+    if (config.intent.enabled) {
+      const std::string model =
+          config.intent.model_path.empty() ? DefaultIntentModel() : config.intent.model_path;
+      if (!core::FileExists(model)) {
+        if (!config.intent.model_path.empty())
+          throw core::Error("intent.model '" + model + "': no such file");
+        spdlog::warn("intention stage off: no default model {} (scripts/setup.sh trains it from "
+                     "../shared/data/pcnc when that data is present)", model);
+      } else {
+        intent::LiveIntentConfig lc;
+        lc.model_path = model;
+        lc.feature_mode = mode;
+        lc.threads = config.intent.threads;
+        lc.smoothing_tau_s = config.intent.smoothing_tau_s;
+        lc.on_threshold = config.intent.on_threshold;
+        lc.off_threshold = config.intent.off_threshold;
+        p->intent_ = intent::LiveIntent::Create(lc);
+        mode = p->intent_->info().features.mode;
+      }
+    }
+#else
+    if (config.intent.enabled) spdlog::warn("intention stage off: this build has no LibTorch");
+#endif
+    p->feature_mode_ = mode.empty() ? "pcnc" : mode;
+    if (p->feature_mode_ == "pcnc") {
+      if (!(config.source_fps > 0))
+        throw core::Error("the pcnc feature mode needs the source's frame rate (speeds are per frame)");
+      p->pcnc_ = std::make_unique<analysis::PcncExtractor>(*config.site);
+    } else {
+      p->metric_ = std::make_unique<analysis::MetricExtractor>(*config.site, config.scene.metric);
+    }
+    p->orientation_ = analysis::OrientationTracker(config.scene.orientation);
+  }
   return p;
+}
+
+bool Pipeline::DetectStep(const core::Frame& frame, core::FrameResult* r) {
+  // The pipeline's own counter: a live source's frame numbers skip when frames are dropped.
+  if (frame_counter_ % config_.schedule.detect_every_n_frames != 0) return false;
+  const double t0 = NowMs();
+  bool ok = true;
+  try {
+    r->detections = detector_->Detect(frame.image_bgr);
+  } catch (const std::exception& e) {
+    ok = false;
+    ++stats_.failures[kStageDetect];
+    spdlog::warn("frame {}: detector failed: {}", frame.index, e.what());
+  }
+  stats_.total_ms[kStageDetect] += NowMs() - t0;
+  ++stats_.calls[kStageDetect];
+  return ok;
+}
+
+void Pipeline::TrackStep(const core::Frame& frame, bool detected, core::FrameResult* r) {
+#ifdef P2CWS_HAVE_TRACK
+  if (!tracking_) return;
+  const double t0 = NowMs();
+  try {
+    // No detector output (schedule or failure): predict; an update with no detections would
+    // age every track as if everyone had left.
+    if (detected) {
+      r->tracks = tracking_->tracker->Update(r->detections, frame.t_us);
+    } else {
+      r->tracks = tracking_->tracker->Predict(frame.t_us);
+      ++stats_.detector_frames_predicted;
+    }
+  } catch (const std::exception& e) {
+    ++stats_.failures[kStageTrack];
+    spdlog::warn("frame {}: tracker failed: {}", frame.index, e.what());
+  }
+  stats_.total_ms[kStageTrack] += NowMs() - t0;
+  ++stats_.calls[kStageTrack];
+#else
+  (void)frame;
+  (void)detected;
+  (void)r;
+#endif
+}
+
+bool Pipeline::SceneTrack(const core::Track& t) const {
+#ifdef P2CWS_HAVE_TRACK
+  return track::IsReported(t);
+#else
+  return t.state == core::TrackState::kConfirmed && t.frames_since_update == 0;
+#endif
+}
+
+void Pipeline::PoseStep(const core::Frame& frame, bool tracked, core::FrameResult* r) {
+  if (!pose_) return;
+  std::vector<core::BoxTlwhPx> people;
+  std::vector<int> ids, det_index;
+  auto wanted = [&](core::ObjectClass c, const core::BoxTlwhPx& b) {
+    return c == core::ObjectClass::kPerson && b.h >= config_.schedule.pose_min_box_height_px;
+  };
+  if (tracked) {
+    // Rate limit per track; half a frame of slack so 15 Hz on a 30 fps source is every
+    // second frame, not every third.
+    const double period_us =
+        config_.schedule.pose_rate_hz > 0 ? 1e6 / config_.schedule.pose_rate_hz : 0;
+    const double slack_us = config_.source_fps > 0 ? 0.5e6 / config_.source_fps : 0;
+    for (const auto& t : r->tracks) {
+      if (!SceneTrack(t) || !wanted(t.cls, t.box)) continue;
+      const auto last = last_pose_t_us_.find(t.id);
+      if (period_us > 0 && last != last_pose_t_us_.end() &&
+          frame.t_us - last->second + slack_us < period_us) {
+        ++stats_.poses_skipped_rate;
+        continue;
+      }
+      people.push_back(t.box);
+      ids.push_back(t.id);
+      det_index.push_back(-1);
+    }
+  } else {
+    for (size_t i = 0; i < r->detections.size(); ++i) {
+      const auto& d = r->detections[i];
+      if (wanted(d.cls, d.box)) {
+        people.push_back(d.box);
+        ids.push_back(-1);
+        det_index.push_back(static_cast<int>(i));
+      }
+    }
+  }
+  std::vector<size_t> order(people.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return people[a].h > people[b].h; });
+  for (size_t k = 0; k < order.size(); ++k) {
+    if (static_cast<int>(k) >= config_.schedule.max_poses_per_frame) {
+      stats_.poses_skipped_budget += static_cast<int64_t>(order.size() - k);
+      break;
+    }
+    const size_t i = order[k];
+    const double t0 = NowMs();
+    try {
+      auto pose = pose_->Estimate(frame.image_bgr, people[i]);
+      if (ids[i] >= 0) last_pose_t_us_[ids[i]] = frame.t_us;
+      if (pose) {
+        pose->track_id = ids[i];
+        pose->detection_index = det_index[i];
+        r->poses.push_back(std::move(*pose));
+      }
+    } catch (const std::exception& e) {
+      ++stats_.failures[kStagePose];
+      spdlog::warn("frame {}: pose failed: {}", frame.index, e.what());
+    }
+    stats_.total_ms[kStagePose] += NowMs() - t0;
+    ++stats_.calls[kStagePose];
+  }
+}
+
+void Pipeline::SceneStep(const core::Frame& frame, core::FrameResult* r) {
+  if (!pcnc_ && !metric_) return;
+  const double t0 = NowMs();
+  try {
+    std::unordered_map<int, int> pose_of;  // track id -> index into r->poses
+    for (size_t i = 0; i < r->poses.size(); ++i)
+      if (r->poses[i].track_id >= 0) pose_of[r->poses[i].track_id] = static_cast<int>(i);
+    std::vector<const core::Track*> peds, vehicles;
+    for (const auto& t : r->tracks) {
+      if (!SceneTrack(t)) continue;
+      if (t.cls == core::ObjectClass::kPerson) peds.push_back(&t);
+      else if (core::IsVehicle(t.cls)) vehicles.push_back(&t);
+    }
+    r->pedestrians.resize(peds.size());
+    for (size_t i = 0; i < peds.size(); ++i) {
+      const core::Track& t = *peds[i];
+      core::PedestrianResult& p = r->pedestrians[i];
+      p.track_id = t.id;
+      p.t_us = frame.t_us;
+      p.box = t.box;
+      p.features = core::NanFeatureValues();
+      TrackMemory& mem = memory_[t.id];
+      mem.last_seen_us = frame.t_us;
+      const auto it = pose_of.find(t.id);
+      if (it != pose_of.end()) {
+        const core::Pose3D& pose = r->poses[it->second];
+        p.pose_index = it->second;
+        analysis::PoseFeatureValues(pose, config_.scene.pose_mapping, &mem.pose_values);
+        mem.has_pose = true;
+        for (int k = 0; k < 2; ++k) {
+          const auto& heel = pose.image[k == 0 ? core::kLeftHeel : core::kRightHeel];
+          mem.heels_rel[k] = {(heel.u_px - t.box.x) / std::max(t.box.w, 1.f),
+                              (heel.v_px - t.box.y) / std::max(t.box.h, 1.f)};
+        }
+      } else if (mem.has_pose) {
+        p.pose_held = true;
+        ++stats_.pedestrians_pose_held;
+      }
+      p.has_pose = mem.has_pose;
+      if (mem.has_pose)
+        std::copy(mem.pose_values.begin(), mem.pose_values.begin() + core::kNumPoseFeatureValues,
+                  p.features.begin());
+    }
+    if (pcnc_) {
+      analysis::PcncFrame f;
+      f.frame = frame.index;
+      f.fps = config_.source_fps;
+      for (size_t i = 0; i < peds.size(); ++i) {
+        analysis::PcncPedestrian pp{peds[i]->id, peds[i]->box, {}};
+        const TrackMemory& mem = memory_[peds[i]->id];
+        if (mem.has_pose) {
+          // The heels where the last pose put them in the box (the rate limit skips frames).
+          for (const auto& h : mem.heels_rel)
+            pp.heels_px.push_back({peds[i]->box.x + h.x * peds[i]->box.w,
+                                   peds[i]->box.y + h.y * peds[i]->box.h});
+        }
+        f.pedestrians.push_back(std::move(pp));
+      }
+      for (const auto* v : vehicles) f.vehicles.push_back({v->id, v->box});
+      std::vector<analysis::PcncScalars> out;
+      pcnc_->Process(f, &out);
+      for (size_t i = 0; i < peds.size(); ++i) {
+        analysis::StorePcncScalars(out[i], &r->pedestrians[i].features);
+        const cv::Point2d foot = analysis::FootPointPx(peds[i]->box);
+        r->pedestrians[i].in_road = config_.site->InRoadPx(foot);
+        if (config_.site->ground) r->pedestrians[i].ground_m = config_.site->ground->ToM(foot);
+      }
+    } else {
+      analysis::MetricFrame f;
+      f.frame = frame.index;
+      f.t_us = frame.t_us;
+      for (size_t i = 0; i < peds.size(); ++i) {
+        const int pi = r->pedestrians[i].pose_index;
+        f.pedestrians.push_back({peds[i]->id, peds[i]->box, pi >= 0 ? &r->poses[pi] : nullptr});
+      }
+      for (const auto* v : vehicles) f.vehicles.push_back({v->id, v->cls, v->box});
+      std::vector<analysis::MetricResult> out;
+      metric_->Process(f, &out);
+      for (size_t i = 0; i < peds.size(); ++i) {
+        core::PedestrianResult& p = r->pedestrians[i];
+        const core::FeatureValues enc = features::EncodeFeatureValues(out[i].m);
+        std::copy(enc.begin() + core::kNumPoseFeatureValues, enc.end(),
+                  p.features.begin() + core::kNumPoseFeatureValues);
+        p.in_road = out[i].in_road;
+        p.ground_m = out[i].ground_m;
+        if (out[i].ground_m) p.velocity_mps = out[i].velocity;
+      }
+    }
+    // Orientation per track (eqs. 3-4 on this frame's pose, smoothed over the track).
+    for (size_t i = 0; i < peds.size(); ++i) {
+      core::PedestrianResult& p = r->pedestrians[i];
+      std::optional<double> body, head;
+      if (p.pose_index >= 0) {
+        const core::Pose3D& pose = r->poses[p.pose_index];
+        if (auto b = analysis::BodyOrientation(pose)) body = analysis::PaperAngleDeg(b->direction_world);
+        if (auto h = analysis::HeadOrientation(pose)) head = analysis::PaperAngleDeg(h->direction_world);
+      }
+      const auto o = orientation_.Update(p.track_id, frame.t_us, body, head, peds[i]->vx_pxps,
+                                         peds[i]->vy_pxps, peds[i]->box.h);
+      p.body_deg = o.body_deg;
+      p.head_deg = o.head_deg;
+    }
+    stats_.pedestrian_rows += static_cast<int64_t>(peds.size());
+  } catch (const std::exception& e) {
+    ++stats_.failures[kStageScene];
+    r->pedestrians.clear();
+    spdlog::warn("frame {}: scene stage failed: {}", frame.index, e.what());
+  }
+  stats_.total_ms[kStageScene] += NowMs() - t0;
+  ++stats_.calls[kStageScene];
+}
+
+void Pipeline::IntentStep(core::FrameResult* r) {
+#ifdef P2CWS_HAVE_INTENT
+  if (!intent_) return;
+  r->horizons_s = intent_->horizons_s();
+  if (r->pedestrians.empty()) return;
+  const double t0 = NowMs();
+  try {
+    std::vector<intent::LivePedestrian> in(r->pedestrians.size());
+    for (size_t i = 0; i < in.size(); ++i) {
+      in[i].track_id = r->pedestrians[i].track_id;
+      in[i].values = r->pedestrians[i].features;
+      in[i].crossing_state = r->pedestrians[i].in_road ? 1 : 0;
+    }
+    std::vector<intent::LiveEstimate> out;
+    intent_->Process(r->t_us, in, &out);
+    for (size_t i = 0; i < out.size(); ++i) {
+      if (!out[i].ready) continue;
+      r->pedestrians[i].p_cross = out[i].p_smoothed;
+      r->pedestrians[i].p_cross_raw = out[i].p_raw;
+      r->pedestrians[i].crossing = out[i].crossing;
+      stats_.intent_estimates += static_cast<int64_t>(out[i].p_smoothed.size());
+    }
+  } catch (const std::exception& e) {
+    ++stats_.failures[kStageIntent];
+    spdlog::warn("frame {}: intent stage failed: {}", r->frame_index, e.what());
+  }
+  stats_.total_ms[kStageIntent] += NowMs() - t0;
+  ++stats_.calls[kStageIntent];
+#else
+  (void)r;
+#endif
+}
+
+void Pipeline::Forget(int id) {
+  last_pose_t_us_.erase(id);
+  memory_.erase(id);
+  if (pcnc_) pcnc_->Forget(id);
+  if (metric_) metric_->Forget(id);
+  orientation_.Forget(id);
+#ifdef P2CWS_HAVE_INTENT
+  if (intent_) intent_->Forget(id);
+#endif
+  ++stats_.tracks_freed;
+}
+
+void Pipeline::RetireTracks(const core::FrameResult& r) {
+  for (const auto& t : r.tracks)
+    if (t.state == core::TrackState::kRemoved) Forget(t.id);
+  // Ids that vanished without a removal (a tracker reset) must not hold memory forever.
+  if (frame_counter_ % 64 == 0) {
+    const int64_t stale_us = static_cast<int64_t>(config_.scene.stale_track_s * 1e6);
+    std::vector<int> stale;
+    for (const auto& [id, m] : memory_)
+      if (r.t_us - m.last_seen_us > stale_us || r.t_us < m.last_seen_us) stale.push_back(id);
+    for (const auto& [id, t] : last_pose_t_us_)
+      if ((r.t_us - t > stale_us || r.t_us < t) && !memory_.count(id)) stale.push_back(id);
+    for (int id : stale) Forget(id);
+  }
 }
 
 core::FrameResult Pipeline::Process(const core::Frame& frame) {
@@ -131,97 +566,14 @@ core::FrameResult Pipeline::Process(const core::Frame& frame) {
     ++stats_.failures[kStageDetect];
     return r;
   }
-  // Detection.
-  if (frame.index % config_.schedule.detect_every_n_frames == 0) {
-    const double t0 = NowMs();
-    try {
-      r.detections = detector_->Detect(frame.image_bgr);
-    } catch (const std::exception& e) {
-      ++stats_.failures[kStageDetect];
-      spdlog::warn("frame {}: detector failed: {}", frame.index, e.what());
-    }
-    stats_.total_ms[kStageDetect] += NowMs() - t0;
-    ++stats_.calls[kStageDetect];
-  }
-  // Tracking: update on detector frames, predict in between.
-  bool tracked = false;
-#ifdef P2CWS_HAVE_TRACK
-  if (tracking_) {
-    const bool detected = frame.index % config_.schedule.detect_every_n_frames == 0;
-    const double t0 = NowMs();
-    try {
-      r.tracks = detected ? tracking_->tracker->Update(r.detections, frame.t_us)
-                          : tracking_->tracker->Predict(frame.t_us);
-      tracked = true;
-    } catch (const std::exception& e) {
-      ++stats_.failures[kStageTrack];
-      spdlog::warn("frame {}: tracker failed: {}", frame.index, e.what());
-    }
-    stats_.total_ms[kStageTrack] += NowMs() - t0;
-    ++stats_.calls[kStageTrack];
-  }
-#endif
-  // Pose on pedestrians, largest boxes first within the budget.
-  if (pose_) {
-    std::vector<core::BoxTlwhPx> people;
-    std::vector<int> ids;
-    auto wanted = [&](core::ObjectClass c, const core::BoxTlwhPx& b) {
-      return c == core::ObjectClass::kPerson && b.h >= config_.schedule.pose_min_box_height_px;
-    };
-    if (tracked) {
-#ifdef P2CWS_HAVE_TRACK
-      // Rate limit per track; half a frame of slack so 15 Hz on a 30 fps source is every
-      // second frame, not every third.
-      const double period_us = config_.schedule.pose_rate_hz > 0
-                                   ? 1e6 / config_.schedule.pose_rate_hz
-                                   : 0;
-      const double slack_us = config_.source_fps > 0 ? 0.5e6 / config_.source_fps : 0;
-      for (const auto& t : r.tracks) {
-        if (t.state == core::TrackState::kRemoved) last_pose_t_us_.erase(t.id);
-        if (!track::IsReported(t) || !wanted(t.cls, t.box)) continue;
-        const auto last = last_pose_t_us_.find(t.id);
-        if (period_us > 0 && last != last_pose_t_us_.end() &&
-            frame.t_us - last->second + slack_us < period_us) {
-          ++stats_.poses_skipped_rate;
-          continue;
-        }
-        people.push_back(t.box);
-        ids.push_back(t.id);
-      }
-#endif
-    } else {
-      for (const auto& d : r.detections) {
-        if (wanted(d.cls, d.box)) {
-          people.push_back(d.box);
-          ids.push_back(-1);
-        }
-      }
-    }
-    std::vector<size_t> order(people.size());
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](size_t a, size_t b) { return people[a].h > people[b].h; });
-    for (size_t k = 0; k < order.size(); ++k) {
-      if (static_cast<int>(k) >= config_.schedule.max_poses_per_frame) {
-        stats_.poses_skipped_budget += static_cast<int64_t>(order.size() - k);
-        break;
-      }
-      const double t0 = NowMs();
-      try {
-        auto pose = pose_->Estimate(frame.image_bgr, people[order[k]]);
-        if (ids[order[k]] >= 0) last_pose_t_us_[ids[order[k]]] = frame.t_us;
-        if (pose) {
-          pose->track_id = ids[order[k]];
-          r.poses.push_back(std::move(*pose));
-        }
-      } catch (const std::exception& e) {
-        ++stats_.failures[kStagePose];
-        spdlog::warn("frame {}: pose failed: {}", frame.index, e.what());
-      }
-      stats_.total_ms[kStagePose] += NowMs() - t0;
-      ++stats_.calls[kStagePose];
-    }
-  }
+  const bool detected = DetectStep(frame, &r);
+  TrackStep(frame, detected, &r);
+  const bool tracked = tracking_ != nullptr;
+  PoseStep(frame, tracked, &r);
+  SceneStep(frame, &r);
+  IntentStep(&r);
+  RetireTracks(r);
+  ++frame_counter_;
   return r;
 }
 

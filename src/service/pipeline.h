@@ -1,32 +1,49 @@
 // Pipeline — the deterministic, single-threaded per-frame chain (docs/ARCHITECTURE.md):
-//   Frame -> Detector -> Tracker -> PoseEstimator -> FrameResult
-// `Process()` gives the same output for the same frames and config, every time; tests and the
-// offline `p2cws run` drive it directly. A stage that throws on one frame is counted in
-// Stats() and the frame's result carries what the earlier stages produced: one bad frame never
-// stops the run.
+//   Frame -> detect -> track -> pose -> scene (features, orientation) -> intent -> FrameResult
+// Each stage is its own step with its own timing and failure counters. `Process()` gives the
+// same output for the same frames and config, every time; tests and the offline `p2cws run`
+// drive it directly. A stage that throws on one frame is counted in Stats() and the frame's
+// result carries what the earlier stages produced: one bad frame never stops the run.
 //
-// Config (YAML, every key optional; see sites/vtest.yaml):
-//   detector: {...}          # detect::DetectorConfig
-//   pose: {...}              # pose::PoseConfig
-//   tracker: {...}           # track config (when the tracking stage is built)
-//   schedule:
-//     detect_every_n_frames: 1     # frames; the tracker predicts in between
-//     pose: true                   # run BlazePose on pedestrians
-//     pose_min_box_height_px: 24   # smaller people are too few pixels for a pose
-//     max_poses_per_frame: 32      # budget; the largest (nearest) boxes first
-//     pose_rate_hz: 15             # per tracked pedestrian (the paper's feature rate); 0 = all
-// With tracking, poses are estimated on the boxes of reported tracks (confirmed and matched in
-// this frame) and carry the track id; without it, on the person detections.
+// Schedule: the detector runs on every n-th frame the pipeline is given (its own counter, not
+// the source's frame numbers: a live source drops frames); between detector frames, and on a
+// frame where the detector fails, the tracker predicts. Poses at most pose_rate_hz per track,
+// largest boxes first within max_poses_per_frame.
+//
+// Scene and intention (with a site, `PipelineConfig::site`): for every pedestrian track that
+// the tracker reports (confirmed, and updated at the last detector frame), the F_t values of
+// Table II in the feature mode of the intention model (`pcnc` or `metric`, docs/FEATURES.md),
+// the crossing-state estimate, ground-plane position, track-smoothed body/head orientation and
+// P(crossing) per horizon (intent/live.h). Per-track state of every stage is keyed by track id
+// and freed when the tracker removes the track (or it has not been seen for stale_track_s).
+//
+// Config (YAML, every key optional; sites/vtest.yaml and docs/SITE.md):
+//   detector: {...}  pose: {...}  tracker: {...}
+//   schedule:  {detect_every_n_frames: 1, pose: true, pose_min_box_height_px: 24,
+//               max_poses_per_frame: 32, pose_rate_hz: 15}
+//   features:  {mode: pcnc|metric, pose_scale: 1.0, pose_offset_m: [x, y, z],
+//               min_speed_dt_s: 0.5, orientation_tau_s: 0.4, orientation_motion_weight: 0}
+//   intent:    {enabled: true, model: FILE, threads: 1, smoothing_tau_s: 0.3,
+//               on_threshold: 0.6, off_threshold: 0.4}
 #pragma once
 
 #include <array>
 #include <map>
 #include <memory>
 #include <string>
+#include <unordered_map>
 
+#include "analysis/metric_features.h"
+#include "analysis/pcnc_features.h"
+#include "analysis/track_features.h"
 #include "core/types.h"
 #include "detect/detector.h"
 #include "pose/pose_estimator.h"
+#include "site/site.h"
+
+namespace p2cws::intent {
+class LiveIntent;
+}
 
 namespace p2cws::service {
 
@@ -40,6 +57,26 @@ struct ScheduleConfig {
   double pose_rate_hz = 15;
 };
 
+struct SceneConfig {
+  std::string mode;  // "pcnc" | "metric"; empty: the intention model's mode (pcnc without one)
+  analysis::PoseMapping pose_mapping;
+  analysis::MetricConfig metric;
+  analysis::OrientationTrackConfig orientation;
+  double stale_track_s = 5.0;  // per-track state of ids not seen for this long is freed
+};
+
+struct IntentStageConfig {
+  bool enabled = true;
+  std::string model_path;  // empty: DefaultIntentModel()
+  int threads = 1;
+  double smoothing_tau_s = 0.3;
+  double on_threshold = 0.6, off_threshold = 0.4;
+};
+
+// <model dir>/intent-best-nostate.p2int: the `best-nostate` preset that scripts/setup.sh
+// trains from ../shared/data/pcnc.
+std::string DefaultIntentModel();
+
 struct PipelineConfig {
   PipelineConfig() { detector.score_threshold = 0.2f; }  // low-score pass of the tracker
   detect::DetectorConfig detector;
@@ -49,23 +86,40 @@ struct PipelineConfig {
   std::string tracker_yaml;   // the raw `tracker:` section, parsed by the tracking stage
   std::string config_path;    // for error messages
   // Frame rate of the source, frames/s; the tracker's frame_rate_hz defaults to it when the
-  // `tracker:` section does not set one (0: leave the tracker's own default).
+  // `tracker:` section does not set one (0: leave the tracker's own default). The `pcnc`
+  // feature mode needs it (its speeds are per video frame).
   double source_fps = 0;
+  // The site (crosswalks, regions, homography); without one there is no scene/intent stage.
+  std::shared_ptr<const site::Site> site;
+  SceneConfig scene;
+  IntentStageConfig intent;
+  // Inference threads for OpenCV DNN, set once by Create() (0: OpenCV's default).
+  int threads = 0;
 };
 
-// Reads a YAML run config; errors name the file and key. Empty path: defaults.
+// Reads a run config or a site file (a site file holds these sections beside its own keys);
+// errors name the file and key. Empty path: defaults. A file with `image_size_px` is a site
+// file: its site is parsed too and set in `site`.
 PipelineConfig LoadPipelineConfig(const std::string& path);
+// The site file's sections first, then `config_path`'s (a later section replaces an earlier
+// one); either may be empty.
+PipelineConfig LoadRunConfig(const std::string& site_path, const std::string& config_path);
 
-enum Stage { kStageDetect = 0, kStageTrack, kStagePose, kNumStages };
+enum Stage { kStageDetect = 0, kStageTrack, kStagePose, kStageScene, kStageIntent, kNumStages };
 const char* StageName(int s);
 
 struct PipelineStats {
   int64_t frames = 0;
   std::array<double, kNumStages> total_ms{};   // summed wall time per stage
-  std::array<int64_t, kNumStages> calls{};     // frames (detect, track) or crops (pose)
+  std::array<int64_t, kNumStages> calls{};     // frames (detect, track, scene, intent) or crops (pose)
   std::array<int64_t, kNumStages> failures{};  // frames / crops on which the stage threw
   int64_t poses_skipped_budget = 0;
   int64_t poses_skipped_rate = 0;  // tracked pedestrians whose last pose is newer than the rate
+  int64_t detector_frames_predicted = 0;  // frames where the tracker predicted (schedule or failure)
+  int64_t pedestrian_rows = 0;            // pedestrian feature rows computed
+  int64_t pedestrians_pose_held = 0;      // rows whose pose columns were held from an earlier pose
+  int64_t intent_estimates = 0;           // P(crossing) values produced (pedestrian x frame)
+  int64_t tracks_freed = 0;               // per-track states released
 };
 
 class Pipeline {
@@ -76,16 +130,41 @@ class Pipeline {
   core::FrameResult Process(const core::Frame& frame);
   const PipelineStats& Stats() const { return stats_; }
   const PipelineConfig& Config() const { return config_; }
+  // The feature mode in use ("" without a site) and the intention horizons (empty without).
+  const std::string& FeatureMode() const { return feature_mode_; }
+  bool IntentActive() const { return intent_ != nullptr; }
 
  private:
   Pipeline() = default;
   struct TrackingImpl;
+  struct TrackMemory {
+    int64_t last_seen_us = 0;
+    bool has_pose = false;
+    core::FeatureValues pose_values{};             // last valid pose columns
+    std::array<cv::Point2d, 2> heels_rel{};        // heels relative to the box (x / w, y / h)
+  };
+  bool DetectStep(const core::Frame& frame, core::FrameResult* r);
+  void TrackStep(const core::Frame& frame, bool detected, core::FrameResult* r);
+  void PoseStep(const core::Frame& frame, bool tracked, core::FrameResult* r);
+  void SceneStep(const core::Frame& frame, core::FrameResult* r);
+  void IntentStep(core::FrameResult* r);
+  void RetireTracks(const core::FrameResult& r);
+  void Forget(int track_id);
+  bool SceneTrack(const core::Track& t) const;
+
   PipelineConfig config_;
   std::unique_ptr<detect::Detector> detector_;
   std::unique_ptr<pose::PoseEstimator> pose_;
   std::unique_ptr<TrackingImpl> tracking_;
+  std::unique_ptr<analysis::PcncExtractor> pcnc_;
+  std::unique_ptr<analysis::MetricExtractor> metric_;
+  analysis::OrientationTracker orientation_;
+  std::unique_ptr<intent::LiveIntent> intent_;
+  std::string feature_mode_;
   PipelineStats stats_;
-  std::map<int, int64_t> last_pose_t_us_;  // track id -> time of its last pose
+  int64_t frame_counter_ = 0;                       // frames given to Process()
+  std::map<int, int64_t> last_pose_t_us_;           // track id -> time of its last pose
+  std::unordered_map<int, TrackMemory> memory_;     // per pedestrian track
 };
 
 }  // namespace p2cws::service

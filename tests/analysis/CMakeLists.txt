@@ -6,3 +6,6 @@ p2cws_add_test(test_analysis
           test_orientation_cli.cpp
   LIBS p2cws_analysis p2cws_pose opencv_imgcodecs nlohmann_json::nlohmann_json)
 add_dependencies(test_analysis p2cws)
+# Scene features (pcnc and metric modes) on hand-computed values: no models, fast.
+p2cws_add_test(test_scene SOURCES test_pcnc_features.cpp test_metric_features.cpp
+  LIBS p2cws_analysis p2cws_site)
