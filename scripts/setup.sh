@@ -90,3 +90,29 @@ cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release \
 targets=()
 for t in ${P2CWS_BUILD_TARGETS:-}; do targets+=(--target "$t"); done
 cmake --build "$BUILD_DIR" -j"$JOBS" "${targets[@]}"
+
+# --- 5. Default intention model -----------------------------------------------------------------
+# `p2cws run --site` uses the best-nostate preset (docs/INTENTION.md) trained on the PCNC data in
+# ../shared/data/pcnc (third-party, never committed). Training takes seconds; the result is cached
+# by the sha256 of the training data and of the code that reads and trains on it. Without the
+# data the run's intention stage is off with a message.
+PCNC_DIR=${P2CWS_DATA_DIR:-$ROOT/../shared/data}/pcnc
+INTENT_MODEL="$ONNX_DIR/intent-best-nostate.p2int"
+if [ -x "$BUILD_DIR/p2cws" ] && [ -d "$PCNC_DIR/train" ] && [ -d "$PCNC_DIR/val" ]; then
+  step "Default intention model (best-nostate)"
+  key=$( { find "$PCNC_DIR/train" "$PCNC_DIR/val" -name '*.csv' -type f | LC_ALL=C sort | xargs sha256sum;
+           cat "$ROOT"/src/intent/*.cpp "$ROOT"/src/intent/*.h "$ROOT"/src/features/*.cpp \
+               "$ROOT"/src/features/*.h | sha256sum; } | sha256sum | cut -d' ' -f1)
+  if [ -f "$INTENT_MODEL" ] && [ "$(cat "$INTENT_MODEL.key" 2>/dev/null)" = "$key" ]; then
+    echo "cached: $INTENT_MODEL"
+  else
+    "$BUILD_DIR/p2cws" intent train --data "$PCNC_DIR" --preset best-nostate \
+      --out "$INTENT_MODEL.tmp" > "$BUILD_DIR/intent-train.log" 2>&1 ||
+      { cat "$BUILD_DIR/intent-train.log"; die "training the default intention model failed"; }
+    mv "$INTENT_MODEL.tmp" "$INTENT_MODEL"
+    echo "$key" > "$INTENT_MODEL.key"
+    tail -3 "$BUILD_DIR/intent-train.log"
+  fi
+elif [ ! -d "$PCNC_DIR/train" ]; then
+  echo "note: $PCNC_DIR not found: no default intention model (p2cws run's intention stage is off)"
+fi

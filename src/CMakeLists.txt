@@ -4,6 +4,7 @@ add_library(p2cws_core
   core/paths.cpp
   core/geometry2d.cpp
   core/geo.cpp
+  core/feature_values.cpp
 )
 target_link_libraries(p2cws_core PUBLIC opencv_core spdlog::spdlog)
 target_compile_definitions(p2cws_core PRIVATE

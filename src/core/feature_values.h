@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <string>
 
 namespace p2cws::core {
 
@@ -27,6 +28,9 @@ enum FeatureColumn : int {
   kNumFeatureValues  // 50
 };
 using FeatureValues = std::array<double, kNumFeatureValues>;
+
+// "pose_3_y", "v_dist", ... for column i in [0, kNumFeatureValues); "invalid" otherwise.
+const std::string& FeatureValueName(int i);
 
 inline FeatureValues NanFeatureValues() {
   FeatureValues v;

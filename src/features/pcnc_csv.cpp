@@ -14,19 +14,6 @@
 namespace p2cws::features {
 namespace {
 
-const std::vector<std::string>& ColumnNames() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> n;
-    for (int j = 0; j < kNumPoseValues / 3; ++j)
-      for (const char* axis : {"x", "y", "z"})
-        n.push_back("pose_" + std::to_string(j) + "_" + axis);
-    for (const char* s :
-         {"n_group", "p_speed", "v_dist", "v_angle", "v_speed", "e_dist", "e_angle", "e_loc"})
-      n.push_back(s);
-    return n;
-  }();
-  return names;
-}
 
 std::vector<std::string_view> SplitFields(std::string_view line) {
   std::vector<std::string_view> out;
@@ -84,11 +71,7 @@ int64_t ParseInteger(std::string_view s, const std::string& path, int line, cons
 
 }  // namespace
 
-const std::string& FeatureColumnName(int i) {
-  static const std::string invalid = "invalid";
-  if (i < 0 || i >= kNumFeatureColumns) return invalid;
-  return ColumnNames()[i];
-}
+const std::string& FeatureColumnName(int i) { return core::FeatureValueName(i); }
 
 std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

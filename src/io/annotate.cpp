@@ -1,5 +1,6 @@
 #include "io/annotate.h"
 
+#include <cmath>
 #include <cstdio>
 #include <set>
 
@@ -45,8 +46,64 @@ void Label(cv::Mat* img, const std::string& text, cv::Point org, const cv::Scala
 }
 }  // namespace
 
+void Annotator::DrawOverlay(cv::Mat* image) const {
+  if (overlay_.areas.empty() && overlay_.entrances.empty()) return;
+  cv::Mat layer = image->clone();
+  for (const auto& a : overlay_.areas) {
+    std::vector<cv::Point> pts;
+    for (const auto& p : a.polygon_px) pts.emplace_back(cvRound(p.x), cvRound(p.y));
+    cv::fillPoly(layer, std::vector<std::vector<cv::Point>>{pts}, a.color, cv::LINE_AA);
+  }
+  cv::addWeighted(layer, 0.25, *image, 0.75, 0, *image);
+  for (const auto& a : overlay_.areas) {
+    std::vector<cv::Point> pts;
+    for (const auto& p : a.polygon_px) pts.emplace_back(cvRound(p.x), cvRound(p.y));
+    cv::polylines(*image, std::vector<std::vector<cv::Point>>{pts}, true, a.color, 1, cv::LINE_AA);
+  }
+  for (const auto& e : overlay_.entrances) {
+    const cv::Point p1(cvRound(e.p1_px.x), cvRound(e.p1_px.y)), p2(cvRound(e.p2_px.x), cvRound(e.p2_px.y));
+    cv::line(*image, p1, p2, {255, 255, 255}, 3, cv::LINE_AA);
+    cv::circle(*image, p1, 4, {0, 0, 255}, cv::FILLED, cv::LINE_AA);
+    if (!e.label.empty()) Label(image, e.label, p2, {255, 255, 255});
+  }
+}
+
+void Annotator::DrawPedestrians(const core::FrameResult& r, cv::Mat* image) const {
+  char buf[64];
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  // A paper angle as an image direction: world (-cos, 0, sin) -> image (x, -z).
+  auto dir = [&](double deg) { return cv::Point2d(-std::cos(deg * kDeg), -std::sin(deg * kDeg)); };
+  for (const auto& p : r.pedestrians) {
+    const cv::Point2d foot(p.box.CenterX(), p.box.Bottom());
+    const double len = 0.45 * p.box.h;
+    if (p.body_deg) {
+      const cv::Point2d d = dir(*p.body_deg) * len;
+      cv::arrowedLine(*image, foot, foot + d, {0, 255, 255}, 2, cv::LINE_AA, 0, 0.3);
+    }
+    if (p.head_deg) {
+      const cv::Point2d head(p.box.CenterX(), p.box.y + 0.08 * p.box.h);
+      cv::arrowedLine(*image, head, head + dir(*p.head_deg) * (0.6 * len), {255, 0, 255}, 1,
+                      cv::LINE_AA, 0, 0.3);
+    }
+    if (!p.p_cross.empty()) {
+      const double pc = p.p_cross.back();  // the longest horizon
+      const int x = cvRound(p.box.Right()) + 3, y1 = cvRound(p.box.Bottom());
+      const int h = cvRound(p.box.h), filled = cvRound(pc * h);
+      cv::rectangle(*image, {x, y1 - h}, {x + 5, y1}, {40, 40, 40}, cv::FILLED);
+      cv::rectangle(*image, {x, y1 - filled}, {x + 5, y1},
+                    pc >= 0.5 ? cv::Scalar(0, 0, 255) : cv::Scalar(0, 200, 0), cv::FILLED);
+      std::snprintf(buf, sizeof(buf), "P %.2f", pc);
+      cv::putText(*image, buf, {x - 2, y1 + 12}, cv::FONT_HERSHEY_SIMPLEX, 0.38, {0, 0, 0}, 3,
+                  cv::LINE_AA);
+      cv::putText(*image, buf, {x - 2, y1 + 12}, cv::FONT_HERSHEY_SIMPLEX, 0.38,
+                  {255, 255, 255}, 1, cv::LINE_AA);
+    }
+  }
+}
+
 void Annotator::Draw(const core::FrameResult& r, const std::string& status, cv::Mat* image) {
   char buf[96];
+  DrawOverlay(image);
   if (config_.draw_detections && r.tracks.empty()) {
     for (const auto& d : r.detections) {
       const cv::Scalar color = ClassColor(d.cls);
@@ -93,6 +150,7 @@ void Annotator::Draw(const core::FrameResult& r, const std::string& status, cv::
                  cv::FILLED, cv::LINE_AA);
     }
   }
+  DrawPedestrians(r, image);
   if (!status.empty()) {
     cv::putText(*image, status, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 3, cv::LINE_AA);
     cv::putText(*image, status, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {255, 255, 255}, 1,

@@ -1,5 +1,8 @@
-// Annotator — draws a FrameResult onto the frame: boxes coloured by class with score (the
-// detections, or — with tracking — the confirmed tracks with ids and trails), BlazePose skeletons (landmarks with visibility >= min_visibility), a status line.
+// Annotator — draws a FrameResult onto the frame: the site overlay (regions, roads, crosswalks
+// and their entrances), boxes coloured by class with score (the detections, or — with
+// tracking — the confirmed tracks with ids and trails), BlazePose skeletons (landmarks with
+// visibility >= min_visibility), per pedestrian the body (thick) and head (thin) orientation
+// arrows and a P(crossing) bar beside the box (green below 0.5, red from 0.5), a status line.
 // Keeps the last `trail_length` centres per track between calls (call once per frame, in order).
 #pragma once
 
@@ -9,9 +12,25 @@
 
 #include <opencv2/core.hpp>
 
+#include "core/geometry2d.h"
 #include "core/types.h"
 
 namespace p2cws::io {
+
+// Site geometry to draw under the results (image pixels); built from the site by the service.
+struct SiteOverlay {
+  struct Area {
+    std::string label;
+    core::Polygon2d polygon_px;
+    cv::Scalar color;  // BGR
+  };
+  std::vector<Area> areas;  // regions, roads, crosswalks (drawn in order, translucent)
+  struct Entrance {
+    std::string label;
+    cv::Point2d p1_px, p2_px;  // click order: p1 gets a dot
+  };
+  std::vector<Entrance> entrances;
+};
 
 struct AnnotatorConfig {
   int trail_length = 30;         // frames of trail per track
@@ -22,11 +41,15 @@ struct AnnotatorConfig {
 class Annotator {
  public:
   explicit Annotator(AnnotatorConfig config = {}) : config_(config) {}
+  void SetOverlay(SiteOverlay overlay) { overlay_ = std::move(overlay); }
   // Draws in place on `image` (BGR). `status` is printed top-left.
   void Draw(const core::FrameResult& result, const std::string& status, cv::Mat* image);
 
  private:
+  void DrawOverlay(cv::Mat* image) const;
+  void DrawPedestrians(const core::FrameResult& r, cv::Mat* image) const;
   AnnotatorConfig config_;
+  SiteOverlay overlay_;
   std::map<int, std::deque<cv::Point>> trails_;
 };
 

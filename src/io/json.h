@@ -13,6 +13,10 @@ nlohmann::json ToJson(const core::Track& t);        // {"id","class","state","bo
 // {"score", "box", "landmarks": [{"name","u_px","v_px","z","visibility","presence"}...33],
 //  "world_m": [[x,y,z]...33], "paper_joints_world_m": [[x,y,z]...14]}
 nlohmann::json ToJson(const core::Pose3D& p);
+// {"track_id", "t_us", "box", "features": {n_group .. e_loc}, "undefined": [...],
+//  "pose_features": [42], "pose_held", "in_road", "p_cross": [...], "p_cross_raw", "crossing",
+//  "body_deg", "head_deg", "ground_m": [x, y] | null}
+nlohmann::json ToJson(const core::PedestrianResult& p);
 nlohmann::json ToJson(const core::FrameResult& r);
 
 }  // namespace p2cws::io

@@ -59,6 +59,39 @@ json ToJson(const core::Pose3D& p) {
               {"world_m", world},
               {"paper_joints_world_m", paper}};
   if (p.track_id >= 0) out["track_id"] = p.track_id;
+  if (p.detection_index >= 0) out["detection_index"] = p.detection_index;
+  return out;
+}
+
+json ToJson(const core::PedestrianResult& p) {
+  // The F_t values as the model receives them: an undefined value (NaN in features.csv) is 0,
+  // as training's nan_to_num made it; `undefined` names those columns.
+  json f = json::object(), undefined = json::array();
+  for (int i = core::kNumPoseFeatureValues; i < core::kNumFeatureValues; ++i) {
+    const double v = p.features[i];
+    if (std::isnan(v)) undefined.push_back(core::FeatureValueName(i));
+    f[core::FeatureValueName(i)] = std::isnan(v) ? 0.0 : v;
+  }
+  json pose = json::array();
+  if (p.has_pose)
+    for (int i = 0; i < core::kNumPoseFeatureValues; ++i)
+      pose.push_back(std::isnan(p.features[i]) ? 0.0 : p.features[i]);
+  json out = {{"track_id", p.track_id},
+              {"t_us", p.t_us},
+              {"box", ToJson(p.box)},
+              {"features", f},
+              {"undefined", undefined},
+              {"pose_features", pose},
+              {"pose_held", p.pose_held},
+              {"in_road", p.in_road},
+              {"p_cross", p.p_cross},
+              {"p_cross_raw", p.p_cross_raw},
+              {"crossing", p.crossing}};
+  out["body_deg"] = p.body_deg ? json(*p.body_deg) : json(nullptr);
+  out["head_deg"] = p.head_deg ? json(*p.head_deg) : json(nullptr);
+  out["ground_m"] = p.ground_m ? json::array({p.ground_m->x, p.ground_m->y}) : json(nullptr);
+  if (p.ground_m) out["velocity_mps"] = {p.velocity_mps.x, p.velocity_mps.y};
+  if (p.pose_index >= 0) out["pose_index"] = p.pose_index;
   return out;
 }
 
@@ -69,8 +102,15 @@ json ToJson(const core::FrameResult& r) {
   for (const auto& t : r.tracks) tracks.push_back(ToJson(t));
   json poses = json::array();
   for (const auto& p : r.poses) poses.push_back(ToJson(p));
-  return {{"frame", r.frame_index}, {"t_us", r.t_us}, {"detections", dets},
-          {"tracks", tracks},       {"poses", poses}};
+  json out = {{"frame", r.frame_index}, {"t_us", r.t_us}, {"detections", dets},
+              {"tracks", tracks},       {"poses", poses}};
+  if (!r.pedestrians.empty() || !r.horizons_s.empty()) {
+    json peds = json::array();
+    for (const auto& p : r.pedestrians) peds.push_back(ToJson(p));
+    out["pedestrians"] = peds;
+    out["horizons_s"] = r.horizons_s;
+  }
+  return out;
 }
 
 JsonlWriter::JsonlWriter(const std::string& path) : path_(path), out_(path) {

@@ -1,0 +1,225 @@
+#include "service/run.h"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <spdlog/spdlog.h>
+
+#include "core/error.h"
+#include "core/paths.h"
+#include "features/feature_csv.h"
+#include "io/json.h"
+#include "io/jsonl_writer.h"
+#include "io/video_source.h"
+#include "service/pipeline.h"
+
+namespace p2cws::service {
+
+namespace {
+namespace fs = std::filesystem;
+
+// Opens an annotated-video writer: MP4 (mp4v) when the OpenCV build can, else MJPG AVI.
+cv::VideoWriter OpenVideoWriter(const std::string& dir, double fps, cv::Size size,
+                                std::string* path) {
+  cv::VideoWriter w;
+  *path = dir + "/annotated.mp4";
+  w.open(*path, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
+  if (w.isOpened()) return w;
+  *path = dir + "/annotated.avi";
+  w.open(*path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps, size);
+  if (!w.isOpened()) throw core::Error("run: cannot create an annotated video in '" + dir + "'");
+  return w;
+}
+}  // namespace
+
+io::SiteOverlay MakeSiteOverlay(const site::Site& site) {
+  io::SiteOverlay o;
+  for (const auto& r : site.regions) {
+    // Road-like classes grey-blue, the rest green-ish; the label says which.
+    const cv::Scalar c = r.ade20k == 6 ? cv::Scalar(160, 120, 80) : cv::Scalar(80, 160, 80);
+    o.areas.push_back({r.label, r.polygon_px, c});
+  }
+  for (const auto& r : site.roads) o.areas.push_back({r.id, r.polygon_px, {200, 80, 40}});
+  for (const auto& c : site.crosswalks) {
+    if (!c.polygon_px.empty()) o.areas.push_back({c.id, c.polygon_px, {255, 255, 255}});
+    for (size_t i = 0; i < c.entrances.size(); ++i)
+      o.entrances.push_back({c.id + (c.entrances.size() > 1 ? "/" + std::to_string(i) : ""),
+                             c.entrances[i].p1_px, c.entrances[i].p2_px});
+  }
+  return o;
+}
+
+nlohmann::json CheckSite(const std::string& site_path, const std::string& image,
+                         const std::string& out) {
+  const site::Site s = site::LoadSite(site_path);
+  nlohmann::json j = {{"site", site_path},
+                      {"name", s.name},
+                      {"image_size_px", {s.width_px, s.height_px}}};
+  nlohmann::json cws = nlohmann::json::array(), regions = nlohmann::json::array(),
+                 roads = nlohmann::json::array(), lanes = nlohmann::json::array();
+  int entrances = 0;
+  for (const auto& c : s.crosswalks) {
+    cws.push_back(c.id);
+    entrances += static_cast<int>(c.entrances.size());
+  }
+  for (const auto& r : s.regions) regions.push_back({{"label", r.label}, {"ade20k", r.ade20k}});
+  for (const auto& r : s.roads) roads.push_back(r.id);
+  for (const auto& l : s.lanes) lanes.push_back(l.id);
+  j["crosswalks"] = cws;
+  j["entrances"] = entrances;
+  j["regions"] = regions;
+  j["roads"] = roads;
+  j["lanes"] = lanes;
+  if (s.ground)
+    j["ground_plane"] = {{"points", s.ground->points.size()},
+                         {"rms_error_m", s.ground->rms_error_m},
+                         {"max_error_m", s.ground->max_error_m}};
+  if (!image.empty()) {
+    io::VideoSourceConfig sc;
+    sc.uri = image;
+    auto src = io::VideoSource::Open(sc);
+    core::Frame f;
+    if (!src->Read(&f)) throw core::Error("site check: cannot read a frame from '" + image + "'");
+    site::CheckImageSize(s, f.image_bgr.cols, f.image_bgr.rows, image);
+    if (!out.empty()) {
+      io::Annotator ann;
+      ann.SetOverlay(MakeSiteOverlay(s));
+      cv::Mat canvas = f.image_bgr.clone();
+      ann.Draw(core::FrameResult{}, s.name, &canvas);
+      if (!cv::imwrite(out, canvas)) throw core::Error("site check: cannot write '" + out + "'");
+    }
+  }
+  return j;
+}
+
+nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
+  const std::string input = a.input.empty() ? core::DemoVideo() : a.input;
+  PipelineConfig cfg = LoadRunConfig(a.site, a.config);
+  if (a.no_pose) cfg.schedule.pose = false;
+  if (!a.pose_variant.empty()) cfg.pose.variant = a.pose_variant;
+  if (a.threads > 0) cfg.threads = a.threads;
+  if (!a.intent_model.empty()) cfg.intent.model_path = a.intent_model;
+  if (a.no_intent) cfg.intent.enabled = false;
+  if (a.no_track) cfg.tracking = false;
+
+  io::VideoSourceConfig src_cfg;
+  src_cfg.uri = input;
+  auto source = io::VideoSource::Open(src_cfg);
+  cfg.source_fps = source->Fps();
+  if (cfg.site) site::CheckImageSize(*cfg.site, source->Width(), source->Height(), input);
+  auto pipeline = Pipeline::Create(cfg);
+
+  std::error_code ec;
+  fs::create_directories(a.out, ec);
+  if (ec) throw core::Error("run: cannot create output folder '" + a.out + "': " + ec.message());
+  io::JsonlWriter jsonl(a.out + "/frames.jsonl");
+  std::unique_ptr<features::FeatureCsvWriter> csv;
+  if (cfg.site) {
+    features::FeatureCsvOptions co;
+    co.crossing = features::FeatureCsvOptions::Crossing::kValues;  // the run-time state estimate
+    co.t_us = true;
+    csv = std::make_unique<features::FeatureCsvWriter>(a.out + "/features.csv", co);
+  }
+  std::string video_path;
+  cv::VideoWriter video;
+  if (!a.no_video)
+    video = OpenVideoWriter(a.out, source->Fps(), {source->Width(), source->Height()}, &video_path);
+  io::Annotator annotator;
+  if (cfg.site) annotator.SetOverlay(MakeSiteOverlay(*cfg.site));
+
+  spdlog::info("input {} ({}x{}, {:.1f} fps, {} frames), detector {}, pose {}, site {}, features "
+               "{}, intention {}",
+               input, source->Width(), source->Height(), source->Fps(), source->FrameCount(),
+               cfg.detector.kind, cfg.schedule.pose ? cfg.pose.variant : "off",
+               cfg.site ? cfg.site->path : "none", pipeline->FeatureMode().empty() ? "off" : pipeline->FeatureMode(),
+               pipeline->IntentActive() ? "on" : "off");
+  int64_t total = source->FrameCount();
+  if (a.max_frames >= 0 && (total < 0 || a.max_frames < total)) total = a.max_frames;
+  const auto t0 = std::chrono::steady_clock::now();
+  core::Frame frame;
+  int64_t n = 0, people = 0, poses = 0, ped_rows = 0, p_rows = 0;
+  std::set<int> track_ids, ped_tracks, ped_tracks_p;
+  const std::string video_id = fs::path(input).stem().string();
+  while ((a.max_frames < 0 || n < a.max_frames) && source->Read(&frame)) {
+    core::FrameResult r = pipeline->Process(frame);
+    ++n;
+    for (const auto& d : r.detections) people += d.cls == core::ObjectClass::kPerson;
+    poses += static_cast<int64_t>(r.poses.size());
+    for (const auto& t : r.tracks)
+      if (t.state == core::TrackState::kConfirmed) track_ids.insert(t.id);
+    for (const auto& p : r.pedestrians) {
+      ++ped_rows;
+      ped_tracks.insert(p.track_id);
+      if (!p.p_cross.empty()) {
+        ++p_rows;
+        ped_tracks_p.insert(p.track_id);
+      }
+      if (csv)
+        csv->Write(video_id.empty() ? "video" : video_id, std::to_string(p.track_id),
+                   r.frame_index, p.features, p.has_pose, p.in_road ? 1 : 0, p.t_us);
+    }
+    jsonl.Write(io::ToJson(r));
+    if (video.isOpened()) {
+      char status[160];
+      std::snprintf(status, sizeof(status), "frame %lld  %zu detections  %zu tracks  %zu poses  %zu pedestrians",
+                    static_cast<long long>(frame.index), r.detections.size(), r.tracks.size(),
+                    r.poses.size(), r.pedestrians.size());
+      cv::Mat canvas = frame.image_bgr.clone();
+      annotator.Draw(r, status, &canvas);
+      video.write(canvas);
+    }
+    if (progress) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      progress(n, total, n / std::max(s, 1e-9));
+    }
+  }
+  video.release();
+  if (csv) csv->Close();
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto& st = pipeline->Stats();
+  const auto& ss = source->Stats();
+  nlohmann::json stages = nlohmann::json::object();
+  for (int s = 0; s < kNumStages; ++s) {
+    if (st.calls[s] == 0 && st.failures[s] == 0) continue;
+    stages[StageName(s)] = {{"calls", st.calls[s]},
+                            {"total_ms", st.total_ms[s]},
+                            {"ms_per_call", st.calls[s] ? st.total_ms[s] / st.calls[s] : 0.0},
+                            {"ms_per_frame", n ? st.total_ms[s] / n : 0.0},
+                            {"failures", st.failures[s]}};
+  }
+  nlohmann::json outputs = {{"jsonl", a.out + "/frames.jsonl"},
+                            {"video", video_path},
+                            {"summary", a.out + "/summary.json"}};
+  if (csv) outputs["features"] = a.out + "/features.csv";
+  nlohmann::json summary = {{"input", input},
+                            {"site", cfg.site ? cfg.site->path : ""},
+                            {"feature_mode", pipeline->FeatureMode()},
+                            {"intent", pipeline->IntentActive()},
+                            {"frames", n},
+                            {"wall_s", wall_s},
+                            {"fps", n / std::max(wall_s, 1e-9)},
+                            {"person_detections", people},
+                            {"poses", poses},
+                            {"confirmed_tracks", track_ids.size()},
+                            {"pedestrian_rows", ped_rows},
+                            {"pedestrian_tracks", ped_tracks.size()},
+                            {"p_cross_rows", p_rows},
+                            {"p_cross_tracks", ped_tracks_p.size()},
+                            {"pedestrians_pose_held", st.pedestrians_pose_held},
+                            {"poses_skipped_budget", st.poses_skipped_budget},
+                            {"poses_skipped_rate", st.poses_skipped_rate},
+                            {"frames_tracker_predicted", st.detector_frames_predicted},
+                            {"tracks_freed", st.tracks_freed},
+                            {"decode_failures", ss.decode_failures},
+                            {"stages", stages},
+                            {"outputs", outputs}};
+  std::ofstream(a.out + "/summary.json") << summary.dump(2) << "\n";
+  return summary;
+}
+
+}  // namespace p2cws::service
