@@ -68,4 +68,13 @@ const char* FacingName(double a) {
   return kNames[bin];
 }
 
+PoseOrientation OrientationOf(const core::Pose3D& pose, const OrientationConfig& config) {
+  PoseOrientation o;
+  o.body = BodyOrientation(pose, config);
+  o.head = HeadOrientation(pose, config);
+  if (o.body) o.body_deg = PaperAngleDeg(o.body->direction_world);
+  if (o.head) o.head_deg = PaperAngleDeg(o.head->direction_world);
+  return o;
+}
+
 }  // namespace p2cws::analysis

@@ -55,6 +55,14 @@ std::optional<OrientationLine> BodyOrientation(const core::Pose3D& pose,
 std::optional<OrientationLine> HeadOrientation(const core::Pose3D& pose,
                                                const OrientationConfig& config = {});
 
+// Both orientations of a pose and their paper angles: eqs. (3)-(4) then PaperAngleDeg — the one
+// place that chain is written.
+struct PoseOrientation {
+  std::optional<OrientationLine> body, head;
+  std::optional<double> body_deg, head_deg;
+};
+PoseOrientation OrientationOf(const core::Pose3D& pose, const OrientationConfig& config = {});
+
 // The paper's angle of a direction in the world frame (see the diagram above), degrees in
 // [0, 360). nullopt when the direction has no horizontal (x, z) component.
 std::optional<double> PaperAngleDeg(const cv::Point3d& direction_world);

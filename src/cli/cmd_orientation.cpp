@@ -144,10 +144,11 @@ void RunOrientation(const OrientationArgs& a) {
   for (auto& r : people) {
     r.pose = pose->Estimate(image, r.box);
     if (!r.pose) continue;
-    r.body = analysis::BodyOrientation(*r.pose);
-    r.head = analysis::HeadOrientation(*r.pose);
-    if (r.body) r.body_deg = analysis::PaperAngleDeg(r.body->direction_world);
-    if (r.head) r.head_deg = analysis::PaperAngleDeg(r.head->direction_world);
+    const analysis::PoseOrientation o = analysis::OrientationOf(*r.pose);
+    r.body = o.body;
+    r.head = o.head;
+    r.body_deg = o.body_deg;
+    r.head_deg = o.head_deg;
     if (r.body && calibration) {
       r.body_calibrated_deg =
           analysis::CalibratedAngleDeg(r.body->direction_world, calibration->For(camera));

@@ -120,6 +120,8 @@ struct PedestrianResult {
   std::optional<cv::Point2d> ground_m;  // foot point on the ground plane (site homography)
   cv::Point2d velocity_mps;   // ground-plane velocity (0 without a homography / history)
   std::optional<double> body_deg, head_deg;  // track-smoothed orientation, paper convention
+  std::optional<double> body_deg_frame, head_deg_frame;  // from this frame's pose alone
+  cv::Point2d velocity_pxps;  // the track's image velocity (box centre), pixels per second
   std::vector<float> p_cross;  // P(crossing) per horizon (FrameResult::horizons_s), smoothed;
                                // empty until the track covers the model's context
   std::vector<float> p_cross_raw;  // the same, before smoothing

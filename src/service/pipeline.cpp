@@ -476,14 +476,15 @@ void Pipeline::SceneStep(const core::Frame& frame, core::FrameResult* r) {
     // Orientation per track (eqs. 3-4 on this frame's pose, smoothed over the track).
     for (size_t i = 0; i < peds.size(); ++i) {
       core::PedestrianResult& p = r->pedestrians[i];
-      std::optional<double> body, head;
       if (p.pose_index >= 0) {
-        const core::Pose3D& pose = r->poses[p.pose_index];
-        if (auto b = analysis::BodyOrientation(pose)) body = analysis::PaperAngleDeg(b->direction_world);
-        if (auto h = analysis::HeadOrientation(pose)) head = analysis::PaperAngleDeg(h->direction_world);
+        const analysis::PoseOrientation po = analysis::OrientationOf(r->poses[p.pose_index]);
+        p.body_deg_frame = po.body_deg;
+        p.head_deg_frame = po.head_deg;
       }
-      const auto o = orientation_.Update(p.track_id, frame.t_us, body, head, peds[i]->vx_pxps,
-                                         peds[i]->vy_pxps, peds[i]->box.h);
+      p.velocity_pxps = {peds[i]->vx_pxps, peds[i]->vy_pxps};
+      const auto o = orientation_.Update(p.track_id, frame.t_us, p.body_deg_frame,
+                                         p.head_deg_frame, peds[i]->vx_pxps, peds[i]->vy_pxps,
+                                         peds[i]->box.h);
       p.body_deg = o.body_deg;
       p.head_deg = o.head_deg;
     }
