@@ -1,0 +1,333 @@
+#include "v2x/cam_receiver.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+#include "v2x/cam.h"
+#include "v2x/geonet.h"
+#include "v2x/its_time.h"
+
+namespace p2cws::v2x {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kWireDegPerUnit = 1e-7;  // Latitude / Longitude: 0.1 micro-degree
+
+CamRejectReason FromGn(GnFailure f) {
+  switch (f) {
+    case GnFailure::kTruncated:
+      return CamRejectReason::kGnTruncated;
+    case GnFailure::kTrailing:
+      return CamRejectReason::kGnTrailing;
+    case GnFailure::kWrongVersion:
+      return CamRejectReason::kGnWrongVersion;
+    case GnFailure::kSecured:
+      return CamRejectReason::kGnSecured;
+    case GnFailure::kUnsupported:
+    case GnFailure::kNotGeoNetworking:
+      return CamRejectReason::kGnUnsupported;
+  }
+  return CamRejectReason::kGnUnsupported;
+}
+
+CamRejectReason FromUper(UperFailure f) {
+  switch (f) {
+    case UperFailure::kTruncated:
+      return CamRejectReason::kTruncated;
+    case UperFailure::kConstraint:
+      return CamRejectReason::kConstraint;
+    case UperFailure::kTrailing:
+      return CamRejectReason::kTrailing;
+    case UperFailure::kUnsupported:
+      return CamRejectReason::kUnsupportedEncoding;
+  }
+  return CamRejectReason::kConstraint;
+}
+
+}  // namespace
+
+const char* CamRejectReasonName(CamRejectReason r) {
+  switch (r) {
+    case CamRejectReason::kNone:
+      return "none";
+    case CamRejectReason::kOversized:
+      return "oversized";
+    case CamRejectReason::kGnTruncated:
+      return "gn_truncated";
+    case CamRejectReason::kGnTrailing:
+      return "gn_trailing";
+    case CamRejectReason::kGnWrongVersion:
+      return "gn_wrong_version";
+    case CamRejectReason::kGnSecured:
+      return "gn_secured";
+    case CamRejectReason::kGnUnsupported:
+      return "gn_unsupported";
+    case CamRejectReason::kNotCamPort:
+      return "not_cam_port";
+    case CamRejectReason::kWrongMessageId:
+      return "wrong_message_id";
+    case CamRejectReason::kWrongVersion:
+      return "wrong_version";
+    case CamRejectReason::kTruncated:
+      return "truncated";
+    case CamRejectReason::kConstraint:
+      return "constraint";
+    case CamRejectReason::kTrailing:
+      return "trailing";
+    case CamRejectReason::kUnsupportedEncoding:
+      return "unsupported_encoding";
+    case CamRejectReason::kNotVehicle:
+      return "not_vehicle";
+    case CamRejectReason::kFuture:
+      return "future";
+    case CamRejectReason::kStale:
+      return "stale";
+    case CamRejectReason::kPositionUnavailable:
+      return "position_unavailable";
+    case CamRejectReason::kTooFar:
+      return "too_far";
+    case CamRejectReason::kImplausibleSpeed:
+      return "implausible_speed";
+    case CamRejectReason::kImplausibleAcceleration:
+      return "implausible_acceleration";
+    case CamRejectReason::kImplausibleJump:
+      return "implausible_jump";
+    case CamRejectReason::kOutOfOrder:
+      return "out_of_order";
+    case CamRejectReason::kRateLimited:
+      return "rate_limited";
+    case CamRejectReason::kTooManyStations:
+      return "too_many_stations";
+    case CamRejectReason::kCount:
+      break;
+  }
+  return "unknown";
+}
+
+int64_t CamReceiverStats::rejected_total() const {
+  int64_t n = 0;
+  for (int64_t v : rejected) n += v;
+  return n;
+}
+
+CamReceiver::CamReceiver(const CamReceiverConfig& config, const core::GeoPosition& site_origin)
+    : config_(config), site_(site_origin) {
+  if (!core::ValidGeoPosition(site_origin)) {
+    throw core::Error("v2x: site origin latitude/longitude invalid");
+  }
+  auto positive = [](double v, const char* key) {
+    if (!(v > 0)) throw core::Error(std::string("v2x.cam_receiver.") + key + " must be > 0");
+  };
+  positive(static_cast<double>(config.max_datagram_bytes), "max_datagram_bytes");
+  positive(static_cast<double>(config.max_age_ms), "max_age_ms");
+  positive(config.max_speed_mps, "max_speed_mps");
+  positive(config.max_acceleration_mps2, "max_acceleration_mps2");
+  positive(config.max_distance_m, "max_distance_m");
+  positive(config.rate_limit_hz, "rate_limit_hz");
+  positive(config.rate_limit_burst, "rate_limit_burst");
+  positive(static_cast<double>(config.expiry_ms), "expiry_ms");
+  positive(static_cast<double>(config.max_stations), "max_stations");
+  if (config.max_future_ms < 0) throw core::Error("v2x.cam_receiver.max_future_ms must be >= 0");
+}
+
+CamReceiver::Result CamReceiver::Reject(CamRejectReason r, std::string detail) {
+  ++stats_.rejected[static_cast<size_t>(r)];
+  Result res;
+  res.reason = r;
+  res.detail = std::move(detail);
+  return res;
+}
+
+CamReceiver::Result CamReceiver::Receive(const uint8_t* datagram, size_t size, int64_t now_utc_us) {
+  ++stats_.received;
+  try {
+    return Process(datagram, size, now_utc_us);
+  } catch (const GnError& e) {
+    return Reject(FromGn(e.failure()), e.what());
+  } catch (const UperError& e) {
+    return Reject(FromUper(e.failure()), e.what());
+  } catch (const std::exception& e) {
+    // Anything else (an invalid `now`, allocation failure) is still one dropped message.
+    return Reject(CamRejectReason::kConstraint, e.what());
+  }
+}
+
+CamReceiver::Result CamReceiver::Process(const uint8_t* datagram, size_t size, int64_t now_utc_us) {
+  if (size > config_.max_datagram_bytes) {
+    return Reject(CamRejectReason::kOversized,
+                  std::to_string(size) + " bytes > " + std::to_string(config_.max_datagram_bytes));
+  }
+  const GnBtpPacket pkt = config_.framing == Framing::kEthernet ? ParseEthernetGnBtp(datagram, size)
+                                                                : ParseGnBtp(datagram, size);
+  if (pkt.destination_port != kBtpPortCam) {
+    return Reject(CamRejectReason::kNotCamPort,
+                  "BTP-B port " + std::to_string(pkt.destination_port));
+  }
+  {
+    BitReader header(pkt.payload, pkt.payload_size);
+    const ItsPduHeader h = DecodeItsPduHeader(header);
+    if (h.message_id != kMessageIdCam) {
+      return Reject(CamRejectReason::kWrongMessageId,
+                    "messageID " + std::to_string(h.message_id) + " on the CAM port");
+    }
+    if (h.protocol_version != 2) {
+      return Reject(CamRejectReason::kWrongVersion,
+                    "CAM protocolVersion " + std::to_string(h.protocol_version) +
+                        " (only 2, EN 302 637-2 V1.4.1, is decoded)");
+    }
+  }
+  const Cam cam = DecodeCam(pkt.payload, pkt.payload_size);
+  if (!cam.vehicle_hf) return Reject(CamRejectReason::kNotVehicle, "RSU high-frequency container");
+  const BasicVehicleContainerHighFrequency& hf = *cam.vehicle_hf;
+
+  // Freshness against our clock.
+  const int64_t now_its = TimestampItsFromUtcUs(now_utc_us);
+  const int64_t gen_its = ResolveGenerationDeltaTime(cam.generation_delta_time, now_its);
+  if (gen_its - now_its > config_.max_future_ms) {
+    return Reject(CamRejectReason::kFuture,
+                  std::to_string(gen_its - now_its) + " ms ahead of the receiver clock");
+  }
+  if (now_its - gen_its > config_.max_age_ms) {
+    return Reject(CamRejectReason::kStale, std::to_string(now_its - gen_its) + " ms old");
+  }
+
+  // Static plausibility.
+  const ReferencePosition& rp = cam.reference_position;
+  if (rp.latitude == kLatitudeUnavailable || rp.longitude == kLongitudeUnavailable) {
+    return Reject(CamRejectReason::kPositionUnavailable, "latitude/longitude unavailable");
+  }
+  VehicleReport v;
+  v.station_id = cam.header.station_id;
+  v.station_type = cam.station_type;
+  v.t_us = UtcUsFromTimestampIts(gen_its);
+  v.received_us = now_utc_us;
+  v.geo.lat_deg = rp.latitude * kWireDegPerUnit;
+  v.geo.lon_deg = rp.longitude * kWireDegPerUnit;
+  v.geo.alt_m = rp.altitude == kAltitudeUnavailable ? 0.0 : rp.altitude / 100.0;
+  v.position_m = site_.ToLocalM(v.geo);
+  const double dist = cv::norm(v.position_m - config_.rsu_position_m);
+  if (!(dist <= config_.max_distance_m)) {
+    return Reject(CamRejectReason::kTooFar, std::to_string(dist) + " m from the RSU");
+  }
+  v.speed_mps = hf.speed.value == kSpeedValueUnavailable ? kNaN : hf.speed.value / 100.0;
+  v.heading_deg = hf.heading.value == kHeadingValueUnavailable ? kNaN : hf.heading.value / 10.0;
+  if (v.heading_deg >= 360.0) v.heading_deg = 0.0;  // 3600 is north again
+  if (std::isfinite(v.speed_mps) && v.speed_mps > config_.max_speed_mps) {
+    return Reject(CamRejectReason::kImplausibleSpeed, std::to_string(v.speed_mps) + " m/s");
+  }
+  const Acceleration& acc = hf.longitudinal_acceleration;
+  v.longitudinal_acceleration_mps2 =
+      acc.value == kAccelerationUnavailable ? kNaN : acc.value / 10.0;
+  if (std::isfinite(v.longitudinal_acceleration_mps2) &&
+      std::abs(v.longitudinal_acceleration_mps2) > config_.max_acceleration_mps2) {
+    return Reject(CamRejectReason::kImplausibleAcceleration,
+                  std::to_string(v.longitudinal_acceleration_mps2) + " m/s2 reported");
+  }
+  if (std::isfinite(v.speed_mps) && std::isfinite(v.heading_deg)) {
+    v.velocity_mps = core::DirectionFromHeadingDeg(v.heading_deg) * v.speed_mps;
+  } else {
+    v.velocity_mps = {kNaN, kNaN};
+  }
+  v.length_m = hf.vehicle_length.value >= 1022 ? kNaN : hf.vehicle_length.value / 10.0;
+  v.width_m = hf.vehicle_width >= 61 ? kNaN : hf.vehicle_width / 10.0;
+  v.position_confidence_m =
+      rp.semi_major_confidence >= 4094 ? kNaN : rp.semi_major_confidence / 100.0;
+
+  // Per station.
+  auto it = stations_.find(v.station_id);
+  if (it != stations_.end() &&
+      now_utc_us - it->second.last_accepted_us > config_.expiry_ms * 1000) {
+    stations_.erase(it);  // silent too long: start afresh (as if Expire() had run)
+    ++stats_.expired;
+    it = stations_.end();
+  }
+  if (it == stations_.end()) {
+    if (stations_.size() >= config_.max_stations) {
+      Expire(now_utc_us);
+      if (stations_.size() >= config_.max_stations) {
+        return Reject(CamRejectReason::kTooManyStations,
+                      std::to_string(stations_.size()) + " stations tracked");
+      }
+    }
+    Station s;
+    s.last = v;
+    s.last_its_ms = gen_its;
+    s.last_accepted_us = now_utc_us;
+    s.tokens = config_.rate_limit_burst - 1.0;
+    s.tokens_us = now_utc_us;
+    stations_.emplace(v.station_id, s);
+    ++stats_.accepted;
+    Result res;
+    res.report = v;
+    return res;
+  }
+  Station& s = it->second;
+  if (gen_its <= s.last_its_ms) {
+    return Reject(CamRejectReason::kOutOfOrder, "generated " +
+                                                    std::to_string(s.last_its_ms - gen_its) +
+                                                    " ms before the last accepted CAM");
+  }
+  // Token bucket on arrival time.
+  const double refill = (now_utc_us - s.tokens_us) * 1e-6 * config_.rate_limit_hz;
+  const double tokens = std::min(config_.rate_limit_burst, s.tokens + std::max(0.0, refill));
+  if (tokens < 1.0) {
+    s.tokens = tokens;
+    s.tokens_us = now_utc_us;
+    return Reject(CamRejectReason::kRateLimited, "station " + std::to_string(v.station_id));
+  }
+  // Dynamic plausibility against the last accepted CAM of this station.
+  const double dt = (gen_its - s.last_its_ms) / 1000.0;
+  const double v_prev = std::isfinite(s.last.speed_mps) ? s.last.speed_mps : config_.max_speed_mps;
+  const double v_now = std::isfinite(v.speed_mps) ? v.speed_mps : config_.max_speed_mps;
+  const double moved = cv::norm(v.position_m - s.last.position_m);
+  const double allowed = std::max(v_prev, v_now) * dt +
+                         0.5 * config_.max_acceleration_mps2 * dt * dt +
+                         config_.position_tolerance_m;
+  if (moved > allowed) {
+    return Reject(CamRejectReason::kImplausibleJump, std::to_string(moved) + " m in " +
+                                                         std::to_string(dt) + " s (allowed " +
+                                                         std::to_string(allowed) + " m)");
+  }
+  if (std::isfinite(v.speed_mps) && std::isfinite(s.last.speed_mps)) {
+    const double dv = std::abs(v.speed_mps - s.last.speed_mps);
+    if (dv > config_.max_acceleration_mps2 * dt + config_.speed_tolerance_mps) {
+      return Reject(CamRejectReason::kImplausibleAcceleration,
+                    std::to_string(dv) + " m/s speed change in " + std::to_string(dt) + " s");
+    }
+  }
+  s.tokens = tokens - 1.0;
+  s.tokens_us = now_utc_us;
+  s.last = v;
+  s.last_its_ms = gen_its;
+  s.last_accepted_us = now_utc_us;
+  ++stats_.accepted;
+  Result res;
+  res.report = v;
+  return res;
+}
+
+std::vector<uint32_t> CamReceiver::Expire(int64_t now_utc_us) {
+  std::vector<uint32_t> gone;
+  for (auto it = stations_.begin(); it != stations_.end();) {
+    if (now_utc_us - it->second.last_accepted_us > config_.expiry_ms * 1000) {
+      gone.push_back(it->first);
+      it = stations_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  stats_.expired += static_cast<int64_t>(gone.size());
+  return gone;
+}
+
+std::vector<VehicleReport> CamReceiver::Active() const {
+  std::vector<VehicleReport> out;
+  out.reserve(stations_.size());
+  for (const auto& [id, s] : stations_) out.push_back(s.last);
+  return out;
+}
+
+}  // namespace p2cws::v2x
