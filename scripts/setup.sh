@@ -35,6 +35,8 @@ APT_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libtorch-dev libopenblas0-pthread   # intention models; OpenBLAS: LibTorch is 13x slower without
   python3 python3-numpy python3-onnx  # model converter (tools/)
+  tshark                              # V2X interop test: Wireshark's ETSI ITS dissectors
+  clang-14 libclang-rt-14-dev         # V2X fuzz targets (tools/fuzz.sh: libFuzzer, ASan, UBSan)
 )
 if [ "${P2CWS_SKIP_APT:-0}" != 1 ]; then
   step "Debian packages"
@@ -47,6 +49,8 @@ if [ "${P2CWS_SKIP_APT:-0}" != 1 ]; then
   if [ ${#missing[@]} -gt 0 ]; then
     echo "installing: ${missing[*]}"
     $SUDO apt-get update -q
+    # tshark's wireshark-common asks whether non-root users may capture: answer no, unasked.
+    echo "wireshark-common wireshark-common/install-setuid boolean false" | $SUDO debconf-set-selections
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
   else
     echo "all ${#APT_PACKAGES[@]} packages present"

@@ -101,6 +101,8 @@ const char* CamRejectReasonName(CamRejectReason r) {
       return "rate_limited";
     case CamRejectReason::kTooManyStations:
       return "too_many_stations";
+    case CamRejectReason::kReceiverClock:
+      return "receiver_clock";
     case CamRejectReason::kCount:
       break;
   }
@@ -184,7 +186,12 @@ CamReceiver::Result CamReceiver::Process(const uint8_t* datagram, size_t size, i
   const BasicVehicleContainerHighFrequency& hf = *cam.vehicle_hf;
 
   // Freshness against our clock.
-  const int64_t now_its = TimestampItsFromUtcUs(now_utc_us);
+  int64_t now_its = 0;
+  try {
+    now_its = TimestampItsFromUtcUs(now_utc_us);
+  } catch (const core::Error& e) {
+    return Reject(CamRejectReason::kReceiverClock, e.what());
+  }
   const int64_t gen_its = ResolveGenerationDeltaTime(cam.generation_delta_time, now_its);
   if (gen_its - now_its > config_.max_future_ms) {
     return Reject(CamRejectReason::kFuture,

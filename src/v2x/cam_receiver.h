@@ -62,6 +62,7 @@ enum class CamRejectReason {
   kOutOfOrder,               // not newer than the station's last accepted CAM (duplicate, replay)
   kRateLimited,              // more CAMs than the per-station token bucket allows
   kTooManyStations,          // station table full (max_stations)
+  kReceiverClock,            // the receiver's own `now` is not a valid ITS time (before 2004)
   kCount
 };
 const char* CamRejectReasonName(CamRejectReason r);

@@ -13,8 +13,12 @@ namespace {
 
 constexpr double kMaxDistanceM = 1327.67;  // DistanceValue (-132768..132767) cm
 
+// Rounds to the nearest integer within [lo, hi] (NaN -> lo); clamps before rounding so huge
+// values never overflow lround.
 int Clamp(double v, int lo, int hi) {
-  return static_cast<int>(std::max<double>(lo, std::min<double>(hi, std::lround(v))));
+  if (!(v >= lo)) return lo;
+  if (v >= hi) return hi;
+  return static_cast<int>(std::lround(v));
 }
 
 int DistanceConfidence(double sigma_m) {
@@ -170,8 +174,15 @@ std::vector<Cpm> CpmService::Tick(int64_t now_utc_us, const std::vector<Perceive
   seen.reserve(objects.size());
   bool persons_present = false;
   for (const PerceivedObject& o : objects) {
-    if (!Finite(o)) continue;
+    if (!Finite(o)) {
+      ++stats_.objects_invalid;
+      continue;
+    }
     auto it = tracked_.find(o.id);
+    if (it != tracked_.end() && it->second.last_seen_us == now_utc_us) {
+      ++stats_.objects_invalid;  // the same tracker id twice in one tick
+      continue;
+    }
     if (it == tracked_.end()) {
       const std::optional<int> id = AllocateId();
       if (!id) {

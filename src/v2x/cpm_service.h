@@ -63,6 +63,7 @@ struct CpmServiceStats {
   int64_t objects_stale = 0;         // measured too long ago
   int64_t objects_out_of_range = 0;  // farther than DistanceValue can say (1327 m)
   int64_t ids_exhausted = 0;         // more than 256 objects at once
+  int64_t objects_invalid = 0;       // non-finite position / velocity, or a repeated tracker id
 };
 
 class CpmService {

@@ -42,6 +42,11 @@ DenmService::DenmService(const DenmServiceConfig& config, uint32_t station_id, c
 }
 
 void DenmService::Apply(const HazardEvent& ev, int64_t now_us, int64_t now_its) {
+  if (ev.kind != HazardEvent::Kind::kCancel &&
+      !(std::isfinite(ev.position_m.x) && std::isfinite(ev.position_m.y))) {
+    ++stats_.invalid_events;
+    return;
+  }
   // detectionTime may not lie after referenceTime: an event stamped ahead of our clock is
   // clamped to now; one with an impossible time (before 2004) is taken as detected now.
   int64_t det_its = now_its;

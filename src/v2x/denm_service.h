@@ -58,7 +58,8 @@ struct DenmServiceStats {
   int64_t expired = 0;       // stopped after validity without a cancel
   int64_t below_level = 0;   // events for conflicts not (yet) at min_level
   int64_t unknown_cancels = 0;
-  int64_t generated = 0;  // DENMs returned by Tick
+  int64_t invalid_events = 0;  // non-finite conflict position (ignored)
+  int64_t generated = 0;       // DENMs returned by Tick
 };
 
 class DenmService {

@@ -8,8 +8,12 @@
 namespace p2cws::v2x {
 
 namespace {
+// Rounds to the nearest integer within [lo, hi] (NaN -> lo); clamps before rounding so huge
+// values never overflow lround.
 int Clamp(double v, int lo, int hi) {
-  return static_cast<int>(std::max<double>(lo, std::min<double>(hi, std::lround(v))));
+  if (!(v >= lo)) return lo;
+  if (v >= hi) return hi;
+  return static_cast<int>(std::lround(v));
 }
 }  // namespace
 

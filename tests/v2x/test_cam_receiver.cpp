@@ -233,6 +233,18 @@ TEST_F(CamReceiverTest, AStationThatJumpedIsAcceptedAgainAfterExpiry) {
   EXPECT_EQ(Count(CamRejectReason::kImplausibleJump), 15);
 }
 
+TEST_F(CamReceiverTest, AnUnsetReceiverClockIsItsOwnReason) {
+  const auto r = Send(CarAt(41, kTestEpochUs, 0, 0, 0, 0), kTestEpochUs, /*now=*/5 * kMs);
+  EXPECT_EQ(r.reason, CamRejectReason::kReceiverClock);
+  EXPECT_STREQ(CamRejectReasonName(r.reason), "receiver_clock");
+}
+
+TEST(CamReceiverConfigTest, EveryReasonHasAName) {
+  for (int i = 1; i < static_cast<int>(CamRejectReason::kCount); ++i) {
+    EXPECT_STRNE(CamRejectReasonName(static_cast<CamRejectReason>(i)), "unknown") << i;
+  }
+}
+
 TEST(CamReceiverConfigTest, BadConfigurationIsRefused) {
   CamReceiverConfig c;
   c.max_speed_mps = 0;

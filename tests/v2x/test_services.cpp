@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <map>
 
 #include "v2x/transmitter.h"
@@ -152,6 +153,31 @@ TEST(DenmService, AdvisoriesWaitEscalationsGoAtOnceUnknownCancelsAreCounted) {
   denm.Tick(t0 + 280 * kMs, {Event(99, HazardEvent::Kind::kCancel, t0, HazardLevel::kWarning)});
   EXPECT_EQ(denm.stats().unknown_cancels, 1);
   EXPECT_EQ(denm.stats().below_level, 1);
+}
+
+TEST(DenmService, EventsWithoutAPositionAreCountedNotSent) {
+  DenmService denm(DenmServiceConfig{}, 77, TestGeo());
+  HazardEvent e = Event(1, HazardEvent::Kind::kNew, kTestEpochUs, HazardLevel::kImminent);
+  e.position_m.x = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(denm.Tick(kTestEpochUs, {e}).empty());
+  EXPECT_EQ(denm.stats().invalid_events, 1);
+  // An event stamped before 2004 (an unset engine clock) is taken as detected now.
+  e = Event(2, HazardEvent::Kind::kNew, 0, HazardLevel::kImminent);
+  const auto out = denm.Tick(kTestEpochUs, {e});
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].denm.detection_time, TimestampItsFromUtcUs(kTestEpochUs));
+}
+
+TEST(CpmService, InvalidAndDuplicateObjectsAreCounted) {
+  CpmService cpm(CpmServiceConfig{}, 77, TestGeo());
+  PerceivedObject bad = Walker(1, kTestEpochUs, 0);
+  bad.velocity_mps.y = std::numeric_limits<double>::infinity();
+  const auto out =
+      cpm.Tick(kTestEpochUs, {bad, Walker(2, kTestEpochUs, 1), Walker(2, kTestEpochUs, 9)});
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].perceived_objects.size(), 1u);
+  EXPECT_EQ(out[0].number_of_perceived_objects, 1);
+  EXPECT_EQ(cpm.stats().objects_invalid, 2);
 }
 
 TEST(CpmService, TenHertzWhilePedestriansArePresentEachAtLeastEvery500ms) {
