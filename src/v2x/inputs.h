@@ -28,9 +28,9 @@ struct HazardEvent {
   enum class Kind { kNew, kUpdate, kCancel };
   uint64_t conflict_id = 0;  // stable while the conflict lasts
   Kind kind = Kind::kNew;
-  int64_t t_us = 0;        // UTC of the observation the decision was made on
-  cv::Point2d position_m;  // predicted conflict point, site metres
-  double time_to_conflict_s = kUnavailable;
+  int64_t t_us = 0;                          // UTC of the observation the decision was made on
+  cv::Point2d position_m;                    // predicted conflict point, site metres
+  double time_to_conflict_s = kUnavailable;  // informational: DENM V1.3.1 has no field for it
   HazardLevel level = HazardLevel::kWarning;
   double position_uncertainty_m = kUnavailable;  // 95 % radius of the conflict point
   double confidence = kUnavailable;              // 0..1 (e.g. P(crossing)) -> informationQuality
