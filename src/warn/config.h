@@ -1,0 +1,111 @@
+// Parameters of the collision-warning engine, with their sources (docs/WARNINGS.md has the
+// table), and the YAML loader for a site file's `warnings:` section.
+//
+//   warnings:                 # every key optional; unknown keys are an error
+//     horizon_s: 8
+//     t_react_s: 1.5
+//     filter: {pedestrian_accel_psd: 0.3}
+//
+//   warn::EngineConfig c = warn::LoadEngineConfig(node["warnings"], "sites/x.yaml: warnings");
+//
+// Errors: core::Error naming `where`, the key and its line (unknown key, wrong type, out of range).
+#pragma once
+
+#include <string>
+
+namespace YAML {
+class Node;
+}
+
+namespace p2cws::warn {
+
+// The motion filters (warn/kinematics.h).
+struct FilterConfig {
+  // Pedestrian: constant velocity, white-noise acceleration of this power spectral density
+  // (m^2/s^3); chosen on the noise study in docs/WARNINGS.md (a walking start is seen within
+  // 0.25 s at sigma 0.05 m and 0.85 s at 0.3 m, a standing pedestrian is never taken as moving).
+  double pedestrian_accel_psd = 0.05;
+  // Vehicle: constant acceleration, white-noise jerk PSD (m^2/s^5); same study (a 3 m/s^2 brake
+  // is seen within 0.5 s at 0.05 m, 1.1 s at 0.3 m; no false acceleration at constant speed).
+  double vehicle_jerk_psd = 1.0;
+  double pedestrian_init_speed_sigma_mps = 2.0;  // velocity unknown at the first sighting
+  double vehicle_init_speed_sigma_mps = 15.0;
+  double vehicle_init_accel_sigma_mps2 = 3.0;
+  double min_sigma_m = 0.05;  // floor of an observation's position sigma
+  // An object takes part in decisions once its velocity sigma (per axis) is below this.
+  double pedestrian_ready_sigma_mps = 0.5;
+  double vehicle_ready_sigma_mps = 1.0;
+  // Measured speed / heading of a vehicle report (OBU, CAM), one sigma.
+  double reported_speed_sigma_mps = 0.3;
+  double reported_heading_sigma_deg = 3.0;
+};
+
+struct EngineConfig {
+  // --- Prediction -------------------------------------------------------------------------------
+  double horizon_s = 8.0;          // how far ahead conflicts are looked for
+  double step_s = 0.05;            // sampling of the predicted trajectories
+  double p_enter = 0.5;            // a standing pedestrian with P(crossing) >= this starts to cross
+  double p_cross_horizon_s = 1.5;  // which of the model's horizons is used (the nearest)
+  double start_speed_mps = 1.4;    // walking speed of a pedestrian starting to cross
+  double standing_speed_mps = 0.3;  // slower than this, a pedestrian is standing ...
+  // ... and also while its velocity is not significantly non-zero: v' Cov(v)^-1 v below this
+  // (chi-square, 2 degrees of freedom, 99 %), so position noise does not make it walk.
+  double moving_chi2 = 9.21;
+  // Off the road, the velocity component towards the nearest road / crosswalk counts only when
+  // it exceeds this many sigmas (else the pedestrian is predicted along the kerb).
+  double approach_sigmas = 2.0;
+  double crosswalk_near_m = 2.0;  // a pedestrian this close to a crosswalk crosses along it
+  double pedestrian_radius_m = 0.3;
+  double vehicle_length_m = 4.5;
+  double vehicle_width_m = 1.8;
+  double lane_margin_m = 0.5;          // in a lane: |lateral| <= width/2 + this
+  double lane_max_heading_deg = 45;    // and heading within this of the lane direction
+  double min_vehicle_speed_mps = 0.5;  // slower: a stopped vehicle, no conflict
+  double max_accel_mps2 = 3.0;         // estimated acceleration clamped to [-max_decel, max_accel]
+  double max_decel_mps2 = 9.0;
+  // The estimated along-track acceleration is used only when |a| >= accel_deadband_mps2 and
+  // >= accel_sigmas times its sigma (noise must not brake or speed up a cruising vehicle).
+  double accel_deadband_mps2 = 0.3;
+  double accel_sigmas = 2.0;
+  double max_accel_duration_s = 3.0;  // a positive acceleration is extrapolated this long at most
+
+  // --- Decision ---------------------------------------------------------------------------------
+  double sep_m = 0.5;              // footprints closer than this: conflict
+  double stop_margin_m = 1.0;      // a vehicle predicted to stop closer than this: conflict
+  double pet_serious_s = 1.0;      // PET below this: conflict
+  double pet_clear_s = 2.0;        // an issued conflict clears once PET exceeds this
+  double sep_clear_m = 1.0;        // ... and the predicted gap exceeds this
+  bool pedestrian_on_road = true;  // the conflict point must be on a road / crosswalk (if any)
+
+  // --- Levels (by the vehicle's time to the conflict) -------------------------------------------
+  double t_react_s = 1.5;  // warning: T_warn(v) = t_react + v / (2 a) + t_latency
+  double decel_mps2 = 3.4;
+  double t_latency_s = 0.3;
+  double imminent_delay_s = 1.2;  // imminent: T_imm(v) = delay + v / (2 a_imm)
+  double imminent_decel_mps2 = 4.0;
+  double advisory_s = 6.0;  // advisory: up to this
+
+  // --- Hysteresis and issuing -------------------------------------------------------------------
+  int onset_ticks = 2;               // consecutive ticks with a conflict before it is issued
+  double level_down_margin_s = 0.3;  // a level is left once the time is this far past it ...
+  double level_down_hold_s = 0.5;    // ... for this long
+  double clear_hold_s = 0.5;         // a conflict is cancelled once clear for this long
+  double reissue_hz = 10;            // updates of an active conflict per second
+  double lost_after_s = 1.0;         // an object not observed for this long is dropped
+
+  FilterConfig filter;
+};
+
+// Throws core::Error naming the parameter when a value is out of its range.
+void ValidateEngineConfig(const EngineConfig& config, const std::string& where);
+
+// Overrides the defaults with the keys present in `node` (a map, or null for all defaults),
+// validates the result. `where` names the file and section for messages.
+EngineConfig LoadEngineConfig(const YAML::Node& node, const std::string& where);
+
+// T_warn(v) = t_react + v / (2 a) + t_latency (AASHTO reaction and deceleration, issue 9).
+double WarningTimeS(const EngineConfig& c, double speed_mps);
+// T_imm(v) = 1.2 s + v / 8 (Euro NCAP AEB VRU simulated driver: 1.2 s delay, 4 m/s^2).
+double ImminentTimeS(const EngineConfig& c, double speed_mps);
+
+}  // namespace p2cws::warn

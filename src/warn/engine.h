@@ -1,0 +1,120 @@
+// The collision-warning engine: who warns whom, when, at what level (issue 9; docs/WARNINGS.md).
+//
+// Inputs (per tick, 10-30 Hz): pedestrians and vehicles observed on the site's ground plane
+// (metres; warn/types.h), each with its own timestamp and noise; a pedestrian's P(crossing) per
+// horizon when the intention model has one; a vehicle's measured speed / heading when it reports
+// them itself (OBU). The engine estimates velocities and accelerations itself
+// (warn/kinematics.h), predicts every pedestrian-vehicle pair over the horizon, decides conflicts
+// and levels (warn/conflict.h), and keeps each conflict's id, level and re-issue schedule.
+// Outputs: WarningEvents — new / update (re-issued at reissue_hz and on each level change) /
+// cancel — each carrying the conflict id, crosswalk id, both objects, the predicted conflict
+// time and point, time to conflict, P(crossing), level and the decision timestamp.
+//
+//   warn::WarningEngine engine(site, warn::EngineConfig{});   // throws core::Error if invalid
+//   for (each frame) {
+//     warn::TickInput tick{frame.t_us, pedestrians, vehicles};
+//     for (const warn::WarningEvent& e : engine.Process(tick)) publish(e);
+//   }
+//
+// Errors: the constructor throws core::Error for an invalid site or config (naming the lane /
+// polygon and the problem). Process never throws for bad data: a non-finite position, a
+// timestamp that goes back or lies after the tick, a probability outside [0, 1] is counted in
+// stats() and skipped. Deterministic: the same ticks give the same events. One thread at a time.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "warn/config.h"
+#include "warn/conflict.h"
+#include "warn/kinematics.h"
+#include "warn/types.h"
+
+namespace p2cws::warn {
+
+struct EngineStats {
+  int64_t ticks = 0;
+  int64_t rejected_ticks = 0;  // tick time before the previous tick
+  int64_t observations = 0;
+  int64_t rejected_observations = 0;
+  int64_t pairs_assessed = 0;
+  int64_t events_new = 0, events_update = 0, events_cancel = 0;
+};
+
+// Throws core::Error naming the element (e.g. "site.lanes[1] 'eastbound'") when a polygon is not
+// simple, a centre-line has fewer than 2 distinct points, a width is not positive, ids repeat.
+void ValidateSiteGeometry(const SiteGeometry& site, const std::string& where);
+
+class WarningEngine {
+ public:
+  explicit WarningEngine(SiteGeometry site, EngineConfig config = {});
+
+  // Ingests the tick's observations, decides at tick.t_us, returns the events of this tick
+  // (at most one per conflict, ordered by conflict id).
+  std::vector<WarningEvent> Process(const TickInput& tick);
+
+  // The latest event of every conflict currently issued (for drawing and dashboards).
+  std::vector<WarningEvent> ActiveConflicts() const;
+
+  const EngineStats& stats() const { return stats_; }
+  const EngineConfig& config() const { return config_; }
+  const SiteGeometry& site() const { return site_; }
+
+ private:
+  struct Pedestrian {
+    KinematicFilter filter;
+    int64_t last_t_us = 0;
+    std::optional<double> p_cross;
+  };
+  struct Vehicle {
+    KinematicFilter filter;
+    int64_t last_t_us = 0;
+    double length_m = 0, width_m = 0;
+    int lane = -1;
+    std::optional<cv::Point2d> heading;  // last known direction of travel
+  };
+  struct PairState {
+    uint64_t id = 0;
+    bool active = false;
+    int onset = 0;
+    Level level = Level::kNone;
+    int64_t next_issue_us = 0;
+    int64_t clear_since_us = -1;
+    int64_t lower_since_us = -1;
+    WarningEvent last;
+  };
+  // One prediction hypothesis of a pedestrian.
+  struct PedestrianPrediction {
+    PedestrianHypothesis hypothesis;
+    Trajectory trajectory;
+  };
+
+  void Ingest(const PedestrianObservation& o, int64_t tick_us);
+  void Ingest(const VehicleObservation& o, int64_t tick_us);
+  std::vector<PedestrianPrediction> PredictPedestrianHypotheses(const Pedestrian& p,
+                                                                int64_t t_us) const;
+  std::optional<cv::Point2d> StartDirection(const cv::Point2d& p) const;
+  bool OnRoad(const cv::Point2d& p) const;
+  // Off every road and crosswalk: the unit direction to the nearest one; nullopt on them or
+  // when the site has none.
+  std::optional<cv::Point2d> ApproachNormal(const cv::Point2d& p) const;
+  std::string CrosswalkAt(const cv::Point2d& p) const;
+  cv::Matx22d PositionCov(double sigma_m, const std::optional<cv::Matx22d>& cov) const;
+
+  SiteGeometry site_;
+  EngineConfig config_;
+  std::vector<cv::Point2d> crosswalk_axis_;  // unit crossing direction of each crosswalk
+  std::map<int64_t, Pedestrian> pedestrians_;
+  std::map<int64_t, Vehicle> vehicles_;
+  std::map<std::pair<int64_t, int64_t>, PairState> pairs_;  // (pedestrian, vehicle)
+  uint64_t next_conflict_id_ = 1;
+  int64_t last_tick_us_ = std::numeric_limits<int64_t>::min();
+  EngineStats stats_;
+};
+
+}  // namespace p2cws::warn
