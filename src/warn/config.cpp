@@ -5,7 +5,9 @@
 
 #include <cmath>
 #include <functional>
+#include <iomanip>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -88,31 +90,36 @@ std::vector<Param> FilterParams(FilterConfig& f) {
   };
 }
 
+// Shortest round-trip text of a number ("1.5", "20", "0.001").
+std::string Num(double v) {
+  std::ostringstream s;
+  s << std::setprecision(15) << v;
+  return s.str();
+}
+
 std::string Range(const Param& p) {
-  std::string lo = p.positive ? "(" : "[";
-  auto num = [](double v) {
-    std::string s = std::to_string(v);
-    s.erase(s.find_last_not_of('0') + 1);
-    if (!s.empty() && s.back() == '.') s.pop_back();
-    return s;
-  };
-  return lo + num(p.min) + ", " + (std::isinf(p.max) ? std::string("inf") : num(p.max)) + "]";
+  const std::string lo = p.positive ? "(" : "[";
+  return lo + Num(p.min) + ", " + (std::isinf(p.max) ? std::string("inf") : Num(p.max)) + "]";
+}
+
+// Empty when the parameter's value is in its range, else what is wrong with it.
+std::string RangeProblem(const Param& p) {
+  double v;
+  if (p.number) {
+    v = *p.number;
+  } else if (p.integer) {
+    v = *p.integer;
+  } else {
+    return "";
+  }
+  const bool ok = std::isfinite(v) && v >= p.min && v <= p.max && !(p.positive && v <= 0);
+  return ok ? "" : Num(v) + " is outside " + Range(p);
 }
 
 void Check(const std::vector<Param>& params, const std::string& where) {
   for (const Param& p : params) {
-    double v;
-    if (p.number) {
-      v = *p.number;
-    } else if (p.integer) {
-      v = *p.integer;
-    } else {
-      continue;
-    }
-    const bool ok = std::isfinite(v) && v >= p.min && v <= p.max && !(p.positive && v <= 0);
-    if (!ok) {
-      throw core::Error(where + "." + p.key + ": " + std::to_string(v) + " is outside " + Range(p));
-    }
+    const std::string problem = RangeProblem(p);
+    if (!problem.empty()) throw core::Error(where + "." + p.key + ": " + problem);
   }
 }
 
@@ -162,6 +169,8 @@ void Apply(const YAML::Node& node, const std::string& path, std::vector<Param> p
                                           : "true or false";
       throw core::Error(key_path + Line(v) + ": expected " + type + ", got '" + v.Scalar() + "'");
     }
+    const std::string problem = RangeProblem(*param);
+    if (!problem.empty()) throw core::Error(key_path + Line(v) + ": " + problem);
   }
 }
 
@@ -172,11 +181,11 @@ void ValidateEngineConfig(const EngineConfig& config, const std::string& where) 
   Check(Params(c), where);
   Check(FilterParams(c.filter), where + ".filter");
   if (c.pet_clear_s < c.pet_serious_s) {
-    throw core::Error(where + ".pet_clear_s: must be >= pet_serious_s (" +
-                      std::to_string(c.pet_serious_s) + ")");
+    throw core::Error(where + ".pet_clear_s: must be >= pet_serious_s (" + Num(c.pet_serious_s) +
+                      ")");
   }
   if (c.sep_clear_m < c.sep_m) {
-    throw core::Error(where + ".sep_clear_m: must be >= sep_m (" + std::to_string(c.sep_m) + ")");
+    throw core::Error(where + ".sep_clear_m: must be >= sep_m (" + Num(c.sep_m) + ")");
   }
   if (c.step_s > c.horizon_s) throw core::Error(where + ".step_s: must be <= horizon_s");
 }

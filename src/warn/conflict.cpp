@@ -56,22 +56,29 @@ PairAssessment AssessPair(const Trajectory& ped, const Trajectory& veh, double l
   a.min_distance_m = min_gap;
 
   // Post-encroachment time at equal positions: for each pedestrian sample the interval during
-  // which the footprint (inflated by the disk radius) covers it.
+  // which the footprint (inflated by the disk radius) covers it. Only gaps up to pet_clear_s
+  // matter, so the vehicle samples are searched within that many steps of the pedestrian's
+  // (exact for every gap in the window: an interval reaching into it has its near end in it).
   const double reach = 0.5 * std::hypot(length_m, width_m) + r;
+  const double reach2 = reach * reach;
+  const int window = static_cast<int>(std::ceil(c.pet_clear_s / dt)) + 1;
   double best_pet = kInf;
   int best_j = -1, best_in = -1;
   for (size_t j = 0; j < n; ++j) {
     const cv::Point2d& p = ped.points[j].position_m;
     if (p.x < x0 - reach || p.x > x1 + reach || p.y < y0 - reach || p.y > y1 + reach) continue;
+    const int jj = static_cast<int>(j);
     int in = -1, out = -1;
-    for (size_t k = 0; k < n; ++k) {
+    const int k0 = std::max(0, jj - window), k1 = std::min(static_cast<int>(n) - 1, jj + window);
+    for (int k = k0; k <= k1; ++k) {
+      const cv::Point2d d = p - fp[k].center_m;
+      if (d.dot(d) > reach2) continue;  // cannot touch: beyond the half diagonal + radius
       if (DistancePointFootprint(p, fp[k]) <= r) {
-        if (in < 0) in = static_cast<int>(k);
-        out = static_cast<int>(k);
+        if (in < 0) in = k;
+        out = k;
       }
     }
     if (in < 0) continue;
-    const int jj = static_cast<int>(j);
     const double gap_s = jj < in ? (in - jj) * dt : jj > out ? (jj - out) * dt : 0.0;
     if (gap_s < best_pet) {
       best_pet = gap_s;

@@ -46,6 +46,8 @@ struct PairAssessment {
   bool hold = false;           // the relaxed criteria (keeps an issued conflict)
   bool has_candidate = false;  // a future time / point exists (an overlap within the horizon)
   double min_distance_m = 0;   // smallest predicted gap over the horizon
+  // Smallest gap up to pet_clear_s (+ one step); none when the footprint covers no point of
+  // the pedestrian's path within that time of the pedestrian (or at all).
   std::optional<double> pet_s;
   double conflict_time_s = 0;  // from now
   cv::Point2d conflict_point_m;
