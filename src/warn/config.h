@@ -22,11 +22,14 @@ namespace p2cws::warn {
 // The motion filters (warn/kinematics.h).
 struct FilterConfig {
   // Pedestrian: constant velocity, white-noise acceleration of this power spectral density
-  // (m^2/s^3); chosen on the noise study in docs/WARNINGS.md (a walking start is seen within
-  // 0.25 s at sigma 0.05 m and 0.85 s at 0.3 m, a standing pedestrian is never taken as moving).
+  // (m^2/s^3). From the noise study in docs/WARNINGS.md (bench/warn_filter_study.cpp): a
+  // walking start is seen within 0.27 s at sigma 0.05 m (0.87 s at 0.3 m), a stop within 0.6 s
+  // (1.1 s), a standing pedestrian never counts as moving, and a 0.5 m/s walker does at low
+  // noise; larger values see stops sooner but lose slow walkers and wobble the heading.
   double pedestrian_accel_psd = 0.05;
-  // Vehicle: constant acceleration, white-noise jerk PSD (m^2/s^5); same study (a 3 m/s^2 brake
-  // is seen within 0.5 s at 0.05 m, 1.1 s at 0.3 m; no false acceleration at constant speed).
+  // Vehicle: constant acceleration, white-noise jerk PSD (m^2/s^5); same study: a 3 m/s^2
+  // brake is seen within 0.6 s at 0.05 m (1.2 s at 0.3 m), no acceleration is used at
+  // constant speed.
   double vehicle_jerk_psd = 1.0;
   double pedestrian_init_speed_sigma_mps = 2.0;  // velocity unknown at the first sighting
   double vehicle_init_speed_sigma_mps = 15.0;
