@@ -135,7 +135,7 @@ std::string KeyList(const std::vector<Param>& params, const char* extra) {
   return s;
 }
 
-void Apply(const YAML::Node& node, const std::string& path, std::vector<Param> params,
+void Apply(const YAML::Node& node, const std::string& path, const std::vector<Param>& params,
            const std::function<bool(const std::string&, const YAML::Node&)>& group,
            const char* group_name) {
   if (!node || node.IsNull()) return;

@@ -23,7 +23,7 @@ std::string LineOf(const YAML::Node& n) {
 class MapReader {
  public:
   MapReader(const YAML::Node& node, std::string file, std::string path,
-            std::vector<std::string> allowed)
+            const std::vector<std::string>& allowed)
       : node_(node), file_(std::move(file)), path_(std::move(path)) {
     if (!node_.IsMap()) Fail(node_, path_, "expected a map");
     for (const auto& kv : node_) {
