@@ -418,9 +418,26 @@ std::vector<WarningEvent> WarningEngine::Process(const TickInput& tick) {
   }
   last_tick_us_ = tick.t_us;
   ++stats_.ticks;
-  const int64_t t = tick.t_us;
-  const EngineConfig& c = config_;
+  // update -> prune -> predict -> assess -> decide
+  IngestAll(tick);
+  DropLost(tick.t_us, &events);
+  const std::map<int64_t, VehiclePrediction> vehicles = PredictVehicles(tick.t_us);
+  const std::map<PairKey, Decision> decisions = AssessPairs(tick.t_us, vehicles);
+  std::set<PairKey> keys;
+  for (const auto& kv : decisions) keys.insert(kv.first);
+  for (const auto& kv : pairs_) keys.insert(kv.first);
+  for (const PairKey& key : keys) {
+    const auto it = decisions.find(key);
+    Decide(key, it == decisions.end() ? nullptr : &it->second, tick.t_us, &events);
+  }
+  std::stable_sort(events.begin(), events.end(), [](const WarningEvent& a, const WarningEvent& b) {
+    return a.conflict_id < b.conflict_id;
+  });
+  return events;
+}
 
+void WarningEngine::IngestAll(const TickInput& tick) {
+  const int64_t t = tick.t_us;
   // Observations in time order per object (stable: equal times keep their input order).
   std::vector<const PedestrianObservation*> peds;
   for (const auto& o : tick.pedestrians) peds.push_back(&o);
@@ -430,7 +447,10 @@ std::vector<WarningEvent> WarningEngine::Process(const TickInput& tick) {
   for (const auto& o : tick.vehicles) vehs.push_back(&o);
   std::stable_sort(vehs.begin(), vehs.end(), [](auto* a, auto* b) { return a->t_us < b->t_us; });
   for (const auto* o : vehs) Ingest(*o, t);
+}
 
+void WarningEngine::DropLost(int64_t t, std::vector<WarningEvent>* events) {
+  const EngineConfig& c = config_;
   // Drop objects not seen for lost_after_s; cancel their conflicts.
   const int64_t lost_us = static_cast<int64_t>(std::llround(c.lost_after_s * 1e6));
   for (auto it = pedestrians_.begin(); it != pedestrians_.end();) {
@@ -453,20 +473,15 @@ std::vector<WarningEvent> WarningEngine::Process(const TickInput& tick) {
       e.time_to_conflict_s = (e.conflict_t_us - t) * 1e-6;
       e.level = Level::kNone;
       e.reason = ped_lost ? "pedestrian lost" : "vehicle lost";
-      events.push_back(e);
+      events->push_back(e);
       ++stats_.events_cancel;
     }
     it = pairs_.erase(it);
   }
+}
 
-  // Vehicle predictions.
-  struct VehiclePrediction {
-    KinematicFilter::Estimate est;
-    double speed_mps = 0;
-    bool moving = false;
-    Trajectory trajectory;
-    double length_m = 0, width_m = 0;
-  };
+std::map<int64_t, WarningEngine::VehiclePrediction> WarningEngine::PredictVehicles(int64_t t) {
+  const EngineConfig& c = config_;
   std::map<int64_t, VehiclePrediction> vpred;
   for (auto& [id, v] : vehicles_) {
     VehiclePrediction vp;
@@ -496,15 +511,14 @@ std::vector<WarningEvent> WarningEngine::Process(const TickInput& tick) {
     vpred.emplace(id, std::move(vp));
   }
 
-  // Assess every pair; the most severe pedestrian hypothesis decides.
-  struct Decision {
-    PairAssessment a;
-    PedestrianHypothesis hypothesis = PedestrianHypothesis::kMoving;
-    KinematicFilter::Estimate ped, veh;
-    std::optional<double> p_cross;
-    double speed_mps = 0;
-  };
-  std::map<std::pair<int64_t, int64_t>, Decision> decisions;
+  return vpred;
+}
+
+// The most severe pedestrian hypothesis decides each pair.
+std::map<WarningEngine::PairKey, WarningEngine::Decision> WarningEngine::AssessPairs(
+    int64_t t, const std::map<int64_t, VehiclePrediction>& vpred) {
+  const EngineConfig& c = config_;
+  std::map<PairKey, Decision> decisions;
   for (const auto& [pid, ped] : pedestrians_) {
     const KinematicFilter::Estimate pe = ped.filter.EstimateAt(t);
     if (pe.VelocitySigma() > c.filter.pedestrian_ready_sigma_mps) continue;
@@ -536,119 +550,114 @@ std::vector<WarningEvent> WarningEngine::Process(const TickInput& tick) {
     }
   }
 
-  // The per-pair state machine: onset -> issued (levels with hysteresis, re-issue) -> cancel.
+  return decisions;
+}
+
+// The per-pair state machine: onset -> issued (levels with hysteresis, re-issue) -> cancel.
+void WarningEngine::Decide(const PairKey& key, const Decision* d, int64_t t,
+                           std::vector<WarningEvent>* events) {
+  const EngineConfig& c = config_;
   const int64_t period_us = static_cast<int64_t>(std::llround(1e6 / c.reissue_hz));
   const int64_t clear_us = static_cast<int64_t>(std::llround(c.clear_hold_s * 1e6));
   const int64_t lower_us = static_cast<int64_t>(std::llround(c.level_down_hold_s * 1e6));
-  std::set<std::pair<int64_t, int64_t>> keys;
-  for (const auto& kv : decisions) keys.insert(kv.first);
-  for (const auto& kv : pairs_) keys.insert(kv.first);
-  for (const auto& key : keys) {
-    const auto dit = decisions.find(key);
-    const Decision* d = dit == decisions.end() ? nullptr : &dit->second;
-    const bool conflict = d && d->a.conflict;
-    const bool holding = d && d->a.hold && d->a.has_candidate;
-    const Level raw =
-        d && d->a.has_candidate ? LevelFor(d->a.conflict_time_s, d->speed_mps, c) : Level::kNone;
-    auto st_it = pairs_.find(key);
-    if (st_it == pairs_.end()) {
-      if (!(conflict && raw >= Level::kAdvisory)) continue;
-      st_it = pairs_.emplace(key, PairState{}).first;
-    }
-    PairState& st = st_it->second;
-
-    auto fill = [&](EventKind kind) {
-      WarningEvent e = st.last;
-      e.kind = kind;
-      e.conflict_id = st.id;
-      e.t_us = t;
-      e.pedestrian_id = key.first;
-      e.vehicle_id = key.second;
-      if (d) {
-        e.pedestrian_position_m = d->ped.position_m;
-        e.pedestrian_velocity_mps = d->ped.velocity_mps;
-        e.vehicle_position_m = d->veh.position_m;
-        e.vehicle_velocity_mps = d->veh.velocity_mps;
-        e.vehicle_speed_mps = d->speed_mps;
-        e.p_cross = d->p_cross;
-        e.hypothesis = d->hypothesis;
-        e.min_distance_m = d->a.min_distance_m;
-        e.pet_s = d->a.pet_s;
-        if (d->a.has_candidate) {
-          e.conflict_t_us = t + static_cast<int64_t>(std::llround(d->a.conflict_time_s * 1e6));
-          e.conflict_point_m = d->a.conflict_point_m;
-          e.crosswalk_id = CrosswalkAt(d->a.conflict_point_m);
-        }
-      }
-      e.time_to_conflict_s = (e.conflict_t_us - t) * 1e-6;
-      e.level = kind == EventKind::kCancel ? Level::kNone : st.level;
-      e.reason = kind == EventKind::kCancel ? "cleared" : "";
-      if (kind != EventKind::kCancel) st.last = e;
-      events.push_back(e);
-    };
-
-    if (!st.active) {
-      st.onset = conflict && raw >= Level::kAdvisory ? st.onset + 1 : 0;
-      if (st.onset == 0) {
-        pairs_.erase(st_it);
-        continue;
-      }
-      if (st.onset >= c.onset_ticks) {
-        st.active = true;
-        st.id = next_conflict_id_++;
-        st.level = raw;
-        st.next_issue_us = t + period_us;
-        st.clear_since_us = st.lower_since_us = -1;
-        fill(EventKind::kNew);
-        ++stats_.events_new;
-      }
-      continue;
-    }
-
-    if (holding) {
-      st.clear_since_us = -1;
-    } else if (st.clear_since_us < 0) {
-      st.clear_since_us = t;
-    }
-    if (st.clear_since_us >= 0 && t - st.clear_since_us >= clear_us) {
-      fill(EventKind::kCancel);
-      ++stats_.events_cancel;
-      pairs_.erase(st_it);
-      continue;
-    }
-    Level level = st.level;
-    if (conflict && raw > st.level) {
-      level = raw;  // escalation is never delayed
-      st.lower_since_us = -1;
-    } else if (holding && std::max(raw, Level::kAdvisory) < st.level) {
-      // Lower only when the time is past the current level's threshold by the margin, for
-      // level_down_hold_s.
-      const Level sticky = LevelFor(d->a.conflict_time_s - c.level_down_margin_s, d->speed_mps, c);
-      if (sticky >= st.level) {
-        st.lower_since_us = -1;
-      } else {
-        if (st.lower_since_us < 0) st.lower_since_us = t;
-        if (t - st.lower_since_us >= lower_us) {
-          level = std::max(raw, Level::kAdvisory);
-          st.lower_since_us = -1;
-        }
-      }
-    } else {
-      st.lower_since_us = -1;
-    }
-    const bool changed = level != st.level;
-    st.level = level;
-    if (changed || t + kScheduleSlackUs >= st.next_issue_us) {
-      fill(EventKind::kUpdate);
-      ++stats_.events_update;
-      st.next_issue_us = changed ? t + period_us : st.next_issue_us + period_us;
-      if (st.next_issue_us <= t + kScheduleSlackUs) st.next_issue_us = t + period_us;
-    }
+  const bool conflict = d && d->a.conflict;
+  const bool holding = d && d->a.hold && d->a.has_candidate;
+  const Level raw =
+      d && d->a.has_candidate ? LevelFor(d->a.conflict_time_s, d->speed_mps, c) : Level::kNone;
+  auto st_it = pairs_.find(key);
+  if (st_it == pairs_.end()) {
+    if (!(conflict && raw >= Level::kAdvisory)) return;
+    st_it = pairs_.emplace(key, PairState{}).first;
   }
-  std::stable_sort(events.begin(), events.end(), [](const WarningEvent& a, const WarningEvent& b) {
-    return a.conflict_id < b.conflict_id;
-  });
-  return events;
+  PairState& st = st_it->second;
+
+  auto fill = [&](EventKind kind) {
+    WarningEvent e = st.last;
+    e.kind = kind;
+    e.conflict_id = st.id;
+    e.t_us = t;
+    e.pedestrian_id = key.first;
+    e.vehicle_id = key.second;
+    if (d) {
+      e.pedestrian_position_m = d->ped.position_m;
+      e.pedestrian_velocity_mps = d->ped.velocity_mps;
+      e.vehicle_position_m = d->veh.position_m;
+      e.vehicle_velocity_mps = d->veh.velocity_mps;
+      e.vehicle_speed_mps = d->speed_mps;
+      e.p_cross = d->p_cross;
+      e.hypothesis = d->hypothesis;
+      e.min_distance_m = d->a.min_distance_m;
+      e.pet_s = d->a.pet_s;
+      if (d->a.has_candidate) {
+        e.conflict_t_us = t + static_cast<int64_t>(std::llround(d->a.conflict_time_s * 1e6));
+        e.conflict_point_m = d->a.conflict_point_m;
+        e.crosswalk_id = CrosswalkAt(d->a.conflict_point_m);
+      }
+    }
+    e.time_to_conflict_s = (e.conflict_t_us - t) * 1e-6;
+    e.level = kind == EventKind::kCancel ? Level::kNone : st.level;
+    e.reason = kind == EventKind::kCancel ? "cleared" : "";
+    if (kind != EventKind::kCancel) st.last = e;
+    events->push_back(e);
+  };
+
+  if (!st.active) {
+    st.onset = conflict && raw >= Level::kAdvisory ? st.onset + 1 : 0;
+    if (st.onset == 0) {
+      pairs_.erase(st_it);
+      return;
+    }
+    if (st.onset >= c.onset_ticks) {
+      st.active = true;
+      st.id = next_conflict_id_++;
+      st.level = raw;
+      st.next_issue_us = t + period_us;
+      st.clear_since_us = st.lower_since_us = -1;
+      fill(EventKind::kNew);
+      ++stats_.events_new;
+    }
+    return;
+  }
+
+  if (holding) {
+    st.clear_since_us = -1;
+  } else if (st.clear_since_us < 0) {
+    st.clear_since_us = t;
+  }
+  if (st.clear_since_us >= 0 && t - st.clear_since_us >= clear_us) {
+    fill(EventKind::kCancel);
+    ++stats_.events_cancel;
+    pairs_.erase(st_it);
+    return;
+  }
+  Level level = st.level;
+  if (conflict && raw > st.level) {
+    level = raw;  // escalation is never delayed
+    st.lower_since_us = -1;
+  } else if (holding && std::max(raw, Level::kAdvisory) < st.level) {
+    // Lower only when the time is past the current level's threshold by the margin, for
+    // level_down_hold_s.
+    const Level sticky = LevelFor(d->a.conflict_time_s - c.level_down_margin_s, d->speed_mps, c);
+    if (sticky >= st.level) {
+      st.lower_since_us = -1;
+    } else {
+      if (st.lower_since_us < 0) st.lower_since_us = t;
+      if (t - st.lower_since_us >= lower_us) {
+        level = std::max(raw, Level::kAdvisory);
+        st.lower_since_us = -1;
+      }
+    }
+  } else {
+    st.lower_since_us = -1;
+  }
+  const bool changed = level != st.level;
+  st.level = level;
+  if (changed || t + kScheduleSlackUs >= st.next_issue_us) {
+    fill(EventKind::kUpdate);
+    ++stats_.events_update;
+    st.next_issue_us = changed ? t + period_us : st.next_issue_us + period_us;
+    if (st.next_issue_us <= t + kScheduleSlackUs) st.next_issue_us = t + period_us;
+  }
 }
 
 std::vector<WarningEvent> WarningEngine::ActiveConflicts() const {

@@ -88,12 +88,37 @@ class WarningEngine {
     int64_t lower_since_us = -1;
     WarningEvent last;
   };
+  using PairKey = std::pair<int64_t, int64_t>;  // (pedestrian id, vehicle id)
+  struct VehiclePrediction {
+    KinematicFilter::Estimate est;
+    double speed_mps = 0;  // along the lane / heading
+    bool moving = false;   // ready, with a direction, at least min_vehicle_speed_mps
+    Trajectory trajectory;
+    double length_m = 0, width_m = 0;
+  };
+  // What one tick says about one pair (the most severe pedestrian hypothesis).
+  struct Decision {
+    PairAssessment a;
+    PedestrianHypothesis hypothesis = PedestrianHypothesis::kMoving;
+    KinematicFilter::Estimate ped, veh;
+    std::optional<double> p_cross;
+    double speed_mps = 0;
+  };
   // One prediction hypothesis of a pedestrian.
   struct PedestrianPrediction {
     PedestrianHypothesis hypothesis;
     Trajectory trajectory;
   };
 
+  // The steps of Process().
+  void IngestAll(const TickInput& tick);
+  void DropLost(int64_t t_us, std::vector<WarningEvent>* events);
+  std::map<int64_t, VehiclePrediction> PredictVehicles(int64_t t_us);
+  std::map<PairKey, Decision> AssessPairs(int64_t t_us,
+                                          const std::map<int64_t, VehiclePrediction>& vehicles);
+  // `d` is null when the pair was not assessed this tick (an object not ready or not moving).
+  void Decide(const PairKey& key, const Decision* d, int64_t t_us,
+              std::vector<WarningEvent>* events);
   void Ingest(const PedestrianObservation& o, int64_t tick_us);
   void Ingest(const VehicleObservation& o, int64_t tick_us);
   std::vector<PedestrianPrediction> PredictPedestrianHypotheses(const Pedestrian& p,
@@ -111,7 +136,7 @@ class WarningEngine {
   std::vector<cv::Point2d> crosswalk_axis_;  // unit crossing direction of each crosswalk
   std::map<int64_t, Pedestrian> pedestrians_;
   std::map<int64_t, Vehicle> vehicles_;
-  std::map<std::pair<int64_t, int64_t>, PairState> pairs_;  // (pedestrian, vehicle)
+  std::map<PairKey, PairState> pairs_;
   uint64_t next_conflict_id_ = 1;
   int64_t last_tick_us_ = std::numeric_limits<int64_t>::min();
   EngineStats stats_;
