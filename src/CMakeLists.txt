@@ -2,6 +2,8 @@
 add_library(p2cws_core
   core/types.cpp
   core/paths.cpp
+  core/geometry2d.cpp
+  core/geo.cpp
 )
 target_link_libraries(p2cws_core PUBLIC opencv_core spdlog::spdlog)
 target_compile_definitions(p2cws_core PRIVATE
