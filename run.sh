@@ -6,6 +6,9 @@ ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 P2CWS_BUILD_TARGETS=p2cws bash "$ROOT/scripts/setup.sh" -DP2CWS_BUILD_BENCH=OFF
 OUT=${P2CWS_OUT:-$ROOT/out/demo}
 if [ $# -eq 0 ]; then
-  set -- --input /usr/share/doc/opencv-doc/examples/data/vtest.avi --out "$OUT"
+  # The demo: vtest.avi with its site (crosswalk, regions, ground plane) and a scripted OBU car
+  # that drives through the crosswalk while people cross (sites/vtest-obu.jsonl).
+  set -- --input /usr/share/doc/opencv-doc/examples/data/vtest.avi --site "$ROOT/sites/vtest.yaml" \
+    --vehicle-reports "$ROOT/sites/vtest-obu.jsonl" --out "$OUT"
 fi
 "$ROOT/build/p2cws" run "$@"

@@ -92,3 +92,11 @@ intent:
   smoothing_tau_s: 0.3       # EMA of P(crossing), seconds
   on_threshold: 0.6          # crossing decision hysteresis
   off_threshold: 0.4
+
+# Collision warnings (docs/WARNINGS.md lists every key with its source). The engine works in the
+# ground plane's metres; vehicles come from the camera's tracks and from OBU reports
+# (`p2cws run --vehicle-reports sites/vtest-obu.jsonl`, a scripted car for this demo).
+warnings:
+  horizon_s: 8               # look-ahead
+  p_enter: 0.5               # a standing pedestrian with P(crossing) >= this starts to cross
+  fuse_radius_m: 3.0         # an OBU vehicle replaces a camera vehicle track this close

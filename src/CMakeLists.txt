@@ -5,6 +5,7 @@ add_library(p2cws_core
   core/geometry2d.cpp
   core/geo.cpp
   core/feature_values.cpp
+  core/warning.cpp
 )
 target_link_libraries(p2cws_core PUBLIC opencv_core spdlog::spdlog)
 target_compile_definitions(p2cws_core PRIVATE

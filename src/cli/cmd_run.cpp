@@ -36,6 +36,13 @@ void RunMain(const service::RunOptions& a) {
                 s["pedestrian_tracks"].get<long long>(), s["intent"].get<bool>() ? "on" : "off",
                 s["p_cross_rows"].get<long long>(), s["p_cross_tracks"].get<long long>());
   }
+  if (s["warnings"].is_object()) {
+    const auto& w = s["warnings"];
+    std::printf("  warnings: %lld conflicts (max level: %lld advisory, %lld warning, %lld imminent)\n",
+                w["conflicts"].get<long long>(), w["conflicts_by_max_level"]["advisory"].get<long long>(),
+                w["conflicts_by_max_level"]["warning"].get<long long>(),
+                w["conflicts_by_max_level"]["imminent"].get<long long>());
+  }
   std::printf("outputs:\n");
   for (const auto& [k, v] : s["outputs"].items())
     std::printf("  %s\n", v.get<std::string>().empty() ? "(no video: --no-video)" : v.get<std::string>().c_str());
@@ -60,6 +67,10 @@ CommandRegistrar reg("run", [](CLI::App& app) {
                   "Intention model file (default: intent.model of the site, else the best-nostate "
                   "model setup trains)");
   cmd->add_flag("--no-intent", a->no_intent, "Features only, no intention model");
+  cmd->add_option("--vehicle-reports", a->vehicle_reports,
+                  "Recorded OBU vehicle reports (JSON Lines: id, t_s, x_m/y_m or lat/lon, "
+                  "speed_mps, heading_deg), replayed in video time into the warning engine and "
+                  "fused with the camera's vehicle tracks");
   cmd->add_option("--max-frames", a->max_frames, "Stop after N frames");
   cmd->add_option("--pose-variant", a->pose_variant, "BlazePose lite | full | heavy");
   cmd->add_option("--threads", a->threads, "Inference threads, set once for the run (0: OpenCV's default)");

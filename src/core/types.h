@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/feature_values.h"
+#include "core/warning.h"
 
 namespace p2cws::core {
 
@@ -128,6 +129,21 @@ struct PedestrianResult {
   std::vector<uint8_t> crossing;   // per horizon, the decision with hysteresis
 };
 
+// A vehicle on the ground plane as the warning engine was given it this frame: a camera
+// vehicle track (foot point through the homography) or an OBU report (which replaces a camera
+// track within the fusion radius).
+struct GroundVehicle {
+  int64_t id = -1;        // camera: the track id; OBU: an id of its own (>= kObuIdBase)
+  std::string label;      // OBU: the station id as sent; camera: ""
+  bool from_obu = false;
+  int64_t t_us = 0;       // observation time
+  cv::Point2d position_m;
+  double speed_mps = 0, heading_deg = 0;  // OBU only (camera: the engine estimates them)
+  double length_m = 4.5, width_m = 1.8;
+  int fused_track_id = -1;  // OBU: the camera track it replaced, -1 when none
+};
+constexpr int64_t kObuIdBase = 1000000000;
+
 // All results for one frame; stages fill their part.
 struct FrameResult {
   int64_t frame_index = 0;
@@ -137,6 +153,9 @@ struct FrameResult {
   std::vector<Pose3D> poses;
   std::vector<PedestrianResult> pedestrians;  // with a site: every reported pedestrian track
   std::vector<double> horizons_s;             // of p_cross (the intention model's)
+  std::vector<GroundVehicle> vehicles;        // with a ground plane: what the warning engine saw
+  std::vector<WarningEvent> warnings;         // events decided on this frame (new/update/cancel)
+  std::vector<WarningEvent> active_warnings;  // every conflict currently issued (for drawing)
 };
 
 }  // namespace p2cws::core

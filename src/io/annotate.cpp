@@ -101,6 +101,40 @@ void Annotator::DrawPedestrians(const core::FrameResult& r, cv::Mat* image) cons
   }
 }
 
+void Annotator::DrawWarnings(const core::FrameResult& r, cv::Mat* image) const {
+  if (!to_px_) return;
+  char buf[64];
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  for (const auto& v : r.vehicles) {
+    if (!v.from_obu) continue;
+    // Footprint rectangle along the heading (compass: x = sin, y = cos).
+    const cv::Point2d f(std::sin(v.heading_deg * kDeg), std::cos(v.heading_deg * kDeg));
+    const cv::Point2d l(-f.y, f.x);
+    std::vector<cv::Point> pts;
+    for (const auto& [a, b] : {std::pair{0.5, 0.5}, {0.5, -0.5}, {-0.5, -0.5}, {-0.5, 0.5}}) {
+      const cv::Point2d m = v.position_m + a * v.length_m * f + b * v.width_m * l;
+      const cv::Point2d px = to_px_(m);
+      pts.emplace_back(cvRound(px.x), cvRound(px.y));
+    }
+    cv::polylines(*image, std::vector<std::vector<cv::Point>>{pts}, true, {255, 0, 255}, 2,
+                  cv::LINE_AA);
+    std::snprintf(buf, sizeof(buf), "%s %.0f km/h", v.label.c_str(), v.speed_mps * 3.6);
+    Label(image, buf, pts[0], {255, 0, 255});
+  }
+  for (const auto& w : r.active_warnings) {
+    const cv::Scalar c = w.level == core::Level::kImminent  ? cv::Scalar(0, 0, 255)
+                         : w.level == core::Level::kWarning ? cv::Scalar(0, 140, 255)
+                                                            : cv::Scalar(0, 230, 255);
+    const cv::Point2d pp = to_px_(w.pedestrian_position_m), vp = to_px_(w.vehicle_position_m);
+    const cv::Point2d cp = to_px_(w.conflict_point_m);
+    cv::line(*image, pp, vp, c, w.level == core::Level::kAdvisory ? 1 : 3, cv::LINE_AA);
+    cv::drawMarker(*image, cp, c, cv::MARKER_TILTED_CROSS, 14, 2, cv::LINE_AA);
+    std::snprintf(buf, sizeof(buf), "#%llu %s %.1fs", static_cast<unsigned long long>(w.conflict_id),
+                  core::LevelName(w.level), w.time_to_conflict_s);
+    Label(image, buf, {cvRound(0.5 * (pp.x + vp.x)), cvRound(0.5 * (pp.y + vp.y))}, c);
+  }
+}
+
 void Annotator::Draw(const core::FrameResult& r, const std::string& status, cv::Mat* image) {
   char buf[96];
   DrawOverlay(image);
@@ -151,6 +185,7 @@ void Annotator::Draw(const core::FrameResult& r, const std::string& status, cv::
     }
   }
   DrawPedestrians(r, image);
+  DrawWarnings(r, image);
   if (!status.empty()) {
     cv::putText(*image, status, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 3, cv::LINE_AA);
     cv::putText(*image, status, {8, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.55, {255, 255, 255}, 1,

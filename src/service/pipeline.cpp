@@ -20,6 +20,8 @@
 #ifdef P2CWS_HAVE_INTENT
 #include "intent/live.h"
 #endif
+#include "io/vehicle_report.h"
+#include "warn/engine.h"
 
 namespace p2cws::service {
 
@@ -120,6 +122,32 @@ void LoadIntent(const YAML::Node& node, const std::string& where, IntentStageCon
     throw core::Error(where + ": need 0 <= off_threshold <= on_threshold <= 1");
 }
 
+// The stage's own keys, then the engine's (warn::LoadEngineConfig rejects what is left unknown).
+void LoadWarn(const YAML::Node& node, const std::string& where, WarnStageConfig* c) {
+  if (!node || node.IsNull()) return;
+  if (!node.IsMap()) throw core::Error(where + ": expected a map");
+  YAML::Node engine(YAML::NodeType::Map);
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    const std::string at = where + "." + key;
+    try {
+      auto positive = [&](double* v) {
+        *v = kv.second.as<double>();
+        if (!(*v > 0 && *v < 100)) throw core::Error(at + ": must be in (0, 100)");
+      };
+      if (key == "enabled") c->enabled = kv.second.as<bool>();
+      else if (key == "pedestrian_sigma_m") positive(&c->pedestrian_sigma_m);
+      else if (key == "vehicle_sigma_m") positive(&c->vehicle_sigma_m);
+      else if (key == "obu_sigma_m") positive(&c->obu_sigma_m);
+      else if (key == "fuse_radius_m") positive(&c->fuse_radius_m);
+      else engine[kv.first] = kv.second;
+    } catch (const YAML::Exception& e) {
+      throw core::Error(at + ": bad value (" + e.msg + ")");
+    }
+  }
+  c->engine = warn::LoadEngineConfig(engine, where);
+}
+
 YAML::Node ReadYaml(const std::string& path, const char* what) {
   try {
     return YAML::LoadFile(path);
@@ -137,7 +165,7 @@ void ApplySections(const YAML::Node& root, const std::string& path, PipelineConf
   static const std::set<std::string> kSiteKeys = {
       "name",          "image_size_px", "default_ade20k", "reference_position", "object_heights_m",
       "normalisers",   "ground_plane",  "crosswalks",     "regions",            "roads",
-      "lanes",         "site",          "description",    "warnings"};
+      "lanes",         "site",          "description"};
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
     const std::string where = path + ": " + key;
@@ -146,6 +174,7 @@ void ApplySections(const YAML::Node& root, const std::string& path, PipelineConf
     else if (key == "schedule") LoadSchedule(kv.second, where, &c->schedule);
     else if (key == "features") LoadScene(kv.second, where, &c->scene);
     else if (key == "intent") LoadIntent(kv.second, where, &c->intent);
+    else if (key == "warnings") LoadWarn(kv.second, where, &c->warn);
     else if (key == "tracker") {
       YAML::Emitter e;
       e << kv.second;
@@ -168,7 +197,7 @@ void ApplySections(const YAML::Node& root, const std::string& path, PipelineConf
 std::string DefaultIntentModel() { return core::ModelDir() + "/intent-best-nostate.p2int"; }
 
 const char* StageName(int s) {
-  static const char* names[kNumStages] = {"detect", "track", "pose", "scene", "intent"};
+  static const char* names[kNumStages] = {"detect", "track", "pose", "scene", "intent", "warn"};
   return s >= 0 && s < kNumStages ? names[s] : "?";
 }
 
@@ -267,6 +296,22 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
       p->metric_ = std::make_unique<analysis::MetricExtractor>(*config.site, config.scene.metric);
     }
     p->orientation_ = analysis::OrientationTracker(config.scene.orientation);
+    if (config.warn.enabled) {
+      if (!config.site->ground) {
+        spdlog::warn("warning stage off: the site {} has no ground_plane (the engine works in "
+                     "metres)", config.site->path);
+      } else {
+        warn::SiteGeometry g;
+        for (const auto& c : config.site->crosswalks)
+          if (c.polygon_m.size() >= 3) g.crosswalks.push_back({c.id, c.polygon_m});
+        for (const auto& r : config.site->roads)
+          if (r.polygon_m.size() >= 3) g.roads.push_back({r.id, r.polygon_m});
+        for (const auto& l : config.site->lanes)
+          if (l.centerline_m.size() >= 2) g.lanes.push_back({l.id, l.centerline_m, l.width_m});
+        warn::ValidateSiteGeometry(g, config.site->path);
+        p->warn_ = std::make_unique<warn::WarningEngine>(g, config.warn.engine);
+      }
+    }
   }
   return p;
 }
@@ -531,6 +576,101 @@ void Pipeline::IntentStep(core::FrameResult* r) {
 #endif
 }
 
+void Pipeline::WarnStep(core::FrameResult* r) {
+  if (!warn_) return;
+  const double t0 = NowMs();
+  try {
+    const WarnStageConfig& wc = config_.warn;
+    warn::TickInput tick;
+    tick.t_us = r->t_us;
+    for (const auto& p : r->pedestrians) {
+      if (!p.ground_m) continue;
+      warn::PedestrianObservation o;
+      o.id = p.track_id;
+      o.t_us = r->t_us;
+      o.position_m = *p.ground_m;
+      o.sigma_m = wc.pedestrian_sigma_m;
+      for (size_t h = 0; h < p.p_cross.size() && h < r->horizons_s.size(); ++h)
+        o.p_cross.push_back({r->horizons_s[h], p.p_cross[h]});
+      tick.pedestrians.push_back(std::move(o));
+    }
+    // OBU vehicles alive at this frame's time; they replace camera tracks within fuse_radius_m.
+    if (reports_) {
+      for (const io::VehicleReport& v : reports_->Vehicles(r->t_us * 1e-6)) {
+        auto [it, added] = obu_ids_.try_emplace(v.id, core::kObuIdBase + static_cast<int64_t>(obu_ids_.size()));
+        core::GroundVehicle g;
+        g.id = it->second;
+        g.label = v.id;
+        g.from_obu = true;
+        g.t_us = std::min<int64_t>(static_cast<int64_t>(std::llround(v.t_s * 1e6)), r->t_us);
+        g.position_m = v.position_m;
+        g.speed_mps = v.speed_mps;
+        g.heading_deg = v.heading_deg;
+        g.length_m = v.length_m;
+        g.width_m = v.width_m;
+        r->vehicles.push_back(g);
+      }
+    }
+    const size_t n_obu = r->vehicles.size();
+    for (const auto& t : r->tracks) {
+      if (!SceneTrack(t) || !core::IsVehicle(t.cls)) continue;
+      const cv::Point2d m = config_.site->ground->ToM(analysis::FootPointPx(t.box));
+      bool fused = false;
+      for (size_t k = 0; k < n_obu; ++k) {
+        if (core::Norm(r->vehicles[k].position_m - m) <= wc.fuse_radius_m) {
+          if (r->vehicles[k].fused_track_id < 0) r->vehicles[k].fused_track_id = t.id;
+          fused = true;
+        }
+      }
+      if (fused) {
+        ++stats_.obu_fused;
+        continue;
+      }
+      core::GroundVehicle g;
+      g.id = t.id;
+      g.t_us = r->t_us;
+      g.position_m = m;
+      r->vehicles.push_back(g);
+    }
+    for (const auto& g : r->vehicles) {
+      warn::VehicleObservation o;
+      o.id = g.id;
+      o.t_us = g.t_us;
+      o.position_m = g.position_m;
+      if (g.from_obu) {
+        o.sigma_m = wc.obu_sigma_m;
+        o.length_m = g.length_m;
+        o.width_m = g.width_m;
+        o.speed_mps = g.speed_mps;
+        o.heading_deg = g.heading_deg;
+        ++stats_.obu_vehicles;
+      } else {
+        o.sigma_m = wc.vehicle_sigma_m;
+      }
+      tick.vehicles.push_back(o);
+    }
+    r->warnings = warn_->Process(tick);
+    r->active_warnings = warn_->ActiveConflicts();
+    std::map<int64_t, std::string> labels;
+    for (const auto& g : r->vehicles)
+      if (g.from_obu) labels[g.id] = g.label;
+    for (auto* list : {&r->warnings, &r->active_warnings})
+      for (auto& e : *list) {
+        const auto it = labels.find(e.vehicle_id);
+        if (it != labels.end()) e.vehicle_label = it->second;
+        else
+          for (const auto& [name, id] : obu_ids_)
+            if (id == e.vehicle_id) e.vehicle_label = name;  // a vehicle gone since (cancel)
+      }
+    ++stats_.warn_ticks;
+  } catch (const std::exception& e) {
+    ++stats_.failures[kStageWarn];
+    spdlog::warn("frame {}: warning stage failed: {}", r->frame_index, e.what());
+  }
+  stats_.total_ms[kStageWarn] += NowMs() - t0;
+  ++stats_.calls[kStageWarn];
+}
+
 void Pipeline::Forget(int id) {
   last_pose_t_us_.erase(id);
   memory_.erase(id);
@@ -573,6 +713,7 @@ core::FrameResult Pipeline::Process(const core::Frame& frame) {
   PoseStep(frame, tracked, &r);
   SceneStep(frame, &r);
   IntentStep(&r);
+  WarnStep(&r);
   RetireTracks(r);
   ++frame_counter_;
   return r;

@@ -25,6 +25,12 @@
 //               min_speed_dt_s: 0.5, orientation_tau_s: 0.4, orientation_motion_weight: 0}
 //   intent:    {enabled: true, model: FILE, threads: 1, smoothing_tau_s: 0.3,
 //               on_threshold: 0.6, off_threshold: 0.4}
+//   warnings:  {...}  warn::EngineConfig (docs/WARNINGS.md), plus the stage's own keys
+//               enabled, pedestrian_sigma_m, vehicle_sigma_m, obu_sigma_m, fuse_radius_m
+//
+// Warnings (with a site that has a ground plane): every frame, the pedestrians' foot points in
+// metres with their P(crossing), the vehicle tracks' foot points and the OBU vehicles
+// (SetVehicleReports) go to the warning engine; its events are in FrameResult::warnings.
 #pragma once
 
 #include <array>
@@ -40,9 +46,16 @@
 #include "detect/detector.h"
 #include "pose/pose_estimator.h"
 #include "site/site.h"
+#include "warn/config.h"
 
 namespace p2cws::intent {
 class LiveIntent;
+}
+namespace p2cws::io {
+class VehicleReportValidator;
+}
+namespace p2cws::warn {
+class WarningEngine;
 }
 
 namespace p2cws::service {
@@ -73,6 +86,17 @@ struct IntentStageConfig {
   double on_threshold = 0.6, off_threshold = 0.4;
 };
 
+// The warning stage: the collision-warning engine (src/warn) fed with the pedestrians' ground
+// positions and P(crossing), the camera's vehicle tracks and the OBU vehicle reports.
+struct WarnStageConfig {
+  bool enabled = true;              // off without a ground plane (no metres)
+  warn::EngineConfig engine;        // the site file's `warnings:` section
+  double pedestrian_sigma_m = 0.3;  // camera foot-point noise, one sigma
+  double vehicle_sigma_m = 0.5;     // camera vehicle foot point (the box's bottom centre)
+  double obu_sigma_m = 0.5;         // GNSS position of an OBU report
+  double fuse_radius_m = 3.0;       // an OBU vehicle replaces a camera vehicle track this close
+};
+
 // <model dir>/intent-best-nostate.p2int: the `best-nostate` preset that scripts/setup.sh
 // trains from ../shared/data/pcnc.
 std::string DefaultIntentModel();
@@ -93,6 +117,7 @@ struct PipelineConfig {
   std::shared_ptr<const site::Site> site;
   SceneConfig scene;
   IntentStageConfig intent;
+  WarnStageConfig warn;
   // Inference threads for OpenCV DNN, set once by Create() (0: OpenCV's default).
   int threads = 0;
 };
@@ -105,7 +130,15 @@ PipelineConfig LoadPipelineConfig(const std::string& path);
 // one); either may be empty.
 PipelineConfig LoadRunConfig(const std::string& site_path, const std::string& config_path);
 
-enum Stage { kStageDetect = 0, kStageTrack, kStagePose, kStageScene, kStageIntent, kNumStages };
+enum Stage {
+  kStageDetect = 0,
+  kStageTrack,
+  kStagePose,
+  kStageScene,
+  kStageIntent,
+  kStageWarn,
+  kNumStages
+};
 const char* StageName(int s);
 
 struct PipelineStats {
@@ -120,6 +153,9 @@ struct PipelineStats {
   int64_t pedestrians_pose_held = 0;      // rows whose pose columns were held from an earlier pose
   int64_t intent_estimates = 0;           // P(crossing) values produced (pedestrian x frame)
   int64_t tracks_freed = 0;               // per-track states released
+  int64_t warn_ticks = 0;                 // frames the warning engine decided on
+  int64_t obu_vehicles = 0;               // OBU vehicle observations given to the engine
+  int64_t obu_fused = 0;                  // ... of which replaced a camera vehicle track
 };
 
 class Pipeline {
@@ -133,6 +169,11 @@ class Pipeline {
   // The feature mode in use ("" without a site) and the intention horizons (empty without).
   const std::string& FeatureMode() const { return feature_mode_; }
   bool IntentActive() const { return intent_ != nullptr; }
+  bool WarningsActive() const { return warn_ != nullptr; }
+  // OBU vehicle reports for the warning stage (thread-safe; fed by a file replay or MQTT). The
+  // pipeline reads the vehicles alive at each frame's time (seconds = t_us / 1e6, the site's
+  // time base). Not owned; must outlive the pipeline.
+  void SetVehicleReports(io::VehicleReportValidator* reports) { reports_ = reports; }
 
  private:
   Pipeline() = default;
@@ -148,6 +189,7 @@ class Pipeline {
   void PoseStep(const core::Frame& frame, bool tracked, core::FrameResult* r);
   void SceneStep(const core::Frame& frame, core::FrameResult* r);
   void IntentStep(core::FrameResult* r);
+  void WarnStep(core::FrameResult* r);
   void RetireTracks(const core::FrameResult& r);
   void Forget(int track_id);
   bool SceneTrack(const core::Track& t) const;
@@ -160,6 +202,9 @@ class Pipeline {
   std::unique_ptr<analysis::MetricExtractor> metric_;
   analysis::OrientationTracker orientation_;
   std::unique_ptr<intent::LiveIntent> intent_;
+  std::unique_ptr<warn::WarningEngine> warn_;
+  io::VehicleReportValidator* reports_ = nullptr;
+  std::map<std::string, int64_t> obu_ids_;  // OBU station id -> engine id
   std::string feature_mode_;
   PipelineStats stats_;
   int64_t frame_counter_ = 0;                       // frames given to Process()

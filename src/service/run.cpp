@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 
 #include <opencv2/imgcodecs.hpp>
@@ -15,6 +16,8 @@
 #include "features/feature_csv.h"
 #include "io/json.h"
 #include "io/jsonl_writer.h"
+#include "io/vehicle_report.h"
+#include "warn/event_json.h"
 #include "io/video_source.h"
 #include "service/pipeline.h"
 
@@ -113,6 +116,28 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   cfg.source_fps = source->Fps();
   if (cfg.site) site::CheckImageSize(*cfg.site, source->Width(), source->Height(), input);
   auto pipeline = Pipeline::Create(cfg);
+  // Recorded OBU reports, replayed in video time through the same validator MQTT feeds live.
+  std::unique_ptr<io::VehicleReportValidator> reports;
+  std::unique_ptr<io::VehicleReportReplay> replay;
+  int64_t report_lines_rejected = 0;
+  if (!a.vehicle_reports.empty()) {
+    if (!pipeline->WarningsActive())
+      throw core::Error("--vehicle-reports: the warning stage is off (it needs a site with a "
+                        "ground_plane)");
+    io::VehicleReportConfig rc;
+    rc.reference = cfg.site->reference;
+    io::VehicleReportLog log = io::ReadVehicleReportFile(a.vehicle_reports, rc);
+    for (size_t i = 0; i < log.errors.size(); ++i) {
+      if (i < 10) spdlog::warn("{}", log.errors[i]);
+      else if (i == 10) spdlog::warn("... and {} more bad lines", log.errors.size() - 10);
+    }
+    report_lines_rejected = static_cast<int64_t>(log.errors.size());
+    spdlog::info("vehicle reports {}: {} reports, {} lines rejected", a.vehicle_reports,
+                 log.reports.size(), log.errors.size());
+    reports = std::make_unique<io::VehicleReportValidator>(rc);
+    replay = std::make_unique<io::VehicleReportReplay>(std::move(log));
+    pipeline->SetVehicleReports(reports.get());
+  }
 
   std::error_code ec;
   fs::create_directories(a.out, ec);
@@ -129,8 +154,16 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   cv::VideoWriter video;
   if (!a.no_video)
     video = OpenVideoWriter(a.out, source->Fps(), {source->Width(), source->Height()}, &video_path);
+  std::unique_ptr<io::JsonlWriter> events;
+  if (pipeline->WarningsActive()) events = std::make_unique<io::JsonlWriter>(a.out + "/events.jsonl");
   io::Annotator annotator;
   if (cfg.site) annotator.SetOverlay(MakeSiteOverlay(*cfg.site));
+  if (cfg.site && cfg.site->ground) {
+    const site::GroundPlane g = *cfg.site->ground;
+    annotator.SetGroundToImage([g](const cv::Point2d& m) { return g.ToPx(m); });
+  }
+  std::map<std::string, int64_t> event_counts;
+  std::map<uint64_t, core::Level> conflict_max_level;
 
   spdlog::info("input {} ({}x{}, {:.1f} fps, {} frames), detector {}, pose {}, site {}, features "
                "{}, intention {}",
@@ -146,7 +179,14 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   std::set<int> track_ids, ped_tracks, ped_tracks_p;
   const std::string video_id = fs::path(input).stem().string();
   while ((a.max_frames < 0 || n < a.max_frames) && source->Read(&frame)) {
+    if (replay) replay->FeedUntil(frame.t_us * 1e-6, reports.get());
     core::FrameResult r = pipeline->Process(frame);
+    for (const auto& e : r.warnings) {
+      events->Write(warn::EventToJson(e));
+      ++event_counts[core::EventKindName(e.kind)];
+      core::Level& m = conflict_max_level[e.conflict_id];
+      if (e.kind != core::EventKind::kCancel && e.level > m) m = e.level;
+    }
     ++n;
     for (const auto& d : r.detections) people += d.cls == core::ObjectClass::kPerson;
     poses += static_cast<int64_t>(r.poses.size());
@@ -196,6 +236,27 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
                             {"video", video_path},
                             {"summary", a.out + "/summary.json"}};
   if (csv) outputs["features"] = a.out + "/features.csv";
+  if (events) outputs["events"] = a.out + "/events.jsonl";
+  nlohmann::json warnings = nullptr;
+  if (pipeline->WarningsActive()) {
+    nlohmann::json by_level = {{"advisory", 0}, {"warning", 0}, {"imminent", 0}};
+    for (const auto& [id, level] : conflict_max_level)
+      if (level != core::Level::kNone) by_level[core::LevelName(level)] = by_level[core::LevelName(level)].get<int>() + 1;
+    warnings = {{"conflicts", conflict_max_level.size()},
+                {"conflicts_by_max_level", by_level},
+                {"events", event_counts},
+                {"obu_vehicle_observations", st.obu_vehicles},
+                {"obu_fused_with_camera_tracks", st.obu_fused}};
+    if (reports) {
+      const auto rs = reports->Stats();
+      nlohmann::json rej = nlohmann::json::object();
+      for (int k = 0; k < io::kNumReportRejects; ++k)
+        if (rs.rejected[k] > 0) rej[io::ReportRejectName(static_cast<io::ReportReject>(k))] = rs.rejected[k];
+      warnings["vehicle_reports"] = {{"file_lines_rejected", report_lines_rejected},
+                                     {"accepted", rs.accepted},
+                                     {"rejected", rej}};
+    }
+  }
   nlohmann::json summary = {{"input", input},
                             {"site", cfg.site ? cfg.site->path : ""},
                             {"feature_mode", pipeline->FeatureMode()},
@@ -216,6 +277,7 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
                             {"frames_tracker_predicted", st.detector_frames_predicted},
                             {"tracks_freed", st.tracks_freed},
                             {"decode_failures", ss.decode_failures},
+                            {"warnings", warnings},
                             {"stages", stages},
                             {"outputs", outputs}};
   std::ofstream(a.out + "/summary.json") << summary.dump(2) << "\n";

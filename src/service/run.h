@@ -4,6 +4,7 @@
 //                   P(crossing) bars (MJPG .avi when the OpenCV build cannot write MP4)
 //   frames.jsonl    one JSON object per frame (docs/OUTPUTS.md)
 //   features.csv    with a site: PCNC's columns plus t_us, one row per pedestrian track and frame
+//   events.jsonl    with a ground plane: one line per warning event (new, update, cancel)
 //   summary.json    frames, wall time, FPS, per-stage timings and failures, counters
 // Deterministic for files: nothing is dropped.
 #pragma once
@@ -26,6 +27,9 @@ struct RunOptions {
   std::string config;  // run config whose sections override the site file's
   std::string intent_model;  // overrides intent.model
   bool no_intent = false;
+  // Recorded OBU vehicle reports (JSON Lines, io/vehicle_report.h), replayed in video time:
+  // each report is delivered when the video reaches its t_s. Bad lines are reported and skipped.
+  std::string vehicle_reports;
   int64_t max_frames = -1;
   std::string pose_variant;
   int threads = 0;

@@ -91,41 +91,6 @@ bool ValidCov(const cv::Matx22d& c) {
 
 }  // namespace
 
-const char* LevelName(Level level) {
-  switch (level) {
-    case Level::kAdvisory:
-      return "advisory";
-    case Level::kWarning:
-      return "warning";
-    case Level::kImminent:
-      return "imminent";
-    default:
-      return "none";
-  }
-}
-
-const char* EventKindName(EventKind kind) {
-  switch (kind) {
-    case EventKind::kNew:
-      return "new";
-    case EventKind::kUpdate:
-      return "update";
-    default:
-      return "cancel";
-  }
-}
-
-const char* HypothesisName(PedestrianHypothesis h) {
-  switch (h) {
-    case PedestrianHypothesis::kMoving:
-      return "moving";
-    case PedestrianHypothesis::kStanding:
-      return "standing";
-    default:
-      return "starting";
-  }
-}
-
 void ValidateSiteGeometry(const SiteGeometry& site, const std::string& where) {
   auto polygons = [&](const auto& items, const char* kind) {
     std::set<std::string> ids;

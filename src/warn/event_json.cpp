@@ -28,6 +28,7 @@ nlohmann::json EventToJson(const WarningEvent& e) {
   j["p_cross"] = e.p_cross ? nlohmann::json(*e.p_cross) : nlohmann::json(nullptr);
   j["hypothesis"] = HypothesisName(e.hypothesis);
   if (e.kind == EventKind::kCancel) j["reason"] = e.reason;
+  if (!e.vehicle_label.empty()) j["vehicle"]["label"] = e.vehicle_label;
   return j;
 }
 

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/geometry2d.h"
+#include "core/warning.h"
 
 namespace p2cws::warn {
 
@@ -79,41 +80,15 @@ struct TickInput {
   std::vector<VehicleObservation> vehicles;
 };
 
-// --- Outputs ------------------------------------------------------------------------------------
-enum class Level { kNone = 0, kAdvisory = 1, kWarning = 2, kImminent = 3 };
-enum class EventKind { kNew, kUpdate, kCancel };
-const char* LevelName(Level level);         // "none", "advisory", "warning", "imminent"
-const char* EventKindName(EventKind kind);  // "new", "update", "cancel"
-
-// How the pedestrian was predicted for the decision.
-enum class PedestrianHypothesis {
-  kMoving,    // at its current velocity
-  kStanding,  // stays where it is
-  kStarting,  // standing now, P(crossing) >= p_enter: starts crossing now at start_speed_mps
-};
-const char* HypothesisName(PedestrianHypothesis h);  // "moving", "standing", "starting"
-
-// One decision about one (pedestrian, vehicle) pair. `kNew` when a conflict is first issued,
-// `kUpdate` at the re-issue rate and on every level change, `kCancel` once when it clears (or an
-// object is lost); the conflict id is the same on all of them.
-struct WarningEvent {
-  EventKind kind = EventKind::kNew;
-  uint64_t conflict_id = 0;
-  int64_t t_us = 0;          // the decision time = the timestamp of the observations it used
-  std::string crosswalk_id;  // empty when the conflict is not at a crosswalk
-  int64_t pedestrian_id = -1, vehicle_id = -1;
-  cv::Point2d pedestrian_position_m, vehicle_position_m;  // filtered, at t_us
-  cv::Point2d pedestrian_velocity_mps, vehicle_velocity_mps;
-  double vehicle_speed_mps = 0;
-  int64_t conflict_t_us = 0;  // predicted time of the conflict
-  cv::Point2d conflict_point_m;
-  double time_to_conflict_s = 0;  // conflict_t_us - t_us, seconds
-  double min_distance_m = 0;      // predicted closest gap between the footprints (>= 0)
-  std::optional<double> pet_s;    // predicted post-encroachment time at the crossing point
-  std::optional<double> p_cross;  // the P(crossing) the decision used; none when unknown
-  PedestrianHypothesis hypothesis = PedestrianHypothesis::kMoving;
-  Level level = Level::kNone;  // kNone only on cancel events
-  std::string reason;          // cancel: "cleared", "pedestrian lost", "vehicle lost"
-};
+// --- Outputs ---------------------------------------------------------------------------------
+// The events are core types (core/warning.h): the pipeline's FrameResult carries them to the
+// publishers without their reaching into this stage.
+using core::EventKind;
+using core::EventKindName;
+using core::HypothesisName;
+using core::Level;
+using core::LevelName;
+using core::PedestrianHypothesis;
+using core::WarningEvent;
 
 }  // namespace p2cws::warn
