@@ -10,3 +10,8 @@ endif()
 add_executable(bench_orientation bench_orientation.cpp)
 target_link_libraries(bench_orientation PRIVATE p2cws_analysis p2cws_pose benchmark::benchmark)
 target_compile_definitions(bench_orientation PRIVATE P2CWS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# Ours vs the peers (tools/bench_peers.sh drives it; docs/PERFORMANCE.md).
+add_executable(bench_nn bench_nn.cpp)
+target_link_libraries(bench_nn PRIVATE p2cws_nn opencv_imgcodecs opencv_imgproc opencv_videoio
+                      nlohmann_json::nlohmann_json)
+target_compile_definitions(bench_nn PRIVATE P2CWS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

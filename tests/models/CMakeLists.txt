@@ -1,1 +1,1 @@
-p2cws_add_test(test_models SOURCES test_conversion.cpp LIBS p2cws_detect p2cws_pose opencv_imgcodecs)
+p2cws_add_test(test_models SOURCES test_conversion.cpp LIBS p2cws_detect p2cws_pose p2cws_nn opencv_imgcodecs)

@@ -16,6 +16,7 @@
 
 #include "common/test_paths.h"
 #include "detect/detector.h"
+#include "nn/model.h"
 #include "pose/pose_estimator.h"
 
 namespace p2cws {
@@ -78,16 +79,22 @@ cv::Mat InputFor(const std::string& input, int size) {
                                                     : "vtest_f200_person_256.png");
 }
 
-std::map<std::string, cv::Mat> RunOnnx(const std::string& model, const cv::Mat& rgb, double scale) {
-  cv::dnn::Net net = cv::dnn::readNetFromONNX(testing::Model(model + ".onnx"));
-  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-  net.setInput(cv::dnn::blobFromImage(rgb, scale, cv::Size(), cv::Scalar(), false, false));
-  const auto names = net.getUnconnectedOutLayersNames();
-  std::vector<cv::Mat> outs;
-  net.forward(outs, names);
-  std::map<std::string, cv::Mat> m;
-  for (size_t i = 0; i < names.size(); ++i) m[names[i]] = outs[i];
-  return m;
+// Runs `model` on one RGB image through the nn backend (the service's own path) and returns every
+// output by name, in the file's (TF) element order.
+std::map<std::string, std::vector<float>> RunModel(const std::string& model, const cv::Mat& rgb,
+                                                   float scale, nn::Backend backend) {
+  nn::ModelOptions o;
+  o.backend = backend;
+  o.optimize = getenv("NOOPT") == nullptr;
+  auto m = nn::Model::Load(testing::Model(model + ".onnx"), o);
+  nn::SetInputFromImage(rgb, scale, /*swap_rb=*/false, m->Input(), m->InputHeight(),
+                        m->InputWidth());
+  m->Run();
+  std::map<std::string, std::vector<float>> outs;
+  for (int i = 0; i < m->NumOutputs(); ++i) {
+    outs[m->OutputName(i)].assign(m->Output(i), m->Output(i) + m->OutputCount(i));
+  }
+  return outs;
 }
 
 // Compares `got` (n values) with a fixture; returns the max error relative to max|ref|.
@@ -104,33 +111,36 @@ double Compare(const std::string& what, const float* got, size_t n, const Fixtur
   }
   EXPECT_EQ(bad, 0u) << what << ": " << bad << " of " << n << " values outside " << tol
                      << " (max error " << max_err << ", max |ref| " << max_ref << ")";
-  return max_ref > 0 ? max_err / max_ref : max_err;
+  const double rel = max_ref > 0 ? max_err / max_ref : max_err;
+  std::printf("    %-50s max_abs %.2e  rel %.2e\n", what.c_str(), max_err, rel);
+  return rel;
 }
 
-class ConversionTest : public ::testing::TestWithParam<std::tuple<const char*, const char*>> {};
+using Param = std::tuple<const char*, const char*, nn::Backend>;
+class ConversionTest : public ::testing::TestWithParam<Param> {};
 
 TEST_P(ConversionTest, MatchesTfjs) {
   const std::string model = std::get<0>(GetParam());
   const std::string input = std::get<1>(GetParam());
+  const nn::Backend backend = std::get<2>(GetParam());
   P2CWS_REQUIRE_MODEL(testing::Model(model + ".onnx"));
   const std::string prefix = kFixtures + model + "." + input + ".";
   if (model == "centernet") {
-    auto outs = RunOnnx(model, InputFor(input, 512), 1.0);
-    const cv::Mat& kp = outs.at("tower_0_keypoints");  // [1,128,128,80] NHWC
-    const cv::Mat& wh = outs.at("tower_0_wh");         // [1,128,128,4]
-    ASSERT_EQ(kp.total(), 128u * 128 * 80);
-    const float* k = kp.ptr<float>();
+    auto outs = RunModel(model, InputFor(input, 512), 1.0f, backend);
+    const auto& kp = outs.at("tower_0_keypoints");  // [1,128,128,80] NHWC
+    const auto& wh = outs.at("tower_0_wh");         // [1,128,128,4]
+    ASSERT_EQ(kp.size(), 128u * 128 * 80);
     std::vector<float> c0(128 * 128), s97;
-    for (size_t i = 0; i < c0.size(); ++i) c0[i] = k[i * 80];
-    for (size_t i = 0; i < kp.total(); i += 97) s97.push_back(k[i]);
+    for (size_t i = 0; i < c0.size(); ++i) c0[i] = kp[i * 80];
+    for (size_t i = 0; i < kp.size(); i += 97) s97.push_back(kp[i]);
     Compare(prefix + "keypoints.c0", c0.data(), c0.size(), ReadF32(prefix + "tower_0_keypoints.c0.f32"));
     Compare(prefix + "keypoints.s97", s97.data(), s97.size(), ReadF32(prefix + "tower_0_keypoints.s97.f32"));
-    Compare(prefix + "wh", wh.ptr<float>(), wh.total(), ReadF32(prefix + "tower_0_wh.f32"));
+    Compare(prefix + "wh", wh.data(), wh.size(), ReadF32(prefix + "tower_0_wh.f32"));
   } else {
-    auto outs = RunOnnx(model, InputFor(input, 256), 1 / 255.0);
+    auto outs = RunModel(model, InputFor(input, 256), 1 / 255.0f, backend);
     for (const char* o : {"ld_3d", "world_3d", "output_poseflag"}) {
-      const cv::Mat& m = outs.at(o);
-      Compare(prefix + o, m.ptr<float>(), m.total(), ReadF32(prefix + o + ".f32"));
+      const auto& m = outs.at(o);
+      Compare(prefix + o, m.data(), m.size(), ReadF32(prefix + o + ".f32"));
     }
   }
 }
@@ -139,9 +149,11 @@ INSTANTIATE_TEST_SUITE_P(
     AllShippedModels, ConversionTest,
     ::testing::Combine(::testing::Values("centernet", "blazepose-lite", "blazepose-full",
                                          "blazepose-heavy"),
-                       ::testing::Values("random", "vtest")),
+                       ::testing::Values("random", "vtest"),
+                       ::testing::Values(nn::Backend::kXnnpack, nn::Backend::kOpenCv)),
     [](const auto& info) {
-      std::string n = std::string(std::get<0>(info.param)) + "_" + std::get<1>(info.param);
+      std::string n = std::string(std::get<0>(info.param)) + "_" + std::get<1>(info.param) + "_" +
+                      nn::BackendName(std::get<2>(info.param));
       for (char& c : n) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
       return n;
     });
@@ -150,11 +162,11 @@ INSTANTIATE_TEST_SUITE_P(
 // graph detection above the score threshold is found by DecodeCenterNet at the same box.
 TEST(CenterNetDecoder, MatchesTheGraphsOwnDecode) {
   P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
-  auto outs = RunOnnx("centernet", InputFor("vtest", 512), 1.0);
-  const cv::Mat& kp = outs.at("tower_0_keypoints");
-  const cv::Mat& wh = outs.at("tower_0_wh");
+  auto outs = RunModel("centernet", InputFor("vtest", 512), 1.0f, nn::Backend::kOpenCv);
+  const auto& kp = outs.at("tower_0_keypoints");
+  const auto& wh = outs.at("tower_0_wh");
   const float thr = 0.2f;
-  auto ours = detect::DecodeCenterNet(kp.ptr<float>(), wh.ptr<float>(), 128, 128, 80, 4.f, thr, 3,
+  auto ours = detect::DecodeCenterNet(kp.data(), wh.data(), 128, 128, 80, 4.f, thr, 3,
                                       1.f, 1.f, 1000);
   const Fixture ref = ReadF32(kFixtures + "centernet.vtest.tower_0_detections.f32");
   int checked = 0;

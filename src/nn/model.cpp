@@ -1,0 +1,445 @@
+#include "nn/model.h"
+
+#include <pthreadpool.h>
+#include <xnnpack.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+
+#include <opencv2/core/utils/logger.hpp>
+#include <opencv2/dnn.hpp>
+
+#include "core/error.h"
+
+namespace p2cws::nn {
+
+Backend ParseBackend(const std::string& name, const std::string& where) {
+  if (name == "xnnpack") return Backend::kXnnpack;
+  if (name == "opencv") return Backend::kOpenCv;
+  throw core::Error(where + ": backend '" + name + "' is not one of xnnpack, opencv");
+}
+
+const char* BackendName(Backend backend) {
+  return backend == Backend::kXnnpack ? "xnnpack" : "opencv";
+}
+
+size_t Model::OutputCount(int index) const {
+  size_t n = 1;
+  for (int64_t d : output_dims_.at(index)) n *= static_cast<size_t>(d);
+  return n;
+}
+
+int Model::FindOutput(const std::string& name) const {
+  for (size_t i = 0; i < output_names_.size(); ++i) {
+    if (output_names_[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+void SetInputFromImage(const cv::Mat& image, float scale, bool swap_rb, float* dst, int height,
+                       int width) {
+  if (image.type() != CV_8UC3 || image.rows != height || image.cols != width) {
+    throw core::Error("nn: input image must be " + std::to_string(width) + "x" +
+                      std::to_string(height) + " 8-bit BGR/RGB, got " + std::to_string(image.cols) +
+                      "x" + std::to_string(image.rows) + " type " + std::to_string(image.type()));
+  }
+  const int c0 = swap_rb ? 2 : 0, c2 = swap_rb ? 0 : 2;
+  for (int y = 0; y < height; ++y) {
+    const uint8_t* s = image.ptr<uint8_t>(y);
+    float* d = dst + static_cast<size_t>(y) * width * 3;
+    for (int x = 0; x < width; ++x, s += 3, d += 3) {
+      d[0] = s[c0] * scale;
+      d[1] = s[1] * scale;
+      d[2] = s[c2] * scale;
+    }
+  }
+}
+
+namespace {
+
+// 64-byte aligned float storage with XNNPACK's read-past-the-end slack.
+class Buffer {
+ public:
+  explicit Buffer(size_t floats) {
+    const size_t bytes = ((floats * sizeof(float) + XNN_EXTRA_BYTES + 63) / 64) * 64;
+    p_ = static_cast<float*>(std::aligned_alloc(64, bytes));
+    if (!p_) throw core::Error("nn: out of memory");
+    std::memset(p_, 0, bytes);
+  }
+  ~Buffer() { std::free(p_); }
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+  float* get() const { return p_; }
+
+ private:
+  float* p_ = nullptr;
+};
+
+const char* StatusName(xnn_status s) {
+  switch (s) {
+    case xnn_status_success: return "success";
+    case xnn_status_uninitialized: return "uninitialized";
+    case xnn_status_invalid_parameter: return "invalid parameter";
+    case xnn_status_invalid_state: return "invalid state";
+    case xnn_status_unsupported_parameter: return "unsupported parameter";
+    case xnn_status_unsupported_hardware: return "unsupported hardware";
+    case xnn_status_out_of_memory: return "out of memory";
+  }
+  return "unknown";
+}
+
+void InitXnnpack() {
+  static std::once_flag once;
+  static xnn_status status = xnn_status_uninitialized;
+  std::call_once(once, [] { status = xnn_initialize(nullptr); });
+  if (status != xnn_status_success) {
+    throw core::Error(std::string("nn: XNNPACK cannot initialise on this CPU: ") + StatusName(status));
+  }
+}
+
+// --- XNNPACK -------------------------------------------------------------------------------------
+
+class XnnpackModel : public Model {
+ public:
+  XnnpackModel(const std::string& path, const ModelOptions& o) {
+    InitXnnpack();
+    path_ = path;
+    backend_ = Backend::kXnnpack;
+    LowerOptions lo;
+    lo.batch = o.batch;
+    graph_ = LowerToNhwc(ReadOnnx(path), lo);
+    if (o.optimize) Optimize(&graph_);
+    RemoveUnused(&graph_);
+    EliminateConcat(&graph_, o.concat);
+    const auto& in = graph_.values[graph_.input].shape;
+    batch_ = o.batch;
+    in_h_ = static_cast<int>(in[1]);
+    in_w_ = static_cast<int>(in[2]);
+    in_c_ = static_cast<int>(in[3]);
+    output_names_ = graph_.output_names;
+    output_dims_ = graph_.output_onnx_dims;
+    if (o.num_threads > 1) {
+      pool_ = pthreadpool_create(static_cast<size_t>(o.num_threads));
+      if (!pool_) throw core::Error(path + ": cannot create a pool of " + std::to_string(o.num_threads) + " threads");
+    }
+    try {
+      Build();
+    } catch (...) {
+      Release();
+      throw;
+    }
+  }
+
+  ~XnnpackModel() override { Release(); }
+
+  float* Input() override { return buffers_.at(graph_.input)->get(); }
+
+  void Run() override {
+    for (const Step& s : steps_) {
+      const xnn_status st = s.runtime ? xnn_invoke_runtime(s.runtime) : xnn_run_operator(s.copy, pool_);
+      if (st != xnn_status_success) {
+        throw core::Error(path_ + ": XNNPACK run failed: " + StatusName(st));
+      }
+    }
+  }
+
+  const float* Output(int index) const override {
+    return buffers_.at(graph_.outputs.at(index))->get();
+  }
+
+ private:
+  struct Step {
+    xnn_runtime_t runtime = nullptr;  // a segment, or
+    xnn_operator_t copy = nullptr;    // one piece of a concatenation
+  };
+
+  [[noreturn]] void Fail(const NhwcNode& n, const char* what, xnn_status st) const {
+    throw core::Error(path_ + ": XNNPACK rejects node '" + n.name + "' (" + OpKindName(n.kind) +
+                      "): " + what + ": " + StatusName(st));
+  }
+
+  void Release() {
+    for (Step& s : steps_) {
+      if (s.runtime) xnn_delete_runtime(s.runtime);
+      if (s.copy) xnn_delete_operator(s.copy);
+    }
+    steps_.clear();
+    if (pool_) pthreadpool_destroy(pool_);
+    pool_ = nullptr;
+  }
+
+  // Concat nodes cut the node list into segments, each one XNNPACK runtime; values that cross a
+  // cut (and the graph's input and outputs) live in buffers owned here, set up once.
+  void Build() {
+    std::vector<int> seg_of(graph_.nodes.size(), -1);
+    std::vector<size_t> concats;
+    int seg = 0;
+    for (size_t i = 0; i < graph_.nodes.size(); ++i) {
+      if (graph_.nodes[i].dead) continue;
+      if (graph_.nodes[i].kind == OpKind::kConcat) {
+        concats.push_back(i);
+        seg_of[i] = seg++;  // runs after segment `seg`
+      } else {
+        seg_of[i] = seg;
+      }
+    }
+    const int segments = seg + 1;
+    // Boundary values: used outside the segment that produces them.
+    const size_t nv = graph_.values.size();
+    std::vector<int> produced_in(nv, -2);  // -2 none, -1 host (graph input / concat)
+    std::vector<std::set<int>> used_in(nv);
+    std::vector<bool> boundary(nv, false);
+    produced_in[graph_.input] = -1;
+    for (size_t i = 0; i < graph_.nodes.size(); ++i) {
+      const NhwcNode& n = graph_.nodes[i];
+      if (n.dead) continue;
+      const bool host = n.kind == OpKind::kConcat;
+      produced_in[n.output] = host ? -1 : seg_of[i];
+      for (uint32_t v : n.inputs) {
+        if (graph_.values[v].IsStatic()) continue;
+        used_in[v].insert(host ? -1 : seg_of[i]);
+      }
+    }
+    for (size_t v = 0; v < nv; ++v) {
+      if (graph_.values[v].IsStatic() || produced_in[v] == -2) continue;
+      boundary[v] = graph_.values[v].graph_input || graph_.values[v].graph_output ||
+                    produced_in[v] == -1 || used_in[v].size() > 1 ||
+                    (used_in[v].size() == 1 && *used_in[v].begin() != produced_in[v]);
+      if (boundary[v]) buffers_[static_cast<uint32_t>(v)] = std::make_unique<Buffer>(graph_.values[v].Count());
+    }
+    size_t next_concat = 0;
+    for (int s = 0; s < segments; ++s) {
+      BuildSegment(s, seg_of, boundary);
+      if (next_concat < concats.size()) BuildConcat(graph_.nodes[concats[next_concat++]]);
+    }
+  }
+
+  void BuildSegment(int s, const std::vector<int>& seg_of, const std::vector<bool>& boundary) {
+    std::vector<size_t> nodes;
+    for (size_t i = 0; i < graph_.nodes.size(); ++i) {
+      if (!graph_.nodes[i].dead && seg_of[i] == s && graph_.nodes[i].kind != OpKind::kConcat) nodes.push_back(i);
+    }
+    if (nodes.empty()) return;
+    // Values of this segment, external ones first (their ids are 0..k-1).
+    std::vector<uint32_t> ext;
+    std::set<uint32_t> produced_here, seen;
+    for (size_t i : nodes) produced_here.insert(graph_.nodes[i].output);
+    auto visit = [&](uint32_t v) {
+      if (seen.insert(v).second && boundary[v]) ext.push_back(v);
+    };
+    for (size_t i : nodes) {
+      for (uint32_t v : graph_.nodes[i].inputs) visit(v);
+      visit(graph_.nodes[i].output);
+    }
+    xnn_subgraph_t sg = nullptr;
+    xnn_status st = xnn_create_subgraph(static_cast<uint32_t>(ext.size()), 0, &sg);
+    if (st != xnn_status_success) throw core::Error(path_ + ": XNNPACK subgraph: " + StatusName(st));
+    std::map<uint32_t, uint32_t> id;
+    std::vector<xnn_external_value> externals;
+    try {
+      for (size_t e = 0; e < ext.size(); ++e) {
+        const uint32_t v = ext[e];
+        const auto& shape = graph_.values[v].shape;
+        const uint32_t flags = produced_here.count(v) ? XNN_VALUE_FLAG_EXTERNAL_OUTPUT : XNN_VALUE_FLAG_EXTERNAL_INPUT;
+        uint32_t xid = 0;
+        st = xnn_define_tensor_value(sg, xnn_datatype_fp32, shape.size(), shape.data(), nullptr,
+                                     static_cast<uint32_t>(e), flags, &xid);
+        if (st != xnn_status_success) throw core::Error(path_ + ": XNNPACK external value '" + graph_.values[v].name + "': " + StatusName(st));
+        id[v] = xid;
+        externals.push_back({xid, buffers_.at(v)->get()});
+      }
+      for (uint32_t v : seen) {
+        if (id.count(v)) continue;
+        const NhwcValue& val = graph_.values[v];
+        uint32_t xid = 0;
+        st = xnn_define_tensor_value(sg, xnn_datatype_fp32, val.shape.size(), val.shape.data(),
+                                     val.IsStatic() ? graph_.Data(v).data() : nullptr,
+                                     XNN_INVALID_VALUE_ID, 0, &xid);
+        if (st != xnn_status_success) throw core::Error(path_ + ": XNNPACK value '" + val.name + "': " + StatusName(st));
+        id[v] = xid;
+      }
+      for (size_t i : nodes) Define(sg, graph_.nodes[i], id);
+      xnn_runtime_t rt = nullptr;
+      st = xnn_create_runtime_v2(sg, pool_, pool_ ? XNN_FLAG_YIELD_WORKERS : 0, &rt);
+      if (st != xnn_status_success) throw core::Error(path_ + ": XNNPACK runtime: " + StatusName(st));
+      steps_.push_back({rt, nullptr});
+      st = xnn_setup_runtime(rt, externals.size(), externals.data());
+      if (st != xnn_status_success) throw core::Error(path_ + ": XNNPACK setup: " + StatusName(st));
+    } catch (...) {
+      xnn_delete_subgraph(sg);
+      throw;
+    }
+    xnn_delete_subgraph(sg);
+  }
+
+  void Define(xnn_subgraph_t sg, const NhwcNode& n, const std::map<uint32_t, uint32_t>& id) {
+    auto in = [&](size_t k) { return id.at(n.inputs.at(k)); };
+    const uint32_t out = id.at(n.output);
+    xnn_status st = xnn_status_success;
+    switch (n.kind) {
+      case OpKind::kConv:
+        st = xnn_define_convolution_2d(sg, n.pad_top, n.pad_right, n.pad_bottom, n.pad_left, n.kernel_h,
+                                       n.kernel_w, n.stride_h, n.stride_w, n.dilation_h, n.dilation_w,
+                                       n.groups, n.group_in, n.group_out, n.out_min, n.out_max, in(0),
+                                       in(1), in(2), out, 0);
+        break;
+      case OpKind::kDepthwiseConv:
+        st = xnn_define_depthwise_convolution_2d(
+            sg, n.pad_top, n.pad_right, n.pad_bottom, n.pad_left, n.kernel_h, n.kernel_w, n.stride_h,
+            n.stride_w, n.dilation_h, n.dilation_w, n.depth_multiplier, n.channels, n.out_min,
+            n.out_max, in(0), in(1), in(2), out, 0);
+        break;
+      case OpKind::kClamp: st = xnn_define_clamp(sg, n.out_min, n.out_max, in(0), out, 0); break;
+      case OpKind::kAdd: st = xnn_define_add2(sg, n.out_min, n.out_max, in(0), in(1), out, 0); break;
+      case OpKind::kMul: st = xnn_define_multiply2(sg, n.out_min, n.out_max, in(0), in(1), out, 0); break;
+      case OpKind::kSigmoid: st = xnn_define_sigmoid(sg, in(0), out, 0); break;
+      case OpKind::kHardSwish: st = xnn_define_hardswish(sg, in(0), out, 0); break;
+      case OpKind::kMaxPool:
+        st = xnn_define_max_pooling_2d(sg, n.pad_top, n.pad_right, n.pad_bottom, n.pad_left, n.kernel_h,
+                                       n.kernel_w, n.stride_h, n.stride_w, n.dilation_h, n.dilation_w,
+                                       n.out_min, n.out_max, in(0), out, 0);
+        break;
+      case OpKind::kPad:
+        st = xnn_define_static_constant_pad(sg, n.pre.data(), n.post.data(), n.pad_value, in(0), out, 0);
+        break;
+      case OpKind::kResize: {
+        const uint32_t flags = n.resize_mode == ResizeMode::kAsymmetric   ? XNN_FLAG_TENSORFLOW_LEGACY_MODE
+                               : n.resize_mode == ResizeMode::kAlignCorners ? XNN_FLAG_ALIGN_CORNERS
+                                                                             : 0;
+        st = xnn_define_static_resize_bilinear_2d(sg, n.new_h, n.new_w, in(0), out, flags);
+        break;
+      }
+      case OpKind::kGlobalAvgPool:
+        st = xnn_define_global_average_pooling_2d(sg, n.out_min, n.out_max, in(0), out, 0);
+        break;
+      case OpKind::kReshape: {
+        const auto& shape = graph_.values[n.output].shape;
+        st = xnn_define_static_reshape(sg, shape.size(), shape.data(), in(0), out, 0);
+        break;
+      }
+      case OpKind::kConcat: break;  // host step
+    }
+    if (st != xnn_status_success) Fail(n, "define", st);
+  }
+
+  // y[:, :, :, offset_i : offset_i + c_i] = x_i: one strided copy operator per run-time piece;
+  // constant pieces are written once here.
+  void BuildConcat(const NhwcNode& n) {
+    float* y = buffers_.at(n.output)->get();
+    const size_t total = graph_.values[n.output].shape.back();
+    const size_t pixels = graph_.values[n.output].Count() / total;
+    size_t offset = 0;
+    for (uint32_t x : n.inputs) {
+      const size_t c = graph_.values[x].shape.back();
+      if (graph_.values[x].IsStatic()) {
+        const float* d = graph_.Data(x).data();
+        for (size_t p = 0; p < pixels; ++p) std::memcpy(y + p * total + offset, d + p * c, c * sizeof(float));
+      } else {
+        xnn_operator_t op = nullptr;
+        xnn_status st = xnn_create_copy_nc_x32(c, c, total, 0, &op);
+        if (st != xnn_status_success) Fail(n, "copy", st);
+        steps_.push_back({nullptr, op});
+        st = xnn_setup_copy_nc_x32(op, pixels, buffers_.at(x)->get(), y + offset, pool_);
+        if (st != xnn_status_success) Fail(n, "copy setup", st);
+      }
+      offset += c;
+    }
+  }
+
+  NhwcGraph graph_;  // owns the static weights the runtimes point at
+  pthreadpool_t pool_ = nullptr;
+  std::map<uint32_t, std::unique_ptr<Buffer>> buffers_;
+  std::vector<Step> steps_;
+};
+
+// --- OpenCV DNN ----------------------------------------------------------------------------------
+
+class OpenCvModel : public Model {
+ public:
+  OpenCvModel(const std::string& path, const ModelOptions& o) {
+    path_ = path;
+    backend_ = Backend::kOpenCv;
+    batch_ = o.batch;
+    // The declared input and outputs, read the same way as for XNNPACK.
+    const OnnxGraph g = ReadOnnx(path);
+    if (g.inputs.size() != 1 || g.inputs[0].dims.size() != 4 || g.inputs[0].dims[0] != 1) {
+      throw core::Error(path + ": the graph must have one input [1, C, H, W]");
+    }
+    in_c_ = static_cast<int>(g.inputs[0].dims[1]);
+    in_h_ = static_cast<int>(g.inputs[0].dims[2]);
+    in_w_ = static_cast<int>(g.inputs[0].dims[3]);
+    for (const auto& out : g.outputs) {
+      output_names_.push_back(out.name);
+      std::vector<int64_t> d = out.dims;
+      d[0] *= batch_;
+      output_dims_.push_back(d);
+    }
+    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
+    try {
+      net_ = cv::dnn::readNetFromONNX(path);
+    } catch (const cv::Exception& e) {
+      throw core::Error(path + ": OpenCV DNN cannot load it: " + e.msg);
+    }
+    if (net_.empty()) throw core::Error(path + ": OpenCV DNN loaded an empty network");
+    net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+    net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+    if (o.num_threads > 0) cv::setNumThreads(o.num_threads);
+    input_.resize(InputCount());
+    for (int i = 0; i < NumOutputs(); ++i) outputs_.emplace_back(OutputCount(i));
+    const int dims[4] = {1, in_c_, in_h_, in_w_};
+    blob_.create(4, dims, CV_32F);
+  }
+
+  float* Input() override { return input_.data(); }
+
+  void Run() override {
+    const size_t plane = static_cast<size_t>(in_h_) * in_w_;
+    for (int b = 0; b < batch_; ++b) {
+      const float* src = input_.data() + b * plane * in_c_;
+      float* dst = blob_.ptr<float>();
+      for (size_t p = 0; p < plane; ++p)
+        for (int c = 0; c < in_c_; ++c) dst[c * plane + p] = src[p * in_c_ + c];
+      net_.setInput(blob_);
+      try {
+        net_.forward(outs_, output_names_);
+      } catch (const cv::Exception& e) {
+        throw core::Error(path_ + ": OpenCV DNN run failed: " + e.msg);
+      }
+      for (int i = 0; i < NumOutputs(); ++i) {
+        const size_t per = outputs_[i].size() / batch_;
+        if (outs_[i].total() != per || outs_[i].type() != CV_32F) {
+          throw core::Error(path_ + ": OpenCV output '" + output_names_[i] + "' has " +
+                            std::to_string(outs_[i].total()) + " values, expected " + std::to_string(per));
+        }
+        std::memcpy(outputs_[i].data() + b * per, outs_[i].ptr<float>(), per * sizeof(float));
+      }
+    }
+  }
+
+  const float* Output(int index) const override { return outputs_.at(index).data(); }
+
+ private:
+  cv::dnn::Net net_;
+  cv::Mat blob_;
+  std::vector<cv::Mat> outs_;
+  std::vector<float> input_;
+  std::vector<std::vector<float>> outputs_;
+};
+
+}  // namespace
+
+std::unique_ptr<Model> Model::Load(const std::string& path, const ModelOptions& options) {
+  if (options.num_threads < 1) throw core::Error(path + ": num_threads must be >= 1");
+  if (options.batch < 1) throw core::Error(path + ": batch must be >= 1");
+  std::ifstream probe(path, std::ios::binary);
+  if (!probe) throw core::Error(path + ": model file not found or unreadable");
+  if (options.backend == Backend::kXnnpack) return std::make_unique<XnnpackModel>(path, options);
+  return std::make_unique<OpenCvModel>(path, options);
+}
+
+}  // namespace p2cws::nn

@@ -1,0 +1,88 @@
+// nn::Model — one network from a converted ONNX file, run by a selectable inference backend.
+//
+// Backends:
+//   xnnpack — XNNPACK (Debian 12 libxnnpack, snapshot 2022-02-16) subgraph runtime, built from
+//             the ONNX file by nn::LowerToNhwc + Optimize (nn/nhwc_graph.h). Threads: a
+//             pthreadpool of `num_threads` created at Load (1: runs on the caller's thread).
+//   opencv  — OpenCV 4.6 DNN (DNN_BACKEND_OPENCV, CPU), the reference. Threads: cv::setNumThreads
+//             at Load when num_threads > 0 (process-wide: OpenCV has one pool).
+// Inputs:  Input() is a float buffer [batch, H, W, C] (NHWC: an image's natural order) whatever
+//          the file's NCHW input; fill it (e.g. SetInputFromImage) and call Run().
+// Outputs: Output(i) points at batch x the file's i-th output, in the file's element order
+//          (converted models keep TF.js order, so 4-D outputs are NHWC), valid until the next
+//          Run(). Nothing is allocated per Run() on the xnnpack backend.
+// Errors:  Load throws core::Error naming the file (missing, corrupt, an operator or layout the
+//          backend cannot run). Run throws core::Error only if the backend fails (xnnpack status).
+// Example:
+//   nn::ModelOptions o;  o.backend = nn::Backend::kXnnpack;  o.num_threads = 2;
+//   auto m = nn::Model::Load("models/cache/blazepose-full.onnx", o);
+//   nn::SetInputFromImage(crop_bgr, /*scale=*/1 / 255.f, /*swap_rb=*/true, m->Input());
+//   m->Run();
+//   const float* ld_3d = m->Output(m->FindOutput("ld_3d"));
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "nn/nhwc_graph.h"
+
+namespace p2cws::nn {
+
+enum class Backend { kXnnpack, kOpenCv };
+// "xnnpack" | "opencv"; anything else throws core::Error naming `where`.
+Backend ParseBackend(const std::string& name, const std::string& where);
+const char* BackendName(Backend backend);
+
+struct ModelOptions {
+  Backend backend = Backend::kXnnpack;
+  int num_threads = 1;  // >= 1
+  int batch = 1;        // images per Run(); the opencv backend runs them one by one
+  // xnnpack: how CenterNet's channel concatenations are run (nn/nhwc_graph.h). kSegments
+  // measured faster (docs/PERFORMANCE.md).
+  ConcatMode concat = ConcatMode::kSegments;
+  bool optimize = true;  // xnnpack: the rewrites of nn::Optimize (off: for tests and profiling)
+};
+
+class Model {
+ public:
+  static std::unique_ptr<Model> Load(const std::string& onnx_path, const ModelOptions& options);
+  virtual ~Model() = default;
+
+  virtual float* Input() = 0;
+  virtual void Run() = 0;
+  virtual const float* Output(int index) const = 0;
+
+  int Batch() const { return batch_; }
+  int InputHeight() const { return in_h_; }
+  int InputWidth() const { return in_w_; }
+  int InputChannels() const { return in_c_; }
+  size_t InputCount() const { return static_cast<size_t>(batch_) * in_h_ * in_w_ * in_c_; }
+  int NumOutputs() const { return static_cast<int>(output_names_.size()); }
+  const std::string& OutputName(int index) const { return output_names_.at(index); }
+  // Dimensions of output `index` for the whole batch (leading dimension = Batch()).
+  const std::vector<int64_t>& OutputDims(int index) const { return output_dims_.at(index); }
+  size_t OutputCount(int index) const;  // floats for the whole batch
+  int FindOutput(const std::string& name) const;  // -1 when absent
+  Backend GetBackend() const { return backend_; }
+  const std::string& Path() const { return path_; }
+
+ protected:
+  Model() = default;
+  std::string path_;
+  Backend backend_ = Backend::kXnnpack;
+  int batch_ = 1, in_h_ = 0, in_w_ = 0, in_c_ = 0;
+  std::vector<std::string> output_names_;
+  std::vector<std::vector<int64_t>> output_dims_;
+};
+
+// Writes an 8-bit 3-channel image (exactly InputHeight x InputWidth) into one batch slot of an
+// NHWC float input: value = pixel * scale, channels reversed when swap_rb (BGR -> RGB).
+// Throws core::Error for another size or type.
+void SetInputFromImage(const cv::Mat& image_u8c3, float scale, bool swap_rb, float* dst_hwc,
+                       int height, int width);
+
+}  // namespace p2cws::nn
