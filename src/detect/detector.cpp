@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/paths.h"
+#include "nn/model.h"
 
 namespace p2cws::detect {
 
@@ -72,6 +73,8 @@ void LoadDetectorConfig(const YAML::Node& node, const std::string& where, Detect
       else if (key == "yolo_layout") c->yolo_layout = v.as<std::string>();
       else if (key == "labels") c->labels = v.as<std::vector<std::string>>();
       else if (key == "num_threads") c->num_threads = v.as<int>();
+      else if (key == "backend") c->backend = v.as<std::string>();
+      else if (key == "resize") c->resize = v.as<std::string>();
       else throw core::Error(at + ": unknown key");
     } catch (const YAML::Exception& e) {
       throw core::Error(at + ": bad value (" + e.msg + ")");
@@ -104,6 +107,16 @@ void Validate(const DetectorConfig& c) {
   if (c.yolo_layout != "auto" && c.yolo_layout != "v5" && c.yolo_layout != "v8") {
     fail("yolo_layout must be auto, v5 or v8");
   }
+  if (c.backend != "auto" && c.backend != "xnnpack" && c.backend != "opencv") {
+    fail("backend '" + c.backend + "' is not one of auto, xnnpack, opencv");
+  }
+  if (c.kind != "centernet" && c.backend == "xnnpack") {
+    fail("backend xnnpack runs CenterNet only; YOLO models run on opencv");
+  }
+  if (c.resize != "stretch" && c.resize != "letterbox") {
+    fail("resize '" + c.resize + "' is not one of stretch, letterbox");
+  }
+  if (c.num_threads < 0) fail("num_threads must be >= 0");
 }
 
 void RequireFile(const std::string& path, const std::string& what) {
@@ -156,30 +169,6 @@ std::vector<RawDetection> KeepMappable(std::vector<RawDetection> raw,
   return raw;
 }
 
-// Copies a 4-D blob into [H][W][C] order, whichever of NHWC / NCHW it is in.
-// `channels` is the expected channel count (used to tell the layouts apart).
-bool ToHwc(const cv::Mat& blob, int channels, std::vector<float>* hwc, int* h, int* w) {
-  if (blob.dims != 4 || blob.size[0] != 1 || blob.type() != CV_32F) return false;
-  const float* p = blob.ptr<float>();
-  if (blob.size[3] == channels) {  // NHWC
-    *h = blob.size[1];
-    *w = blob.size[2];
-    hwc->assign(p, p + static_cast<size_t>(*h) * *w * channels);
-    return true;
-  }
-  if (blob.size[1] == channels) {  // NCHW
-    *h = blob.size[2];
-    *w = blob.size[3];
-    const size_t plane = static_cast<size_t>(*h) * *w;
-    hwc->resize(plane * channels);
-    for (int c = 0; c < channels; ++c) {
-      for (size_t i = 0; i < plane; ++i) (*hwc)[i * channels + c] = p[c * plane + i];
-    }
-    return true;
-  }
-  return false;
-}
-
 // --- CenterNet --------------------------------------------------------------------------------
 
 class CenterNetDetector : public Detector {
@@ -188,13 +177,35 @@ class CenterNetDetector : public Detector {
     if (config_.model_path.empty()) config_.model_path = core::ModelDir() + "/centernet.onnx";
     RequireFile(config_.model_path, "CenterNet model");
     labels_ = config_.labels.empty() ? CocoLabels() : config_.labels;
-    net_ = LoadNet("'" + config_.model_path + "'",
-                   [&] { return cv::dnn::readNetFromONNX(config_.model_path); });
-    out_names_ = net_.getUnconnectedOutLayersNames();
-    if (out_names_.size() != 2) {
+    nn::ModelOptions o;
+    o.num_threads = config_.num_threads;
+    model_ = nn::LoadConfigured(config_.model_path, config_.backend, o, "detector.backend");
+    if (model_->InputWidth() != config_.input_width || model_->InputHeight() != config_.input_height ||
+        model_->InputChannels() != 3) {
+      throw core::Error("detector: '" + config_.model_path + "' takes " +
+                        std::to_string(model_->InputWidth()) + "x" +
+                        std::to_string(model_->InputHeight()) + " input, the config says " +
+                        std::to_string(config_.input_width) + "x" +
+                        std::to_string(config_.input_height) + " (set input_size)");
+    }
+    if (model_->NumOutputs() != 2) {
       throw core::Error("detector: '" + config_.model_path +
                         "' must have 2 outputs (keypoints, wh), has " +
-                        std::to_string(out_names_.size()));
+                        std::to_string(model_->NumOutputs()));
+    }
+    // Tell keypoints (C classes) from wh (4 channels) by their shape, NHWC or NCHW.
+    const int classes = static_cast<int>(labels_.size());
+    for (int first = 0; first < 2 && heat_.index < 0; ++first) {
+      OutputView h, w;
+      if (View(first, classes, &h) && View(1 - first, 4, &w) && h.h == w.h && h.w == w.w) {
+        heat_ = h;
+        wh_ = w;
+      }
+    }
+    if (heat_.index < 0) {
+      throw core::Error("detector: unexpected CenterNet output shapes from '" +
+                        config_.model_path + "' (want [1,H,W," + std::to_string(classes) +
+                        "] and [1,H,W,4], NHWC or NCHW)");
     }
   }
 
@@ -202,42 +213,86 @@ class CenterNetDetector : public Detector {
 
   std::vector<core::Detection> Detect(const cv::Mat& image) override {
     if (image.empty()) return {};
-    // Preprocessing of the TF.js model: RGB, 0..255, stretched to the input size.
-    cv::Mat blob = cv::dnn::blobFromImage(image, 1.0, {config_.input_width, config_.input_height},
-                                          cv::Scalar(), /*swapRB=*/true, /*crop=*/false, CV_32F);
-    net_.setInput(blob);
-    std::vector<cv::Mat> outs;
-    net_.forward(outs, out_names_);
-    // Tell keypoints (C classes) from wh (4 channels) by their channel count.
-    const int classes = static_cast<int>(labels_.size());
-    int hk = 0, wk = 0, hw = 0, ww = 0;
-    std::vector<float>* heat = &heat_;
-    std::vector<float>* wh = &wh_;
-    bool ok = false;
-    for (int first = 0; first < 2 && !ok; ++first) {
-      ok = ToHwc(outs[first], classes, heat, &hk, &wk) && ToHwc(outs[1 - first], 4, wh, &hw, &ww);
+    // Preprocessing of the TF.js model: RGB, 0..255, resized to the input size (stretched, or
+    // letterboxed when configured). Buffers are members: no allocation after the first frame.
+    const int iw = config_.input_width, ih = config_.input_height;
+    float sx = static_cast<float>(image.cols) / iw, sy = static_cast<float>(image.rows) / ih;
+    float ox = 0, oy = 0;  // input-pixel offset of the image inside the letterbox
+    const cv::Mat* net_in = &image;
+    if (config_.resize == "letterbox") {
+      const float scale = std::min(static_cast<float>(iw) / image.cols, static_cast<float>(ih) / image.rows);
+      const int nw = std::max(1, cvRound(image.cols * scale)), nh = std::max(1, cvRound(image.rows * scale));
+      const int x0 = (iw - nw) / 2, y0 = (ih - nh) / 2;
+      canvas_.create(ih, iw, CV_8UC3);
+      canvas_.setTo(cv::Scalar::all(0));
+      cv::resize(image, resized_, {nw, nh}, 0, 0, cv::INTER_LINEAR);
+      resized_.copyTo(canvas_(cv::Rect(x0, y0, nw, nh)));
+      net_in = &canvas_;
+      sx = sy = 1.f / scale;
+      ox = static_cast<float>(x0);
+      oy = static_cast<float>(y0);
+    } else if (image.cols != iw || image.rows != ih) {
+      cv::resize(image, resized_, {iw, ih}, 0, 0, cv::INTER_LINEAR);  // as blobFromImage does
+      net_in = &resized_;
     }
-    if (!ok || hk != hw || wk != ww) {
-      throw core::Error("detector: unexpected CenterNet output shapes from '" +
-                        config_.model_path + "'");
+    nn::SetInputFromImage(*net_in, 1.f, /*swap_rb=*/true, model_->Input(), ih, iw);
+    model_->Run();
+    const float* heat = Hwc(heat_, &heat_hwc_);
+    const float* wh = Hwc(wh_, &wh_hwc_);
+    const float stride = static_cast<float>(iw) / heat_.w;
+    auto raw = DecodeCenterNet(heat, wh, heat_.h, heat_.w, heat_.c, stride, config_.score_threshold,
+                               config_.peak_kernel, sx, sy, /*max_candidates=*/4 * config_.max_detections);
+    if (ox != 0 || oy != 0) {
+      for (auto& r : raw) {
+        r.box.x -= ox * sx;
+        r.box.y -= oy * sy;
+      }
     }
-    const float stride = static_cast<float>(config_.input_width) / wk;
-    const float sx = static_cast<float>(image.cols) / config_.input_width;
-    const float sy = static_cast<float>(image.rows) / config_.input_height;
-    auto raw = DecodeCenterNet(heat->data(), wh->data(), hk, wk, classes, stride,
-                               config_.score_threshold, config_.peak_kernel, sx, sy,
-                               /*max_candidates=*/4 * config_.max_detections);
     raw = NmsPerClass(KeepMappable(std::move(raw), labels_), config_.nms_iou_threshold,
                       config_.max_detections);
     return ToDetections(raw, labels_, image.cols, image.rows);
   }
 
  private:
+  struct OutputView {
+    int index = -1;
+    int h = 0, w = 0, c = 0;
+    bool nchw = false;
+  };
+
+  bool View(int index, int channels, OutputView* v) const {
+    const auto& d = model_->OutputDims(index);
+    if (d.size() != 4 || d[0] != 1) return false;
+    if (d[3] == channels) {
+      *v = {index, static_cast<int>(d[1]), static_cast<int>(d[2]), channels, false};
+      return true;
+    }
+    if (d[1] == channels) {
+      *v = {index, static_cast<int>(d[2]), static_cast<int>(d[3]), channels, true};
+      return true;
+    }
+    return false;
+  }
+
+  // The output in [H][W][C] order: the model's own memory when it is NHWC (the converted files
+  // are), else a transposed copy into a reused buffer.
+  const float* Hwc(const OutputView& v, std::vector<float>* buffer) const {
+    const float* p = model_->Output(v.index);
+    if (!v.nchw) return p;
+    const size_t plane = static_cast<size_t>(v.h) * v.w;
+    buffer->resize(plane * v.c);
+    for (int c = 0; c < v.c; ++c) {
+      for (size_t i = 0; i < plane; ++i) (*buffer)[i * v.c + c] = p[c * plane + i];
+    }
+    return buffer->data();
+  }
+
   DetectorConfig config_;
   std::vector<std::string> labels_;
-  cv::dnn::Net net_;
-  std::vector<std::string> out_names_;
-  std::vector<float> heat_, wh_;  // reused buffers
+  std::unique_ptr<nn::Model> model_;
+  OutputView heat_, wh_;
+  cv::Mat resized_, canvas_;                // reused preprocessing buffers
+  std::vector<float> heat_hwc_, wh_hwc_;  // only for NCHW outputs
 };
 
 // --- YOLO -------------------------------------------------------------------------------------
@@ -436,7 +491,8 @@ std::vector<RawDetection> NmsPerClass(std::vector<RawDetection> dets, float iou_
 
 std::unique_ptr<Detector> Detector::Create(const DetectorConfig& config) {
   Validate(config);
-  if (config.num_threads > 0) cv::setNumThreads(config.num_threads);
+  // OpenCV DNN has one process-wide pool (YOLO; CenterNet's nn::Model sets its own).
+  if (config.num_threads > 0 && config.kind != "centernet") cv::setNumThreads(config.num_threads);
   if (config.kind == "centernet") return std::make_unique<CenterNetDetector>(config);
   return std::make_unique<YoloDetector>(config);
 }

@@ -9,5 +9,8 @@ if(NOT P2CWS_XNNPACK_LIB OR NOT P2CWS_PTHREADPOOL_LIB OR NOT P2CWS_XNNPACK_INCLU
 endif()
 add_library(p2cws_nn onnx_graph.cpp nhwc_graph.cpp model.cpp)
 target_include_directories(p2cws_nn PRIVATE ${P2CWS_XNNPACK_INCLUDE})
-target_link_libraries(p2cws_nn PUBLIC p2cws_core opencv_core PRIVATE opencv_dnn
+target_link_libraries(p2cws_nn PUBLIC p2cws_core opencv_core PRIVATE opencv_dnn yaml-cpp
                       ${P2CWS_XNNPACK_LIB} ${P2CWS_PTHREADPOOL_LIB} Threads::Threads)
+# The manifest names each model's default backend; P2CWS_MANIFEST overrides it at run time.
+target_compile_definitions(p2cws_nn PRIVATE
+  P2CWS_DEFAULT_MANIFEST="${CMAKE_SOURCE_DIR}/models/manifest")

@@ -3,9 +3,12 @@
 // Backends:
 //   xnnpack — XNNPACK (Debian 12 libxnnpack, snapshot 2022-02-16) subgraph runtime, built from
 //             the ONNX file by nn::LowerToNhwc + Optimize (nn/nhwc_graph.h). Threads: a
-//             pthreadpool of `num_threads` created at Load (1: runs on the caller's thread).
+//             pthreadpool of `num_threads` created at Load; 0 or 1 runs on the caller's thread
+//             (the default: pthreadpool's parallel-for stalls for up to a second when the cores
+//             are oversubscribed, docs/PERFORMANCE.md, so more threads only on a quiet machine).
 //   opencv  — OpenCV 4.6 DNN (DNN_BACKEND_OPENCV, CPU), the reference. Threads: cv::setNumThreads
-//             at Load when num_threads > 0 (process-wide: OpenCV has one pool).
+//             at Load when num_threads > 0 (process-wide: OpenCV has one pool); 0 leaves
+//             OpenCV's default (all cores).
 // Inputs:  Input() is a float buffer [batch, H, W, C] (NHWC: an image's natural order) whatever
 //          the file's NCHW input; fill it (e.g. SetInputFromImage) and call Run().
 // Outputs: Output(i) points at batch x the file's i-th output, in the file's element order
@@ -39,7 +42,7 @@ const char* BackendName(Backend backend);
 
 struct ModelOptions {
   Backend backend = Backend::kXnnpack;
-  int num_threads = 1;  // >= 1
+  int num_threads = 0;  // >= 0; 0 = the backend's default (xnnpack: 1, opencv: OpenCV's)
   int batch = 1;        // images per Run(); the opencv backend runs them one by one
   // xnnpack: how CenterNet's channel concatenations are run (nn/nhwc_graph.h). kSegments
   // measured faster (docs/PERFORMANCE.md).
@@ -78,6 +81,21 @@ class Model {
   std::vector<std::string> output_names_;
   std::vector<std::vector<int64_t>> output_dims_;
 };
+
+// --- Choosing the backend from configuration ------------------------------------------------------
+
+// The models manifest (models/manifest): P2CWS_MANIFEST, default <repo>/models/manifest.
+std::string ManifestPath();
+// The `backend` the manifest records for the model whose `onnx` file name is the base name of
+// `onnx_path`; empty when the manifest or the entry is absent. Throws core::Error for a manifest
+// that does not parse or an unknown backend name in it.
+std::string ManifestBackend(const std::string& onnx_path);
+
+// Loads with a configured backend name: "xnnpack" | "opencv" | "auto". "auto" is the manifest's
+// default for that file; for a file the manifest does not list, xnnpack, or opencv when the
+// xnnpack backend cannot run the graph (logged). `where` names the config key in messages.
+std::unique_ptr<Model> LoadConfigured(const std::string& onnx_path, const std::string& backend,
+                                      ModelOptions options, const std::string& where);
 
 // Writes an 8-bit 3-channel image (exactly InputHeight x InputWidth) into one batch slot of an
 // NHWC float input: value = pixel * scale, channels reversed when swap_rb (BGR -> RGB).

@@ -2,12 +2,12 @@
 
 #include <cmath>
 
-#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include "core/error.h"
 #include "core/paths.h"
+#include "nn/model.h"
 
 namespace p2cws::pose {
 
@@ -28,6 +28,7 @@ void LoadPoseConfig(const YAML::Node& node, const std::string& where, PoseConfig
       else if (key == "roi_scale") c->roi_scale = kv.second.as<float>();
       else if (key == "min_pose_score") c->min_pose_score = kv.second.as<float>();
       else if (key == "num_threads") c->num_threads = kv.second.as<int>();
+      else if (key == "backend") c->backend = kv.second.as<std::string>();
       else throw core::Error(at + ": unknown key");
     } catch (const YAML::Exception& e) {
       throw core::Error(at + ": bad value (" + e.msg + ")");
@@ -39,17 +40,27 @@ SquareRoi RoiFromBox(const core::BoxTlwhPx& box, float roi_scale) {
   return {box.CenterX(), box.CenterY(), std::max(box.w, box.h) * roi_scale};
 }
 
-cv::Mat CropSquare(const cv::Mat& image, const SquareRoi& roi, int size) {
+void CropSquare(const cv::Mat& image, const SquareRoi& roi, int size, cv::Mat* out) {
   // Affine map crop -> frame: frame = x0 + u * side / size. warpAffine with the inverse map
   // samples bilinearly and zero-pads outside the frame in one pass.
   const double s = roi.side / size;
   const double x0 = roi.cx - roi.side / 2, y0 = roi.cy - roi.side / 2;
-  cv::Mat crop_to_frame = (cv::Mat_<double>(2, 3) << s, 0, x0, 0, s, y0);
-  cv::Mat crop;
-  cv::warpAffine(image, crop, crop_to_frame, {size, size},
+  const double m[6] = {s, 0, x0, 0, s, y0};
+  const cv::Mat crop_to_frame(2, 3, CV_64F, const_cast<double*>(m));
+  cv::warpAffine(image, *out, crop_to_frame, {size, size},
                  cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar());
+}
+
+cv::Mat CropSquare(const cv::Mat& image, const SquareRoi& roi, int size) {
+  cv::Mat crop;
+  CropSquare(image, roi, size, &crop);
   return crop;
 }
+
+PoseEstimator::PoseEstimator(PoseConfig config) : config_(std::move(config)) {}
+PoseEstimator::~PoseEstimator() = default;
+
+std::string PoseEstimator::BackendName() const { return nn::BackendName(model_->GetBackend()); }
 
 std::unique_ptr<PoseEstimator> PoseEstimator::Create(const PoseConfig& config) {
   auto fail = [](const std::string& m) { throw core::Error("pose config: " + m); };
@@ -61,6 +72,10 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Create(const PoseConfig& config) {
     fail("min_pose_score must be in [0,1]");
   }
   if (config.input_size != 256) fail("input_size must be 256 (BlazePose GHUM 3D)");
+  if (config.backend != "auto" && config.backend != "xnnpack" && config.backend != "opencv") {
+    fail("backend '" + config.backend + "' is not one of auto, xnnpack, opencv");
+  }
+  if (config.num_threads < 0) fail("num_threads must be >= 0");
   std::unique_ptr<PoseEstimator> p(new PoseEstimator(config));
   if (p->config_.model_path.empty()) {
     p->config_.model_path = core::ModelDir() + "/blazepose-" + config.variant + ".onnx";
@@ -70,32 +85,20 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Create(const PoseConfig& config) {
     throw core::Error("pose: model file '" + path +
                       "' not found (run ./run.sh or scripts/setup.sh to install the models)");
   }
-  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
-  try {
-    p->net_ = cv::dnn::readNetFromONNX(path);
-  } catch (const cv::Exception& e) {
-    throw core::Error("pose: cannot load '" + path + "' (corrupt or unsupported model): " + e.msg);
+  nn::ModelOptions o;
+  o.num_threads = config.num_threads;
+  p->model_ = nn::LoadConfigured(path, config.backend, o, "pose.backend");
+  const nn::Model& m = *p->model_;
+  if (m.InputHeight() != config.input_size || m.InputWidth() != config.input_size ||
+      m.InputChannels() != 3) {
+    throw core::Error("pose: '" + path + "' does not take a 256x256 RGB input");
   }
-  if (p->net_.empty()) throw core::Error("pose: '" + path + "' loaded as an empty network");
-  p->net_.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-  p->net_.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
-  if (config.num_threads > 0) cv::setNumThreads(config.num_threads);
-  p->out_names_ = p->net_.getUnconnectedOutLayersNames();
-  // Identify the outputs by what they hold, then check all three are there.
-  cv::Mat probe(config.input_size, config.input_size, CV_8UC3, cv::Scalar(0, 0, 0));
-  cv::Mat blob = cv::dnn::blobFromImage(probe, 1 / 255.0, {}, cv::Scalar(), true, false, CV_32F);
-  p->net_.setInput(blob);
-  std::vector<cv::Mat> outs;
-  try {
-    p->net_.forward(outs, p->out_names_);
-  } catch (const cv::Exception& e) {
-    throw core::Error("pose: '" + path + "' fails to run: " + e.msg);
-  }
-  for (size_t i = 0; i < outs.size(); ++i) {
-    const size_t n = outs[i].total();
-    if (n == kModelLandmarks * 5) p->idx_ld_ = static_cast<int>(i);
-    else if (n == kModelLandmarks * 3) p->idx_world_ = static_cast<int>(i);
-    else if (n == 1) p->idx_flag_ = static_cast<int>(i);
+  // Identify the outputs by their size, then check all three are there.
+  for (int i = 0; i < m.NumOutputs(); ++i) {
+    const size_t n = m.OutputCount(i);
+    if (n == kModelLandmarks * 5) p->idx_ld_ = i;
+    else if (n == kModelLandmarks * 3) p->idx_world_ = i;
+    else if (n == 1) p->idx_flag_ = i;
   }
   if (p->idx_ld_ < 0 || p->idx_world_ < 0 || p->idx_flag_ < 0) {
     throw core::Error("pose: '" + path +
@@ -104,16 +107,24 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Create(const PoseConfig& config) {
   return p;
 }
 
+void PoseEstimator::RunNet(const cv::Mat& crop_bgr) {
+  const int n = config_.input_size;
+  const cv::Mat* in = &crop_bgr;
+  if (crop_bgr.rows != n || crop_bgr.cols != n) {
+    cv::resize(crop_bgr, resized_, {n, n}, 0, 0, cv::INTER_LINEAR);  // as blobFromImage does
+    in = &resized_;
+  }
+  nn::SetInputFromImage(*in, 1 / 255.f, /*swap_rb=*/true, model_->Input(), n, n);
+  model_->Run();
+}
+
 PoseEstimator::RawOutput PoseEstimator::Run(const cv::Mat& crop_bgr) {
-  cv::Mat blob = cv::dnn::blobFromImage(crop_bgr, 1 / 255.0, {config_.input_size, config_.input_size},
-                                        cv::Scalar(), /*swapRB=*/true, /*crop=*/false, CV_32F);
-  net_.setInput(blob);
-  std::vector<cv::Mat> outs;
-  net_.forward(outs, out_names_);
+  RunNet(crop_bgr);
   RawOutput r;
-  r.ld_3d = outs[idx_ld_].reshape(1, kModelLandmarks).clone();
-  r.world_3d = outs[idx_world_].reshape(1, kModelLandmarks).clone();
-  r.pose_flag = outs[idx_flag_].ptr<float>()[0];
+  r.ld_3d = cv::Mat(kModelLandmarks, 5, CV_32F, const_cast<float*>(model_->Output(idx_ld_))).clone();
+  r.world_3d =
+      cv::Mat(kModelLandmarks, 3, CV_32F, const_cast<float*>(model_->Output(idx_world_))).clone();
+  r.pose_flag = model_->Output(idx_flag_)[0];
   return r;
 }
 
@@ -121,26 +132,37 @@ std::optional<core::Pose3D> PoseEstimator::Estimate(const cv::Mat& image,
                                                     const core::BoxTlwhPx& box) {
   if (image.empty() || !box.Valid()) return std::nullopt;
   const SquareRoi roi = RoiFromBox(box, config_.roi_scale);
-  const cv::Mat crop = CropSquare(image, roi, config_.input_size);
-  const RawOutput r = Run(crop);
-  if (!(r.pose_flag >= config_.min_pose_score)) return std::nullopt;
+  CropSquare(image, roi, config_.input_size, &crop_);
+  RunNet(crop_);
+  const float pose_flag = model_->Output(idx_flag_)[0];
+  if (!(pose_flag >= config_.min_pose_score)) return std::nullopt;
+  const float* ld = model_->Output(idx_ld_);
+  const float* world = model_->Output(idx_world_);
   core::Pose3D pose;
   pose.person_box = box;
-  pose.pose_score = r.pose_flag;
+  pose.pose_score = pose_flag;
   const float s = roi.side / config_.input_size;
   const float x0 = roi.cx - roi.side / 2, y0 = roi.cy - roi.side / 2;
   for (int i = 0; i < core::kNumPoseLandmarks; ++i) {
-    const float* l = r.ld_3d.ptr<float>(i);
+    const float* l = ld + 5 * i;
     auto& out = pose.image[i];
     out.u_px = x0 + l[0] * s;
     out.v_px = y0 + l[1] * s;
     out.z_rel = l[2] * s;
     out.visibility = Sigmoid(l[3]);
     out.presence = Sigmoid(l[4]);
-    const float* w = r.world_3d.ptr<float>(i);
+    const float* w = world + 3 * i;
     pose.world[i] = {w[0], w[1], w[2]};
   }
   return pose;
+}
+
+std::vector<std::optional<core::Pose3D>> PoseEstimator::EstimateBatch(
+    const cv::Mat& image, const std::vector<core::BoxTlwhPx>& boxes) {
+  std::vector<std::optional<core::Pose3D>> out;
+  out.reserve(boxes.size());
+  for (const auto& b : boxes) out.push_back(Estimate(image, b));
+  return out;
 }
 
 }  // namespace p2cws::pose

@@ -7,11 +7,15 @@
 // ROI:     like MediaPipe's pose ROI — a square centred on the box centre with side
 //          `roi_scale` x the longer box side (MediaPipe uses 1.25 around its alignment circle);
 //          parts outside the frame are zero-padded, the crop is resized to 256x256, RGB in [0,1].
+// Backend: nn::Model (src/nn): `backend: auto` (default: the models manifest's choice, xnnpack
+//          for the shipped BlazePoses), `xnnpack` or `opencv`; `num_threads` is fixed at Create
+//          (0 = the backend's default: 1 thread on xnnpack, OpenCV's own on opencv). After the first call, Estimate() allocates nothing but the
+//          returned pose (crop, input and outputs are reused buffers).
 // Errors:  Create() throws core::Error naming the file for a missing/corrupt model or bad value.
 //          Estimate() returns nullopt for an empty image, an invalid box or a pose flag below
 //          `min_pose_score`.
 //
-// Example config (YAML): pose: {variant: full, roi_scale: 1.25, min_pose_score: 0.5}
+// Example config (YAML): pose: {variant: full, roi_scale: 1.25, min_pose_score: 0.5, backend: auto}
 #pragma once
 
 #include <memory>
@@ -20,12 +24,15 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
-#include <opencv2/dnn.hpp>
 
 #include "core/types.h"
 
 namespace YAML {
 class Node;
+}
+
+namespace p2cws::nn {
+class Model;
 }
 
 namespace p2cws::pose {
@@ -36,7 +43,8 @@ struct PoseConfig {
   int input_size = 256;          // BlazePose GHUM 3D input, pixels (square)
   float roi_scale = 1.25f;       // crop side / longer box side
   float min_pose_score = 0.5f;   // pose flag threshold, [0,1]
-  int num_threads = 0;           // OpenCV threads; 0 = OpenCV's default
+  int num_threads = 0;           // inference threads; 0 = backend default (xnnpack 1, OpenCV its own)
+  std::string backend = "auto";  // auto | xnnpack | opencv
 };
 
 void LoadPoseConfig(const YAML::Node& node, const std::string& where, PoseConfig* config);
@@ -48,12 +56,20 @@ struct SquareRoi {
 SquareRoi RoiFromBox(const core::BoxTlwhPx& box, float roi_scale);
 // Crop + resize to size x size with zero padding outside the frame (BGR, 8-bit).
 cv::Mat CropSquare(const cv::Mat& image_bgr, const SquareRoi& roi, int size);
+// The same into `out` (reused when it already has that size and type).
+void CropSquare(const cv::Mat& image_bgr, const SquareRoi& roi, int size, cv::Mat* out);
 
 class PoseEstimator {
  public:
   static std::unique_ptr<PoseEstimator> Create(const PoseConfig& config);
+  ~PoseEstimator();
 
   std::optional<core::Pose3D> Estimate(const cv::Mat& image_bgr, const core::BoxTlwhPx& box);
+  // Several people of one frame in one call: result i is Estimate(image_bgr, boxes[i]). Runs the
+  // crops one after another on the configured threads (a batched XNNPACK runtime measured no
+  // faster per crop: docs/PERFORMANCE.md).
+  std::vector<std::optional<core::Pose3D>> EstimateBatch(const cv::Mat& image_bgr,
+                                                         const std::vector<core::BoxTlwhPx>& boxes);
 
   // Runs the network on an already-cropped size x size BGR image; landmarks stay in crop pixels
   // (used by tests against the TF.js reference and by Estimate()).
@@ -65,13 +81,17 @@ class PoseEstimator {
   RawOutput Run(const cv::Mat& crop_bgr);
 
   const PoseConfig& Config() const { return config_; }
+  // "xnnpack" or "opencv": the backend the model runs on.
+  std::string BackendName() const;
 
  private:
-  explicit PoseEstimator(PoseConfig config) : config_(std::move(config)) {}
+  explicit PoseEstimator(PoseConfig config);
+  // Crop (any size) -> the network; the outputs stay in the model's buffers.
+  void RunNet(const cv::Mat& crop_bgr);
   PoseConfig config_;
-  cv::dnn::Net net_;
-  std::vector<std::string> out_names_;
+  std::unique_ptr<nn::Model> model_;
   int idx_ld_ = -1, idx_world_ = -1, idx_flag_ = -1;
+  cv::Mat crop_, resized_;  // reused buffers
 };
 
 }  // namespace p2cws::pose

@@ -14,6 +14,7 @@ const path = require('path');
 const { decodePng } = require('./png');
 const { xorshift32Bytes } = require('./prng');
 const { writeF32 } = require('./f32');
+const { fileHandler } = require('./tfjs_file_handler');
 
 function parseArgs(argv) {
   const args = {};
@@ -28,39 +29,6 @@ function parseArgs(argv) {
     if (!args[need]) throw new Error(`missing --${need}`);
   }
   return args;
-}
-
-// An IOHandler that reads a graph model from disk: model.json plus the shards in the order the
-// weights manifest lists them (what tf.io.http would fetch, without the network).
-function fileHandler(jsonPath) {
-  return {
-    load: async () => {
-      const model = JSON.parse(fs.readFileSync(jsonPath, 'utf8'));
-      const dir = path.dirname(jsonPath);
-      const weightSpecs = [];
-      const buffers = [];
-      for (const group of model.weightsManifest) {
-        for (const p of group.paths) {
-          const file = path.join(dir, p);
-          if (!fs.existsSync(file)) throw new Error(`${jsonPath}: weight shard '${p}' is missing`);
-          buffers.push(fs.readFileSync(file));
-        }
-        weightSpecs.push(...group.weights);
-      }
-      const all = Buffer.concat(buffers);
-      const weightData = all.buffer.slice(all.byteOffset, all.byteOffset + all.byteLength);
-      return {
-        modelTopology: model.modelTopology,
-        format: model.format,
-        generatedBy: model.generatedBy,
-        convertedBy: model.convertedBy,
-        signature: model.signature,
-        userDefinedMetadata: model.userDefinedMetadata,
-        weightSpecs,
-        weightData,
-      };
-    },
-  };
 }
 
 // HWC RGB uint8 pixels -> [1, H, W, 3] float32 tensor with value = byte * scale.
