@@ -1,7 +1,9 @@
-// Checks a converted ONNX model against the TF.js reference fixtures, through OpenCV DNN.
+// Checks a converted ONNX model against the TF.js reference fixtures, through OpenCV DNN or the
+// project's XNNPACK backend (src/nn).
 //
 //   check_onnx --model NAME --onnx FILE.onnx --fixtures DIR --size W H --scale S
 //              --seed SEED [--png FILE.png] --outputs NAME1,NAME2,... [--rtol R] [--atol A]
+//              [--backend opencv|xnnpack]
 //
 // For each input (the xorshift32 image from SEED, and the PNG if given), it builds the blob the way
 // the service will (uint8 RGB HWC -> cv::dnn::blobFromImage(img, S) -> float NCHW, no swap, no
@@ -10,8 +12,9 @@
 // An element passes when |onnx - tfjs| <= atol + rtol * max|tfjs| (max over that fixture).
 // Prints per fixture: max abs error, max_rel = max abs error / max|tfjs|, and elem_rel = the
 // largest |onnx - tfjs| / max(|tfjs|, 1% of max|tfjs|); exit 1 on any failure.
-// Build: g++ -O2 -std=c++17 tools/check_onnx.cpp -o check_onnx $(pkg-config --cflags --libs
-// opencv4)
+// --backend opencv (default) runs cv::dnn directly; xnnpack runs p2cws::nn::Model (the service's
+// own path: NHWC input, same values). Build: tools/build_check_onnx.sh OUT (g++, libopencv-dev,
+// libxnnpack-dev, libpthreadpool-dev).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -25,6 +28,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+
+#include "nn/model.h"
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -140,11 +145,24 @@ int main(int argc, char** argv) {
   const double rtol = a.count("rtol") ? std::stod(a["rtol"][0]) : 1e-3;
   const double atol = a.count("atol") ? std::stod(a["atol"][0]) : 1e-5;
   const auto outputs = Split(a["outputs"][0], ',');
+  const std::string backend = a.count("backend") ? a["backend"][0] : "opencv";
+  if (backend != "opencv" && backend != "xnnpack") {
+    std::fprintf(stderr, "check_onnx: --backend must be opencv or xnnpack\n");
+    return 2;
+  }
 
   try {
-    cv::dnn::Net net = cv::dnn::readNetFromONNX(a["onnx"][0]);
-    net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-    net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+    cv::dnn::Net net;
+    std::unique_ptr<p2cws::nn::Model> xnn;
+    if (backend == "opencv") {
+      net = cv::dnn::readNetFromONNX(a["onnx"][0]);
+      net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+      net.setPreferableTarget(cv::dnn::DNN_TARGET_CPU);
+    } else {
+      p2cws::nn::ModelOptions o;
+      o.backend = p2cws::nn::Backend::kXnnpack;
+      xnn = p2cws::nn::Model::Load(a["onnx"][0], o);
+    }
 
     std::vector<std::pair<std::string, cv::Mat>> inputs;
     {
@@ -170,15 +188,33 @@ int main(int argc, char** argv) {
     bool ok = true;
     int compared = 0;
     for (const auto& [input_name, rgb] : inputs) {
-      net.setInput(cv::dnn::blobFromImage(rgb, scale, cv::Size(), cv::Scalar(), false, false));
-      std::vector<cv::Mat> outs;
-      net.forward(outs, outputs);
+      // Every output flat in the file's element order, with its innermost dimension.
+      std::vector<std::vector<float>> flats;
+      std::vector<int> lasts;
+      if (xnn) {
+        p2cws::nn::SetInputFromImage(rgb, static_cast<float>(scale), false, xnn->Input(),
+                                     xnn->InputHeight(), xnn->InputWidth());
+        xnn->Run();
+        for (const auto& name : outputs) {
+          const int i = xnn->FindOutput(name);
+          if (i < 0) throw std::runtime_error("no output '" + name + "'");
+          flats.emplace_back(xnn->Output(i), xnn->Output(i) + xnn->OutputCount(i));
+          lasts.push_back(static_cast<int>(xnn->OutputDims(i).back()));
+        }
+      } else {
+        net.setInput(cv::dnn::blobFromImage(rgb, scale, cv::Size(), cv::Scalar(), false, false));
+        std::vector<cv::Mat> outs;
+        net.forward(outs, outputs);
+        for (const cv::Mat& out : outs) {
+          CV_Assert(out.isContinuous() && out.type() == CV_32F);
+          const float* p = out.ptr<float>();
+          flats.emplace_back(p, p + out.total());
+          lasts.push_back(out.size[out.dims - 1]);
+        }
+      }
       for (size_t k = 0; k < outputs.size(); ++k) {
-        const cv::Mat& out = outs[k];
-        CV_Assert(out.isContinuous() && out.type() == CV_32F);
-        const float* p = out.ptr<float>();
-        const std::vector<float> flat(p, p + out.total());
-        const int last = out.size[out.dims - 1];
+        const std::vector<float>& flat = flats[k];
+        const int last = lasts[k];
         const std::string stem = model + "." + input_name + "." + outputs[k];
         for (const auto& entry : std::filesystem::directory_iterator(fixtures)) {
           const std::string file = entry.path().filename().string();
@@ -218,8 +254,8 @@ int main(int argc, char** argv) {
       }
     }
     if (compared == 0) throw std::runtime_error("no fixtures found for model " + model);
-    std::printf("%s: %s (%d fixtures, rtol %g of max|ref|, atol %g)\n", model.c_str(),
-                ok ? "PASS" : "FAIL", compared, rtol, atol);
+    std::printf("%s: %s (%d fixtures, rtol %g of max|ref|, atol %g, backend %s)\n", model.c_str(),
+                ok ? "PASS" : "FAIL", compared, rtol, atol, backend.c_str());
     return ok ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "check_onnx: %s: %s\n", model.c_str(), e.what());

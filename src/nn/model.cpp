@@ -13,8 +13,6 @@
 
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/dnn.hpp>
-#include <spdlog/spdlog.h>
-#include <yaml-cpp/yaml.h>
 
 #include "core/error.h"
 
@@ -434,53 +432,6 @@ class OpenCvModel : public Model {
 };
 
 }  // namespace
-
-std::string ManifestPath() {
-  const char* v = std::getenv("P2CWS_MANIFEST");
-  return v && *v ? v : P2CWS_DEFAULT_MANIFEST;
-}
-
-std::string ManifestBackend(const std::string& onnx_path) {
-  const std::string path = ManifestPath();
-  if (!std::ifstream(path)) return "";
-  const std::string file = onnx_path.substr(onnx_path.find_last_of('/') + 1);
-  YAML::Node doc;
-  try {
-    doc = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw core::Error(path + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
-  for (const auto& m : doc["models"]) {
-    if (!m["onnx"] || m["onnx"].as<std::string>() != file) continue;
-    if (!m["backend"]) return "";
-    const std::string b = m["backend"].as<std::string>();
-    ParseBackend(b, path + ": model '" + m["name"].as<std::string>("?") + "'.backend");
-    return b;
-  }
-  return "";
-}
-
-std::unique_ptr<Model> LoadConfigured(const std::string& onnx_path, const std::string& backend,
-                                      ModelOptions options, const std::string& where) {
-  if (backend != "auto") {
-    options.backend = ParseBackend(backend, where);
-    return Model::Load(onnx_path, options);
-  }
-  const std::string listed = ManifestBackend(onnx_path);
-  if (!listed.empty()) {
-    options.backend = ParseBackend(listed, ManifestPath());
-    return Model::Load(onnx_path, options);
-  }
-  options.backend = Backend::kXnnpack;
-  try {
-    return Model::Load(onnx_path, options);
-  } catch (const core::Error& e) {
-    spdlog::info("{}: backend auto: xnnpack cannot run '{}' ({}); using opencv", where, onnx_path,
-                 e.what());
-  }
-  options.backend = Backend::kOpenCv;
-  return Model::Load(onnx_path, options);
-}
 
 std::unique_ptr<Model> Model::Load(const std::string& path, const ModelOptions& options) {
   if (options.num_threads < 0) throw core::Error(path + ": num_threads must be >= 0");

@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # Converter self-test on a synthetic TF.js model (tools/reference/make_synthetic.py) covering the
-# paths the shipped models do not: runs it in TF.js, converts it, checks it through OpenCV DNN.
-# Everything goes to a temporary folder; nothing in the repository changes.
+# paths the shipped models do not: runs it in TF.js, converts it, checks it through OpenCV DNN
+# (or the XNNPACK backend). Everything goes to a temporary folder; nothing in the repository
+# changes. $P2CWS_CHECK_ONNX: a check_onnx already built by tools/build_check_onnx.sh.
 #
-#   tools/reference/selftest.sh [--debug-break pad|resize|transpose|reshape]   (these must FAIL)
+#   tools/reference/selftest.sh [--backend opencv|xnnpack] [--debug-break pad|resize|transpose|reshape]
+#   (the --debug-break modes must FAIL)
 set -euo pipefail
+backend=opencv
+if [[ ${1:-} == --backend ]]; then backend=${2:?--backend needs a value}; shift 2; fi
 extra=("$@")
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 tools=$(cd "$here/.." && pwd)
@@ -29,7 +33,10 @@ node "$here/run_tfjs.js" --models-dir "$tmp" --plan "$tmp/plan.json" --fixtures 
   2>&1 | grep -v -e '^=*$' -e 'tfjs-node' -e 'Hi, looks like' || true
 "$py" "$tools/tfjs2onnx.py" --model-json "$tmp/synthetic.json" --outputs "$outputs" \
   --out "$tmp/synthetic.onnx" "${extra[@]}"
-read -ra opencv <<< "$(pkg-config --cflags --libs opencv4)"
-g++ -O2 -std=c++17 "$tools/check_onnx.cpp" -o "$tmp/check_onnx" "${opencv[@]}"
-"$tmp/check_onnx" --model synthetic --onnx "$tmp/synthetic.onnx" --fixtures "$tmp/fixtures" \
+check=${P2CWS_CHECK_ONNX:-}
+if [[ -z $check ]]; then
+  check=$tmp/check_onnx
+  "$tools/build_check_onnx.sh" "$check"
+fi
+"$check" --backend "$backend" --model synthetic --onnx "$tmp/synthetic.onnx" --fixtures "$tmp/fixtures" \
   --size 10 12 --scale 0.00392156862745098 --seed $seed --outputs "$outputs"
