@@ -15,3 +15,5 @@ add_executable(bench_nn bench_nn.cpp)
 target_link_libraries(bench_nn PRIVATE p2cws_nn opencv_imgcodecs opencv_imgproc opencv_videoio
                       nlohmann_json::nlohmann_json)
 target_compile_definitions(bench_nn PRIVATE P2CWS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_executable(bench_detector_sizes bench_detector_sizes.cpp)
+target_link_libraries(bench_detector_sizes PRIVATE p2cws_detect opencv_imgcodecs opencv_videoio)

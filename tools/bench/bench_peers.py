@@ -1,0 +1,186 @@
+#!/usr/bin/python3
+"""Ours against the peers, interleaved in one run: ms per inference per model and thread count for
+our two backends (nn::Model on xnnpack and opencv, bench/bench_nn) and the peers ONNX Runtime
+(onnxruntime-node, tools/bench/ort_runner.js) and TF.js WASM (tools/bench/tfjs_wasm_runner.js),
+plus the ratio ours / peer. Called by tools/bench_peers.sh, which prepares everything.
+
+Usage: /usr/bin/python3 tools/bench/bench_peers.py --spec SPEC.json --bench-nn BIN
+           [--rounds 5] [--min-ms 400] [--threads 1,2] [--models a,b] [--json OUT.json]
+
+Method: one long-lived process per runner, all given the same input tensors (real frames, written
+by bench_nn --make-inputs). A round runs every (model, threads) pair once on every runner, the pair
+order and the runner order rotating from round to round; only one runner computes at a time. One
+request = a warm-up inference, then inferences until MIN_MS have passed (at least 5); its figure
+is the median. Reported: the median over rounds and the spread (min-max over rounds); a ratio is
+computed within each round (same machine state) and its median is reported.
+"""
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+
+RUNNERS = ["xnnpack", "opencv", "ort", "tfjs-wasm"]
+LABELS = {"xnnpack": "ours: XNNPACK", "opencv": "ours: OpenCV DNN", "ort": "ONNX Runtime",
+          "tfjs-wasm": "TF.js WASM"}
+
+
+class Runner:
+    def __init__(self, name, argv, env=None):
+        self.name = name
+        self.proc = subprocess.Popen(argv, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     text=True, bufsize=1, env=env)
+        self.note = ""
+        if name == "tfjs-wasm":
+            first = self.proc.stdout.readline().split()
+            if not first or first[0] != "ready":
+                raise RuntimeError(f"tfjs-wasm runner did not start: {' '.join(first)}")
+            self.note = f"{first[1]} thread(s), SIMD {'on' if first[2] == '1' else 'off'}"
+
+    def run(self, model, threads, min_ms):
+        self.proc.stdin.write(f"run {model} {threads} {min_ms} 5\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            raise RuntimeError(f"runner {self.name} exited")
+        parts = line.split()
+        if parts[0] != "ok":
+            return None, line.strip()
+        times = [float(t) for t in parts[1:]]
+        return statistics.median(times), None
+
+    def close(self):
+        try:
+            self.proc.stdin.write("quit\n")
+            self.proc.stdin.flush()
+            self.proc.wait(timeout=30)
+        except Exception:  # noqa: BLE001 - best effort at the end of the run
+            self.proc.kill()
+
+
+def machine():
+    model = "?"
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    load = os.getloadavg()
+    return (f"{model}, {os.cpu_count()} logical CPUs, {platform.system()} {platform.release()}, "
+            f"load average {load[0]:.1f} / {load[1]:.1f} / {load[2]:.1f}")
+
+
+def fmt(values):
+    if not values:
+        return "n/a"
+    med = statistics.median(values)
+    digits = 1 if med >= 10 else 2
+    return f"{med:.{digits}f} ({min(values):.{digits}f}–{max(values):.{digits}f})"
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--spec", required=True)
+    ap.add_argument("--bench-nn", required=True)
+    ap.add_argument("--node", default="node")
+    ap.add_argument("--rounds", type=int, default=5)
+    ap.add_argument("--min-ms", type=float, default=400)
+    ap.add_argument("--threads", default="1,2")
+    ap.add_argument("--models", default="")
+    ap.add_argument("--runners", default=",".join(RUNNERS))
+    ap.add_argument("--json", default="")
+    args = ap.parse_args(argv[1:])
+    with open(args.spec) as f:
+        spec = json.load(f)
+    models = [m for m in (args.models.split(",") if args.models else spec["order"])]
+    threads = [int(t) for t in args.threads.split(",")]
+    tools = os.path.dirname(os.path.abspath(__file__))
+    wanted = args.runners.split(",")
+    runners = {}
+    if "xnnpack" in wanted:
+        runners["xnnpack"] = Runner("xnnpack", [args.bench_nn, "--serve", "xnnpack", args.spec])
+    if "opencv" in wanted:
+        runners["opencv"] = Runner("opencv", [args.bench_nn, "--serve", "opencv", args.spec])
+    if "ort" in wanted:
+        runners["ort"] = Runner("ort", [args.node, os.path.join(tools, "ort_runner.js"), args.spec])
+    if "tfjs-wasm" in wanted:
+        runners["tfjs-wasm"] = Runner("tfjs-wasm", [args.node, os.path.join(tools, "tfjs_wasm_runner.js"), args.spec, "1"])
+
+    def applicable(runner, model, th):
+        m = spec["models"][model]
+        if runner == "tfjs-wasm":
+            return th == 1 and "tfjs_json" in m  # one thread in Node; native input sizes only
+        return True
+
+    pairs = [(m, t) for m in models for t in threads]
+    results = {}  # (runner, model, threads) -> [per-round medians]
+    errors = {}
+    start_machine = machine()
+    t_start = time.time()
+    for r in range(args.rounds):
+        order = pairs[r % len(pairs):] + pairs[:r % len(pairs)]
+        for k, (model, th) in enumerate(order):
+            names = [n for n in runners if applicable(n, model, th)]
+            shift = (r + k) % len(names)
+            for name in names[shift:] + names[:shift]:
+                ms, err = runners[name].run(model, th, args.min_ms)
+                if err:
+                    errors[(name, model, th)] = err
+                    continue
+                results.setdefault((name, model, th), []).append(ms)
+        print(f"bench_peers: round {r + 1}/{args.rounds} done ({time.time() - t_start:.0f} s)",
+              file=sys.stderr)
+    end_machine = machine()
+    notes = {n: runners[n].note for n in runners if runners[n].note}
+    for runner in runners.values():
+        runner.close()
+
+    def ratio(a, b, model, th):
+        xa, xb = results.get((a, model, th), []), results.get((b, model, th), [])
+        if len(xa) != len(xb) or not xa:
+            return "n/a"
+        vals = [p / q for p, q in zip(xa, xb)]
+        return f"{statistics.median(vals):.2f}"
+
+    cols = [n for n in RUNNERS if n in runners]
+    head = ["model", "threads"] + [LABELS[n] + " ms" for n in cols]
+    peers = [p for p in ("ort", "tfjs-wasm") if p in runners]
+    if "xnnpack" in runners:
+        head += [f"XNNPACK / {LABELS[p]}" for p in peers]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for model in models:
+        for th in threads:
+            row = [spec["models"][model].get("label", model), str(th)]
+            row += [fmt(results.get((n, model, th), [])) for n in cols]
+            if "xnnpack" in runners:
+                row += [ratio("xnnpack", p, model, th) for p in peers]
+            lines.append("| " + " | ".join(row) + " |")
+    print(f"Machine: {start_machine} (start); {end_machine} (end).")
+    print(f"{args.rounds} rounds, {args.min_ms:.0f} ms per request, {time.strftime('%Y-%m-%d %H:%M %Z')}; "
+          f"median over rounds (min–max); ratios: median of per-round ratios.")
+    for n, note in notes.items():
+        print(f"{LABELS[n]}: {note}.")
+    print()
+    print("\n".join(lines))
+    for (name, model, th), err in sorted(errors.items()):
+        print(f"\n{LABELS[name]} on {model} at {th} thread(s): {err}")
+    if args.json:
+        out = {"machine_start": start_machine, "machine_end": end_machine, "rounds": args.rounds,
+               "min_ms": args.min_ms, "notes": notes,
+               "results": [{"runner": n, "model": m, "threads": t, "ms": v}
+                           for (n, m, t), v in sorted(results.items())],
+               "errors": [{"runner": n, "model": m, "threads": t, "error": e}
+                          for (n, m, t), e in sorted(errors.items())]}
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

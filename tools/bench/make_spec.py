@@ -1,0 +1,49 @@
+#!/usr/bin/python3
+"""Writes the benchmark spec for tools/bench/bench_peers.py from models/manifest: per model its
+converted ONNX file, the ONNX Runtime variant, the input tensor, and (native input sizes only) the
+original TF.js graph with the output nodes our conversion keeps.
+
+Usage: /usr/bin/python3 tools/bench/make_spec.py MODEL_DIR ORT_DIR INPUT_DIR PKG_MODELS_DIR OUT.json
+"""
+import json
+import os
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import manifest  # noqa: E402  (tools/manifest.py)
+
+ORDER = ["blazepose-lite", "blazepose-full", "blazepose-heavy", "centernet", "centernet-384",
+         "centernet-320"]
+LABELS = {"blazepose-lite": "BlazePose lite", "blazepose-full": "BlazePose full",
+          "blazepose-heavy": "BlazePose heavy", "centernet": "CenterNet 512",
+          "centernet-384": "CenterNet 384", "centernet-320": "CenterNet 320"}
+
+
+def main(argv):
+    if len(argv) != 6:
+        print(__doc__, file=sys.stderr)
+        return 2
+    model_dir, ort_dir, input_dir, pkg, out = argv[1:]
+    doc = manifest.load(manifest.DEFAULT_MANIFEST)
+    spec = {"order": ORDER, "models": {}}
+    for name in ORDER:
+        m = manifest.model_entry(doc, name)
+        _, _, h, w = m["input"]["shape"]
+        entry = {
+            "label": LABELS[name],
+            "onnx": os.path.join(model_dir, m["onnx"]),
+            "ort_onnx": os.path.join(ort_dir, m["onnx"]),
+            "input": os.path.join(input_dir, (f"centernet-{h}" if m["task"] == "detection" else "blazepose") + ".f32"),
+            "input_nhwc": [1, h, w, 3],
+        }
+        if m.get("input_size_override") is not True:
+            entry["tfjs_json"] = os.path.join(pkg, m["source"]["json"])
+            entry["tfjs_outputs"] = [o["tf_node"] for o in m["outputs"]]
+        spec["models"][name] = entry
+    with open(out, "w") as f:
+        json.dump(spec, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
