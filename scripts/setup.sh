@@ -34,6 +34,7 @@ APT_PACKAGES=(
   libspdlog-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libtorch-dev libopenblas0-pthread   # intention models; OpenBLAS: LibTorch is 13x slower without
+  libxnnpack-dev libpthreadpool-dev   # XNNPACK inference backend (src/nn)
   python3 python3-numpy python3-onnx  # model converter (tools/)
 )
 if [ "${P2CWS_SKIP_APT:-0}" != 1 ]; then

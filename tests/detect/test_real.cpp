@@ -1,6 +1,7 @@
 // The real detector (converted CenterNet) on real footage.
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "common/test_paths.h"
@@ -60,6 +61,83 @@ TEST(CenterNetReal, EmptyAndPeoplelessImages) {
   EXPECT_TRUE(det->Detect(cv::Mat()).empty());
   cv::Mat grey(480, 640, CV_8UC3, cv::Scalar(128, 128, 128));
   EXPECT_TRUE(det->Detect(grey).empty());
+}
+
+cv::Mat VtestFrame200() {
+  cv::VideoCapture cap(core::DemoVideo());
+  cv::Mat frame;
+  for (int i = 0; i <= 200; ++i) {
+    if (!cap.read(frame)) return {};
+  }
+  return frame;
+}
+
+// The same detections from the XNNPACK backend as from OpenCV DNN (the reference backend):
+// outputs agree to ~1e-5 relative (tests/models), so boxes to a fraction of a pixel.
+TEST(CenterNetReal, BothBackendsGiveTheSameDetections) {
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  const cv::Mat frame = VtestFrame200();
+  if (frame.empty()) GTEST_SKIP() << "demo video missing: " << core::DemoVideo();
+  DetectorConfig c;
+  c.backend = "xnnpack";
+  const auto a = Detector::Create(c)->Detect(frame);
+  c.backend = "opencv";
+  const auto b = Detector::Create(c)->Detect(frame);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GE(a.size(), 6u);
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].cls, b[i].cls) << i;
+    EXPECT_NEAR(a[i].score, b[i].score, 1e-4) << i;
+    EXPECT_NEAR(a[i].box.x, b[i].box.x, 0.05) << i;
+    EXPECT_NEAR(a[i].box.y, b[i].box.y, 0.05) << i;
+    EXPECT_NEAR(a[i].box.w, b[i].box.w, 0.05) << i;
+    EXPECT_NEAR(a[i].box.h, b[i].box.h, 0.05) << i;
+  }
+}
+
+// Letterboxing maps boxes back correctly: the 768x576 frame letterboxed into 512x512 is (up to
+// interpolation at the frame's top and bottom rows) the 768x768 image with the frame pasted at
+// y = 96, stretched. So the letterbox detections on the frame are the stretch detections on that
+// image moved up by 96 px; a wrong offset or scale is off by tens of pixels.
+TEST(CenterNetReal, LetterboxMapsBoxesBackToTheFrame) {
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  const cv::Mat frame = VtestFrame200();
+  if (frame.empty()) GTEST_SKIP() << "demo video missing: " << core::DemoVideo();
+  cv::Mat square(768, 768, CV_8UC3, cv::Scalar::all(0));
+  frame.copyTo(square(cv::Rect(0, 96, 768, 576)));
+  DetectorConfig c;
+  const auto stretched = Detector::Create(c)->Detect(square);
+  c.resize = "letterbox";
+  const auto boxed = Detector::Create(c)->Detect(frame);
+  int persons = 0;
+  for (const auto& d : boxed) {
+    if (d.cls != core::ObjectClass::kPerson) continue;
+    ++persons;
+    core::BoxTlwhPx moved = d.box;
+    moved.y += 96;
+    float best = 0;
+    for (const auto& s : stretched) best = std::max(best, core::Iou(s.box, moved));
+    EXPECT_GT(best, 0.9f) << "letterbox person at " << d.box.x << "," << d.box.y;
+  }
+  EXPECT_GE(persons, 6);
+}
+
+TEST(CenterNetConfig, BackendAndResizeAreChecked) {
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  DetectorConfig c;
+  c.backend = "cuda";
+  EXPECT_THROW(Detector::Create(c), core::Error);
+  c.backend = "auto";
+  c.resize = "crop";
+  EXPECT_THROW(Detector::Create(c), core::Error);
+  c.resize = "stretch";
+  c.input_width = c.input_height = 384;  // the 512 file with a 384 config
+  try {
+    Detector::Create(c);
+    FAIL() << "no error";
+  } catch (const core::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("input_size"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

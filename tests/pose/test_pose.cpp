@@ -108,5 +108,40 @@ TEST_P(PoseReal, SkeletonLiesOnEachPedestrian) {
 
 INSTANTIATE_TEST_SUITE_P(Variants, PoseReal, ::testing::Values("lite", "full", "heavy"));
 
+// backend auto = the manifest's default (xnnpack); the batched entry point is Estimate per box;
+// both backends agree on the landmarks.
+TEST(PoseBackends, BatchEqualsSingleAndBackendsAgree) {
+  const std::string path = testing::SharedData("cctv/pose_example.png");
+  P2CWS_REQUIRE_SHARED(path);
+  P2CWS_REQUIRE_MODEL(testing::Model("blazepose-lite.onnx"));
+  PoseConfig c;
+  c.variant = "lite";
+  c.min_pose_score = 0;
+  auto xnn = PoseEstimator::Create(c);
+  EXPECT_EQ(xnn->BackendName(), "xnnpack");
+  c.backend = "opencv";
+  auto ocv = PoseEstimator::Create(c);
+  EXPECT_EQ(ocv->BackendName(), "opencv");
+  const cv::Mat img = cv::imread(path);
+  std::vector<core::BoxTlwhPx> boxes;
+  for (const auto& p : kPeople) boxes.push_back(p.box);
+  const auto batch = xnn->EstimateBatch(img, boxes);
+  ASSERT_EQ(batch.size(), boxes.size());
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    const auto one = xnn->Estimate(img, boxes[i]);
+    const auto ref = ocv->Estimate(img, boxes[i]);
+    ASSERT_TRUE(one && batch[i] && ref);
+    EXPECT_EQ(batch[i]->pose_score, one->pose_score);
+    for (int k = 0; k < core::kNumPoseLandmarks; ++k) {
+      EXPECT_EQ(batch[i]->image[k].u_px, one->image[k].u_px);
+      EXPECT_NEAR(one->image[k].u_px, ref->image[k].u_px, 0.01) << i << " " << k;
+      EXPECT_NEAR(one->image[k].v_px, ref->image[k].v_px, 0.01) << i << " " << k;
+      EXPECT_NEAR(one->world[k].z_m, ref->world[k].z_m, 1e-4) << i << " " << k;
+    }
+  }
+  c.backend = "gpu";
+  EXPECT_THROW(PoseEstimator::Create(c), core::Error);
+}
+
 }  // namespace
 }  // namespace p2cws::pose
