@@ -5,7 +5,11 @@
 //   bench_nn --make-inputs DIR     writes the benchmark inputs (real frames, NHWC float32 raw):
 //                                  DIR/centernet-{512,384,320}.f32 (vtest.avi frame 200, whole
 //                                  frame resized, RGB 0-255), DIR/blazepose.f32 (the fixture
-//                                  person crop, RGB 0-1)
+//                                  person crop, RGB 0-1), and the fixtures' xorshift32 images
+//                                  DIR/random-{512,256}.f32 (same scales)
+//   bench_nn --dump BACKEND MODEL.onnx INPUT.f32 OUT.f32
+//                                  runs once and writes every output (file order, float32 raw):
+//                                  for tools/reference/onnx_f64.py
 //   bench_nn --serve BACKEND SPEC  reads requests from stdin, one a line:
 //                                    run MODEL_ID THREADS MIN_MS MIN_ITERS
 //                                  and answers "ok T1 T2 ..." (ms per inference, after one
@@ -42,6 +46,8 @@ void WriteRaw(const std::string& path, const cv::Mat& rgb, float scale) {
   if (!out) throw core::Error(path + ": cannot write");
 }
 
+std::vector<float> ReadRaw(const std::string& path, size_t count);
+
 int MakeInputs(const std::string& dir) {
   cv::VideoCapture cap(core::DemoVideo());
   cv::Mat frame;
@@ -60,6 +66,33 @@ int MakeInputs(const std::string& dir) {
   if (bgr.empty()) throw core::Error(crop + ": cannot read");
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   WriteRaw(dir + "/blazepose.f32", rgb, 1 / 255.f);
+  for (int size : {512, 256}) {  // tests/fixtures/models/README.md: xorshift32, seed 2463534242
+    cv::Mat r(size, size, CV_8UC3);
+    uint32_t x = 2463534242u;
+    for (size_t i = 0; i < r.total() * 3; ++i) {
+      x ^= x << 13;
+      x ^= x >> 17;
+      x ^= x << 5;
+      r.data[i] = static_cast<uint8_t>(x >> 24);
+    }
+    WriteRaw(dir + "/random-" + std::to_string(size) + ".f32", r, size == 512 ? 1.f : 1 / 255.f);
+  }
+  return 0;
+}
+
+int Dump(const std::string& backend, const std::string& model_path, const std::string& input,
+         const std::string& out_path) {
+  nn::ModelOptions o;
+  o.backend = nn::ParseBackend(backend, "bench_nn --dump");
+  auto m = nn::Model::Load(model_path, o);
+  const auto in = ReadRaw(input, m->InputCount());
+  std::copy(in.begin(), in.end(), m->Input());
+  m->Run();
+  std::ofstream out(out_path, std::ios::binary);
+  for (int i = 0; i < m->NumOutputs(); ++i) {
+    out.write(reinterpret_cast<const char*>(m->Output(i)), static_cast<std::streamsize>(m->OutputCount(i) * 4));
+  }
+  if (!out) throw core::Error(out_path + ": cannot write");
   return 0;
 }
 
@@ -132,7 +165,9 @@ int main(int argc, char** argv) {
     const std::vector<std::string> a(argv + 1, argv + argc);
     if (a.size() == 2 && a[0] == "--make-inputs") return MakeInputs(a[1]);
     if (a.size() == 3 && a[0] == "--serve") return Serve(a[1], a[2]);
-    std::cerr << "usage: bench_nn --make-inputs DIR | --serve xnnpack|opencv SPEC.json\n";
+    if (a.size() == 5 && a[0] == "--dump") return Dump(a[1], a[2], a[3], a[4]);
+    std::cerr << "usage: bench_nn --make-inputs DIR | --serve xnnpack|opencv SPEC.json | "
+                 "--dump xnnpack|opencv MODEL.onnx INPUT.f32 OUT.f32\n";
     return 2;
   } catch (const std::exception& e) {
     std::cerr << "bench_nn: " << e.what() << "\n";
