@@ -40,6 +40,16 @@ def main(argv):
             entry["tfjs_json"] = os.path.join(pkg, m["source"]["json"])
             entry["tfjs_outputs"] = [o["tf_node"] for o in m["outputs"]]
         spec["models"][name] = entry
+    # Variants of our XNNPACK backend, run only when asked for (--models ... --runners xnnpack):
+    # CenterNet with its concatenations as Pad + Add instead of strided copies, and BlazePose
+    # with four crops per run (ms per run of four).
+    spec["models"]["centernet-padadd"] = dict(spec["models"]["centernet"], concat="pad_add",
+                                              label="CenterNet 512, concat as Pad + Add")
+    spec["models"]["centernet-padadd"].pop("tfjs_json")
+    for v in ("lite", "full"):
+        spec["models"][f"blazepose-{v}-batch4"] = dict(
+            spec["models"][f"blazepose-{v}"], batch=4, label=f"BlazePose {v}, 4 crops per run")
+        spec["models"][f"blazepose-{v}-batch4"].pop("tfjs_json")
     with open(out, "w") as f:
         json.dump(spec, f, indent=1)
     return 0
