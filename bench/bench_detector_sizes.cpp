@@ -13,12 +13,11 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
-#include <string>
-#include <vector>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <string>
+#include <vector>
 
 #include "core/paths.h"
 #include "detect/detector.h"
@@ -47,7 +46,8 @@ std::vector<TestFrame> Frames() {
     }
     // vtest.avi frame 200 (768x576): the seven walkers, the white van, the car cut by the right
     // edge.
-    frames.push_back({"vtest.avi frame 200", f.clone(),
+    frames.push_back({"vtest.avi frame 200",
+                      f.clone(),
                       {{{85, 154, 25, 60}, true},
                        {{222, 192, 27, 75}, true},
                        {{489, 144, 28, 78}, true},
@@ -60,7 +60,8 @@ std::vector<TestFrame> Frames() {
   }
   // pose_example.png (860x480): the four pedestrians of tests/detect/test_real.cpp, two of them
   // cut by the top edge; no vehicles.
-  frames.push_back({"cctv/pose_example.png", cv::imread(core::DataDir() + "/cctv/pose_example.png"),
+  frames.push_back({"cctv/pose_example.png",
+                    cv::imread(core::DataDir() + "/cctv/pose_example.png"),
                     {{{598, 32, 24, 70}, true},
                      {{624, 0, 19, 42}, true},
                      {{643, 0, 18, 42}, true},
@@ -69,7 +70,8 @@ std::vector<TestFrame> Frames() {
   // stand clear of the others (the SUV in the near lane, the green car, the white SUV heading the
   // parked row on the right). The four overlapping parked cars behind it and the small cars
   // further down the street are not boxed (their detections count as "extra").
-  frames.push_back({"cctv/cw_example_1.jpg", cv::imread(core::DataDir() + "/cctv/cw_example_1.jpg"),
+  frames.push_back({"cctv/cw_example_1.jpg",
+                    cv::imread(core::DataDir() + "/cctv/cw_example_1.jpg"),
                     {{{1855, 745, 65, 335}, true},
                      {{765, 625, 140, 90}, false},
                      {{1160, 610, 41, 37}, false},
@@ -119,12 +121,17 @@ int main(int argc, char** argv) {
   std::string backend = "xnnpack", draw;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i];
-    if (k == "--threshold") threshold = std::stof(argv[i + 1]);
-    else if (k == "--reps") reps = std::stoi(argv[i + 1]);
-    else if (k == "--backend") backend = argv[i + 1];
-    else if (k == "--draw") draw = argv[i + 1];
+    if (k == "--threshold")
+      threshold = std::stof(argv[i + 1]);
+    else if (k == "--reps")
+      reps = std::stoi(argv[i + 1]);
+    else if (k == "--backend")
+      backend = argv[i + 1];
+    else if (k == "--draw")
+      draw = argv[i + 1];
     else {
-      std::fprintf(stderr, "usage: %s [--threshold T] [--reps N] [--backend B] [--draw DIR]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--threshold T] [--reps N] [--backend B] [--draw DIR]\n",
+                   argv[0]);
       return 2;
     }
   }
@@ -150,7 +157,8 @@ int main(int argc, char** argv) {
       c.backend = backend;
       c.num_threads = 1;
       c.score_threshold = threshold;
-      if (size != 512) c.model_path = core::ModelDir() + "/centernet-" + std::to_string(size) + ".onnx";
+      if (size != 512)
+        c.model_path = core::ModelDir() + "/centernet-" + std::to_string(size) + ".onnx";
       configs.push_back({size, resize, detect::Detector::Create(c), {}});
     }
   }
@@ -165,8 +173,10 @@ int main(int argc, char** argv) {
           cv::rectangle(img, cv::Rect2f(t.box.x, t.box.y, t.box.w, t.box.h), {0, 255, 0}, 1);
         }
         for (const auto& d : dets) {
-          cv::rectangle(img, cv::Rect2f(d.box.x, d.box.y, d.box.w, d.box.h),
-                        d.cls == core::ObjectClass::kPerson ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 0, 0), 1);
+          cv::rectangle(
+              img, cv::Rect2f(d.box.x, d.box.y, d.box.w, d.box.h),
+              d.cls == core::ObjectClass::kPerson ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 0, 0),
+              1);
         }
         cv::imwrite(draw + "/" + std::to_string(configs[c].size) + "_" + configs[c].resize + "_" +
                         std::to_string(f) + ".png",
@@ -179,7 +189,8 @@ int main(int argc, char** argv) {
     for (auto& c : configs) {
       const auto t0 = std::chrono::steady_clock::now();
       c.det->Detect(frames[0].image);
-      c.ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      c.ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
   }
   std::printf("| input | resize | ms / frame (vtest, 1 thread, %s) |", backend.c_str());
@@ -190,20 +201,24 @@ int main(int argc, char** argv) {
   for (size_t c = 0; c < configs.size(); ++c) {
     auto ms = configs[c].ms;
     std::sort(ms.begin(), ms.end());
-    std::printf("| %d | %s | %.1f |", configs[c].size, configs[c].resize.c_str(), ms[ms.size() / 2]);
+    std::printf("| %d | %s | %.1f |", configs[c].size, configs[c].resize.c_str(),
+                ms[ms.size() / 2]);
     int p = 0, pf = 0, v = 0, vf = 0;
     for (size_t f = 0; f < frames.size(); ++f) {
       const Score& s = scores[{c, f}];
       std::printf(" %d/%d | ", s.persons_found, s.persons);
-      if (s.vehicles) std::printf("%d/%d |", s.vehicles_found, s.vehicles);
-      else std::printf("— |");
+      if (s.vehicles)
+        std::printf("%d/%d |", s.vehicles_found, s.vehicles);
+      else
+        std::printf("— |");
       std::printf(" %d |", s.extra);
       p += s.persons;
       pf += s.persons_found;
       v += s.vehicles;
       vf += s.vehicles_found;
     }
-    std::printf(" %d/%d (%.0f %%) | %d/%d (%.0f %%) |\n", pf, p, 100.0 * pf / p, vf, v, 100.0 * vf / v);
+    std::printf(" %d/%d (%.0f %%) | %d/%d (%.0f %%) |\n", pf, p, 100.0 * pf / p, vf, v,
+                100.0 * vf / v);
   }
   std::printf("\nscore threshold %.2f, IoU >= 0.5\n", threshold);
   return 0;

@@ -21,15 +21,14 @@
 #include <iostream>
 #include <map>
 #include <memory>
-#include <sstream>
-#include <string>
-#include <vector>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "core/error.h"
 #include "core/paths.h"
@@ -61,7 +60,8 @@ int MakeInputs(const std::string& dir) {
     cv::resize(rgb, r, {size, size}, 0, 0, cv::INTER_AREA);
     WriteRaw(dir + "/centernet-" + std::to_string(size) + ".f32", r, 1.f);
   }
-  const std::string crop = std::string(P2CWS_SOURCE_DIR) + "/tests/fixtures/models/vtest_f200_person_256.png";
+  const std::string crop =
+      std::string(P2CWS_SOURCE_DIR) + "/tests/fixtures/models/vtest_f200_person_256.png";
   cv::Mat bgr = cv::imread(crop);
   if (bgr.empty()) throw core::Error(crop + ": cannot read");
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
@@ -90,7 +90,8 @@ int Dump(const std::string& backend, const std::string& model_path, const std::s
   m->Run();
   std::ofstream out(out_path, std::ios::binary);
   for (int i = 0; i < m->NumOutputs(); ++i) {
-    out.write(reinterpret_cast<const char*>(m->Output(i)), static_cast<std::streamsize>(m->OutputCount(i) * 4));
+    out.write(reinterpret_cast<const char*>(m->Output(i)),
+              static_cast<std::streamsize>(m->OutputCount(i) * 4));
   }
   if (!out) throw core::Error(out_path + ": cannot write");
   return 0;
@@ -132,19 +133,23 @@ int Serve(const std::string& backend_name, const std::string& spec_path) {
         auto model = nn::Model::Load(m.at("onnx").get<std::string>(), o);
         const size_t one = model->InputCount() / model->Batch();
         const auto input = ReadRaw(m.at("input").get<std::string>(), one);
-        for (int b = 0; b < model->Batch(); ++b) std::copy(input.begin(), input.end(), model->Input() + b * one);
+        for (int b = 0; b < model->Batch(); ++b)
+          std::copy(input.begin(), input.end(), model->Input() + b * one);
         models[key] = std::move(model);
       }
       nn::Model& model = *models[key];
       if (backend == nn::Backend::kOpenCv) cv::setNumThreads(threads);  // one global pool
-      model.Run();  // warm-up
+      model.Run();                                                      // warm-up
       std::vector<double> ms;
       const auto start = std::chrono::steady_clock::now();
       while (static_cast<int>(ms.size()) < min_iters ||
-             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() < min_ms) {
+             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                     .count() < min_ms) {
         const auto t0 = std::chrono::steady_clock::now();
         model.Run();
-        ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        ms.push_back(
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                .count());
       }
       std::cout << "ok";
       for (double t : ms) std::cout << " " << t;

@@ -1,7 +1,7 @@
-#include <fstream>
-
 #include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
+
+#include <fstream>
 
 #include "core/error.h"
 #include "nn/model.h"

@@ -9,10 +9,9 @@
 #include <fstream>
 #include <map>
 #include <mutex>
-#include <set>
-
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/dnn.hpp>
+#include <set>
 
 #include "core/error.h"
 
@@ -82,13 +81,20 @@ class Buffer {
 
 const char* StatusName(xnn_status s) {
   switch (s) {
-    case xnn_status_success: return "success";
-    case xnn_status_uninitialized: return "uninitialized";
-    case xnn_status_invalid_parameter: return "invalid parameter";
-    case xnn_status_invalid_state: return "invalid state";
-    case xnn_status_unsupported_parameter: return "unsupported parameter";
-    case xnn_status_unsupported_hardware: return "unsupported hardware";
-    case xnn_status_out_of_memory: return "out of memory";
+    case xnn_status_success:
+      return "success";
+    case xnn_status_uninitialized:
+      return "uninitialized";
+    case xnn_status_invalid_parameter:
+      return "invalid parameter";
+    case xnn_status_invalid_state:
+      return "invalid state";
+    case xnn_status_unsupported_parameter:
+      return "unsupported parameter";
+    case xnn_status_unsupported_hardware:
+      return "unsupported hardware";
+    case xnn_status_out_of_memory:
+      return "out of memory";
   }
   return "unknown";
 }
@@ -98,7 +104,8 @@ void InitXnnpack() {
   static xnn_status status = xnn_status_uninitialized;
   std::call_once(once, [] { status = xnn_initialize(nullptr); });
   if (status != xnn_status_success) {
-    throw core::Error(std::string("nn: XNNPACK cannot initialise on this CPU: ") + StatusName(status));
+    throw core::Error(std::string("nn: XNNPACK cannot initialise on this CPU: ") +
+                      StatusName(status));
   }
 }
 
@@ -125,7 +132,9 @@ class XnnpackModel : public Model {
     output_dims_ = graph_.output_onnx_dims;
     if (o.num_threads > 1) {
       pool_ = pthreadpool_create(static_cast<size_t>(o.num_threads));
-      if (!pool_) throw core::Error(path + ": cannot create a pool of " + std::to_string(o.num_threads) + " threads");
+      if (!pool_)
+        throw core::Error(path + ": cannot create a pool of " + std::to_string(o.num_threads) +
+                          " threads");
     }
     try {
       Build();
@@ -141,7 +150,8 @@ class XnnpackModel : public Model {
 
   void Run() override {
     for (const Step& s : steps_) {
-      const xnn_status st = s.runtime ? xnn_invoke_runtime(s.runtime) : xnn_run_operator(s.copy, pool_);
+      const xnn_status st =
+          s.runtime ? xnn_invoke_runtime(s.runtime) : xnn_run_operator(s.copy, pool_);
       if (st != xnn_status_success) {
         throw core::Error(path_ + ": XNNPACK run failed: " + StatusName(st));
       }
@@ -210,7 +220,8 @@ class XnnpackModel : public Model {
       boundary[v] = graph_.values[v].graph_input || graph_.values[v].graph_output ||
                     produced_in[v] == -1 || used_in[v].size() > 1 ||
                     (used_in[v].size() == 1 && *used_in[v].begin() != produced_in[v]);
-      if (boundary[v]) buffers_[static_cast<uint32_t>(v)] = std::make_unique<Buffer>(graph_.values[v].Count());
+      if (boundary[v])
+        buffers_[static_cast<uint32_t>(v)] = std::make_unique<Buffer>(graph_.values[v].Count());
     }
     size_t next_concat = 0;
     for (int s = 0; s < segments; ++s) {
@@ -222,7 +233,8 @@ class XnnpackModel : public Model {
   void BuildSegment(int s, const std::vector<int>& seg_of, const std::vector<bool>& boundary) {
     std::vector<size_t> nodes;
     for (size_t i = 0; i < graph_.nodes.size(); ++i) {
-      if (!graph_.nodes[i].dead && seg_of[i] == s && graph_.nodes[i].kind != OpKind::kConcat) nodes.push_back(i);
+      if (!graph_.nodes[i].dead && seg_of[i] == s && graph_.nodes[i].kind != OpKind::kConcat)
+        nodes.push_back(i);
     }
     if (nodes.empty()) return;
     // Values of this segment, external ones first (their ids are 0..k-1).
@@ -238,18 +250,22 @@ class XnnpackModel : public Model {
     }
     xnn_subgraph_t sg = nullptr;
     xnn_status st = xnn_create_subgraph(static_cast<uint32_t>(ext.size()), 0, &sg);
-    if (st != xnn_status_success) throw core::Error(path_ + ": XNNPACK subgraph: " + StatusName(st));
+    if (st != xnn_status_success)
+      throw core::Error(path_ + ": XNNPACK subgraph: " + StatusName(st));
     std::map<uint32_t, uint32_t> id;
     std::vector<xnn_external_value> externals;
     try {
       for (size_t e = 0; e < ext.size(); ++e) {
         const uint32_t v = ext[e];
         const auto& shape = graph_.values[v].shape;
-        const uint32_t flags = produced_here.count(v) ? XNN_VALUE_FLAG_EXTERNAL_OUTPUT : XNN_VALUE_FLAG_EXTERNAL_INPUT;
+        const uint32_t flags =
+            produced_here.count(v) ? XNN_VALUE_FLAG_EXTERNAL_OUTPUT : XNN_VALUE_FLAG_EXTERNAL_INPUT;
         uint32_t xid = 0;
         st = xnn_define_tensor_value(sg, xnn_datatype_fp32, shape.size(), shape.data(), nullptr,
                                      static_cast<uint32_t>(e), flags, &xid);
-        if (st != xnn_status_success) throw core::Error(path_ + ": XNNPACK external value '" + graph_.values[v].name + "': " + StatusName(st));
+        if (st != xnn_status_success)
+          throw core::Error(path_ + ": XNNPACK external value '" + graph_.values[v].name +
+                            "': " + StatusName(st));
         id[v] = xid;
         externals.push_back({xid, buffers_.at(v)->get()});
       }
@@ -260,13 +276,15 @@ class XnnpackModel : public Model {
         st = xnn_define_tensor_value(sg, xnn_datatype_fp32, val.shape.size(), val.shape.data(),
                                      val.IsStatic() ? graph_.Data(v).data() : nullptr,
                                      XNN_INVALID_VALUE_ID, 0, &xid);
-        if (st != xnn_status_success) throw core::Error(path_ + ": XNNPACK value '" + val.name + "': " + StatusName(st));
+        if (st != xnn_status_success)
+          throw core::Error(path_ + ": XNNPACK value '" + val.name + "': " + StatusName(st));
         id[v] = xid;
       }
       for (size_t i : nodes) Define(sg, graph_.nodes[i], id);
       xnn_runtime_t rt = nullptr;
       st = xnn_create_runtime_v2(sg, pool_, pool_ ? XNN_FLAG_YIELD_WORKERS : 0, &rt);
-      if (st != xnn_status_success) throw core::Error(path_ + ": XNNPACK runtime: " + StatusName(st));
+      if (st != xnn_status_success)
+        throw core::Error(path_ + ": XNNPACK runtime: " + StatusName(st));
       steps_.push_back({rt, nullptr});
       st = xnn_setup_runtime(rt, externals.size(), externals.data());
       if (st != xnn_status_success) throw core::Error(path_ + ": XNNPACK setup: " + StatusName(st));
@@ -283,34 +301,46 @@ class XnnpackModel : public Model {
     xnn_status st = xnn_status_success;
     switch (n.kind) {
       case OpKind::kConv:
-        st = xnn_define_convolution_2d(sg, n.pad_top, n.pad_right, n.pad_bottom, n.pad_left, n.kernel_h,
-                                       n.kernel_w, n.stride_h, n.stride_w, n.dilation_h, n.dilation_w,
-                                       n.groups, n.group_in, n.group_out, n.out_min, n.out_max, in(0),
-                                       in(1), in(2), out, 0);
+        st = xnn_define_convolution_2d(sg, n.pad_top, n.pad_right, n.pad_bottom, n.pad_left,
+                                       n.kernel_h, n.kernel_w, n.stride_h, n.stride_w, n.dilation_h,
+                                       n.dilation_w, n.groups, n.group_in, n.group_out, n.out_min,
+                                       n.out_max, in(0), in(1), in(2), out, 0);
         break;
       case OpKind::kDepthwiseConv:
         st = xnn_define_depthwise_convolution_2d(
-            sg, n.pad_top, n.pad_right, n.pad_bottom, n.pad_left, n.kernel_h, n.kernel_w, n.stride_h,
-            n.stride_w, n.dilation_h, n.dilation_w, n.depth_multiplier, n.channels, n.out_min,
-            n.out_max, in(0), in(1), in(2), out, 0);
+            sg, n.pad_top, n.pad_right, n.pad_bottom, n.pad_left, n.kernel_h, n.kernel_w,
+            n.stride_h, n.stride_w, n.dilation_h, n.dilation_w, n.depth_multiplier, n.channels,
+            n.out_min, n.out_max, in(0), in(1), in(2), out, 0);
         break;
-      case OpKind::kClamp: st = xnn_define_clamp(sg, n.out_min, n.out_max, in(0), out, 0); break;
-      case OpKind::kAdd: st = xnn_define_add2(sg, n.out_min, n.out_max, in(0), in(1), out, 0); break;
-      case OpKind::kMul: st = xnn_define_multiply2(sg, n.out_min, n.out_max, in(0), in(1), out, 0); break;
-      case OpKind::kSigmoid: st = xnn_define_sigmoid(sg, in(0), out, 0); break;
-      case OpKind::kHardSwish: st = xnn_define_hardswish(sg, in(0), out, 0); break;
+      case OpKind::kClamp:
+        st = xnn_define_clamp(sg, n.out_min, n.out_max, in(0), out, 0);
+        break;
+      case OpKind::kAdd:
+        st = xnn_define_add2(sg, n.out_min, n.out_max, in(0), in(1), out, 0);
+        break;
+      case OpKind::kMul:
+        st = xnn_define_multiply2(sg, n.out_min, n.out_max, in(0), in(1), out, 0);
+        break;
+      case OpKind::kSigmoid:
+        st = xnn_define_sigmoid(sg, in(0), out, 0);
+        break;
+      case OpKind::kHardSwish:
+        st = xnn_define_hardswish(sg, in(0), out, 0);
+        break;
       case OpKind::kMaxPool:
-        st = xnn_define_max_pooling_2d(sg, n.pad_top, n.pad_right, n.pad_bottom, n.pad_left, n.kernel_h,
-                                       n.kernel_w, n.stride_h, n.stride_w, n.dilation_h, n.dilation_w,
-                                       n.out_min, n.out_max, in(0), out, 0);
+        st = xnn_define_max_pooling_2d(sg, n.pad_top, n.pad_right, n.pad_bottom, n.pad_left,
+                                       n.kernel_h, n.kernel_w, n.stride_h, n.stride_w, n.dilation_h,
+                                       n.dilation_w, n.out_min, n.out_max, in(0), out, 0);
         break;
       case OpKind::kPad:
-        st = xnn_define_static_constant_pad(sg, n.pre.data(), n.post.data(), n.pad_value, in(0), out, 0);
+        st = xnn_define_static_constant_pad(sg, n.pre.data(), n.post.data(), n.pad_value, in(0),
+                                            out, 0);
         break;
       case OpKind::kResize: {
-        const uint32_t flags = n.resize_mode == ResizeMode::kAsymmetric   ? XNN_FLAG_TENSORFLOW_LEGACY_MODE
+        const uint32_t flags = n.resize_mode == ResizeMode::kAsymmetric
+                                   ? XNN_FLAG_TENSORFLOW_LEGACY_MODE
                                : n.resize_mode == ResizeMode::kAlignCorners ? XNN_FLAG_ALIGN_CORNERS
-                                                                             : 0;
+                                                                            : 0;
         st = xnn_define_static_resize_bilinear_2d(sg, n.new_h, n.new_w, in(0), out, flags);
         break;
       }
@@ -322,7 +352,8 @@ class XnnpackModel : public Model {
         st = xnn_define_static_reshape(sg, shape.size(), shape.data(), in(0), out, 0);
         break;
       }
-      case OpKind::kConcat: break;  // host step
+      case OpKind::kConcat:
+        break;  // host step
     }
     if (st != xnn_status_success) Fail(n, "define", st);
   }
@@ -338,7 +369,8 @@ class XnnpackModel : public Model {
       const size_t c = graph_.values[x].shape.back();
       if (graph_.values[x].IsStatic()) {
         const float* d = graph_.Data(x).data();
-        for (size_t p = 0; p < pixels; ++p) std::memcpy(y + p * total + offset, d + p * c, c * sizeof(float));
+        for (size_t p = 0; p < pixels; ++p)
+          std::memcpy(y + p * total + offset, d + p * c, c * sizeof(float));
       } else {
         xnn_operator_t op = nullptr;
         xnn_status st = xnn_create_copy_nc_x32(c, c, total, 0, &op);
@@ -414,7 +446,8 @@ class OpenCvModel : public Model {
         const size_t per = outputs_[i].size() / batch_;
         if (outs_[i].total() != per || outs_[i].type() != CV_32F) {
           throw core::Error(path_ + ": OpenCV output '" + output_names_[i] + "' has " +
-                            std::to_string(outs_[i].total()) + " values, expected " + std::to_string(per));
+                            std::to_string(outs_[i].total()) + " values, expected " +
+                            std::to_string(per));
         }
         std::memcpy(outputs_[i].data() + b * per, outs_[i].ptr<float>(), per * sizeof(float));
       }

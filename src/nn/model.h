@@ -26,10 +26,9 @@
 
 #include <cstdint>
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "nn/nhwc_graph.h"
 
@@ -68,7 +67,7 @@ class Model {
   const std::string& OutputName(int index) const { return output_names_.at(index); }
   // Dimensions of output `index` for the whole batch (leading dimension = Batch()).
   const std::vector<int64_t>& OutputDims(int index) const { return output_dims_.at(index); }
-  size_t OutputCount(int index) const;  // floats for the whole batch
+  size_t OutputCount(int index) const;            // floats for the whole batch
   int FindOutput(const std::string& name) const;  // -1 when absent
   Backend GetBackend() const { return backend_; }
   const std::string& Path() const { return path_; }
@@ -82,7 +81,8 @@ class Model {
   std::vector<std::vector<int64_t>> output_dims_;
 };
 
-// --- Choosing the backend from configuration ------------------------------------------------------
+// --- Choosing the backend from configuration
+// ------------------------------------------------------
 
 // The models manifest (models/manifest): P2CWS_MANIFEST, default <repo>/models/manifest.
 std::string ManifestPath();

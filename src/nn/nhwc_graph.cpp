@@ -11,19 +11,32 @@ namespace p2cws::nn {
 
 const char* OpKindName(OpKind kind) {
   switch (kind) {
-    case OpKind::kConv: return "Conv";
-    case OpKind::kDepthwiseConv: return "DepthwiseConv";
-    case OpKind::kClamp: return "Clamp";
-    case OpKind::kAdd: return "Add";
-    case OpKind::kMul: return "Mul";
-    case OpKind::kSigmoid: return "Sigmoid";
-    case OpKind::kHardSwish: return "HardSwish";
-    case OpKind::kMaxPool: return "MaxPool";
-    case OpKind::kPad: return "Pad";
-    case OpKind::kResize: return "Resize";
-    case OpKind::kGlobalAvgPool: return "GlobalAvgPool";
-    case OpKind::kReshape: return "Reshape";
-    case OpKind::kConcat: return "Concat";
+    case OpKind::kConv:
+      return "Conv";
+    case OpKind::kDepthwiseConv:
+      return "DepthwiseConv";
+    case OpKind::kClamp:
+      return "Clamp";
+    case OpKind::kAdd:
+      return "Add";
+    case OpKind::kMul:
+      return "Mul";
+    case OpKind::kSigmoid:
+      return "Sigmoid";
+    case OpKind::kHardSwish:
+      return "HardSwish";
+    case OpKind::kMaxPool:
+      return "MaxPool";
+    case OpKind::kPad:
+      return "Pad";
+    case OpKind::kResize:
+      return "Resize";
+    case OpKind::kGlobalAvgPool:
+      return "GlobalAvgPool";
+    case OpKind::kReshape:
+      return "Reshape";
+    case OpKind::kConcat:
+      return "Concat";
   }
   return "?";
 }
@@ -84,7 +97,7 @@ struct Entry {
   const OnnxTensor* constant = nullptr;  // initializer
   uint32_t value = kNoValue;             // run-time value
   std::vector<int64_t> dims;             // ONNX dims (batch = the run batch)
-  bool nchw = false;  // a 4-D ONNX tensor in NCHW order, stored NHWC
+  bool nchw = false;                     // a 4-D ONNX tensor in NCHW order, stored NHWC
 };
 
 std::vector<size_t> Physical(const std::vector<int64_t>& dims, bool nchw) {
@@ -104,7 +117,8 @@ class Lowerer {
   Lowerer(const OnnxGraph& g, const LowerOptions& o) : g_(g), opt_(o) { out_.path = g.path; }
 
   NhwcGraph Run() {
-    if (g_.inputs.size() != 1) Fail("the graph must have exactly one input, has " + std::to_string(g_.inputs.size()));
+    if (g_.inputs.size() != 1)
+      Fail("the graph must have exactly one input, has " + std::to_string(g_.inputs.size()));
     if (opt_.batch < 1) Fail("batch must be >= 1");
     for (const auto& [name, t] : g_.initializers) env_[name].constant = &t;
     const OnnxValueInfo& in = g_.inputs[0];
@@ -226,7 +240,8 @@ class Lowerer {
   }
 
   void Lower(const OnnxNode& n) {
-    if (!n.domain.empty() && n.domain != "ai.onnx") Fail(n, "domain '" + n.domain + "' is not supported");
+    if (!n.domain.empty() && n.domain != "ai.onnx")
+      Fail(n, "domain '" + n.domain + "' is not supported");
     const std::string& op = n.op_type;
     if (op == "Conv") return Conv(n);
     if (op == "Relu") return Clamp(n, 0, kInf);
@@ -272,14 +287,16 @@ class Lowerer {
     std::vector<float> bias(static_cast<size_t>(cout), 0.f);
     if (HasInput(n, 2)) {
       const OnnxTensor& b = ConstIn(n, 2, "bias");
-      if (b.data_type != 1 || b.Count() != static_cast<size_t>(cout)) Fail(n, "bias must be float [O]");
+      if (b.data_type != 1 || b.Count() != static_cast<size_t>(cout))
+        Fail(n, "bias must be float [O]");
       bias = b.floats;
     }
     const int64_t h = x.dims[2], wd = x.dims[3];
     const int64_t eh = dl[0] * (kh - 1) + 1, ew = dl[1] * (kw - 1) + 1;
     const int64_t oh = (h + pads[0] + pads[2] - eh) / st[0] + 1;
     const int64_t ow = (wd + pads[1] + pads[3] - ew) / st[1] + 1;
-    if (h + pads[0] + pads[2] < eh || wd + pads[1] + pads[3] < ew) Fail(n, "kernel larger than the padded input");
+    if (h + pads[0] + pads[2] < eh || wd + pads[1] + pads[3] < ew)
+      Fail(n, "kernel larger than the padded input");
     const bool depthwise = groups > 1 && groups == cin && ig == 1;
     std::vector<float> f(w.floats.size());
     std::vector<size_t> fshape;
@@ -287,7 +304,8 @@ class Lowerer {
       // ONNX [C*M, 1, kh, kw] -> XNNPACK [1, kh, kw, C*M]; channel c*M + m stays c*M + m.
       for (int64_t o = 0; o < cout; ++o) {
         for (int64_t y = 0; y < kh; ++y) {
-          for (int64_t xx = 0; xx < kw; ++xx) f[(y * kw + xx) * cout + o] = w.floats[(o * kh + y) * kw + xx];
+          for (int64_t xx = 0; xx < kw; ++xx)
+            f[(y * kw + xx) * cout + o] = w.floats[(o * kh + y) * kw + xx];
         }
       }
       fshape = {1, size_t(kh), size_t(kw), size_t(cout)};
@@ -363,7 +381,8 @@ class Lowerer {
                      std::vector<int64_t>* onnx_dims) {
     if (c.data_type != 1) Fail(n, "constant '" + c.name + "' must be float");
     const size_t rank = like.dims.size();
-    if (c.dims.size() > rank) Fail(n, "constant '" + c.name + "' has a higher rank than the tensor");
+    if (c.dims.size() > rank)
+      Fail(n, "constant '" + c.name + "' has a higher rank than the tensor");
     std::vector<int64_t> d(rank - c.dims.size(), 1);
     d.insert(d.end(), c.dims.begin(), c.dims.end());
     *onnx_dims = d;
@@ -375,7 +394,8 @@ class Lowerer {
       for (size_t a = 0; a < N; ++a)
         for (size_t ch = 0; ch < C; ++ch)
           for (size_t y = 0; y < H; ++y)
-            for (size_t x = 0; x < W; ++x) t[((a * H + y) * W + x) * C + ch] = data[((a * C + ch) * H + y) * W + x];
+            for (size_t x = 0; x < W; ++x)
+              t[((a * H + y) * W + x) * C + ch] = data[((a * C + ch) * H + y) * W + x];
       data = std::move(t);
     }
     return out_.AddStatic(c.name, Physical(d, like.nchw), std::move(data));
@@ -392,7 +412,8 @@ class Lowerer {
       oid = ConstLike(n, *o.constant, v, &odims);
     } else {
       if (o.dims.size() != v.dims.size() || o.nchw != v.nchw) {
-        Fail(n, "operands of different rank or layout: " + DimsText(a.dims) + ", " + DimsText(b.dims));
+        Fail(n,
+             "operands of different rank or layout: " + DimsText(a.dims) + ", " + DimsText(b.dims));
       }
       oid = o.value;
       odims = o.dims;
@@ -400,7 +421,8 @@ class Lowerer {
     std::vector<int64_t> dims(v.dims.size());
     for (size_t i = 0; i < dims.size(); ++i) {
       const int64_t p = v.dims[i], q = odims[i];
-      if (p != q && p != 1 && q != 1) Fail(n, "shapes " + DimsText(v.dims) + " and " + DimsText(odims) + " do not broadcast");
+      if (p != q && p != 1 && q != 1)
+        Fail(n, "shapes " + DimsText(v.dims) + " and " + DimsText(odims) + " do not broadcast");
       dims[i] = std::max(p, q);
     }
     const uint32_t vv = v.value;
@@ -419,7 +441,8 @@ class Lowerer {
     const auto st = Ints(n, "strides", {1, 1});
     const auto dl = Ints(n, "dilations", {1, 1});
     const auto pads = Ints(n, "pads", {0, 0, 0, 0});
-    if (ks.size() != 2 || st.size() != 2 || dl.size() != 2 || pads.size() != 4) Fail(n, "bad attributes");
+    if (ks.size() != 2 || st.size() != 2 || dl.size() != 2 || pads.size() != 4)
+      Fail(n, "bad attributes");
     const int64_t eh = dl[0] * (ks[0] - 1) + 1, ew = dl[1] * (ks[1] - 1) + 1;
     const int64_t oh = (x.dims[2] + pads[0] + pads[2] - eh) / st[0] + 1;
     const int64_t ow = (x.dims[3] + pads[1] + pads[3] - ew) / st[1] + 1;
@@ -458,7 +481,8 @@ class Lowerer {
       value = v.floats[0];
     }
     const size_t r = x.dims.size();
-    if (pads.size() != 2 * r) Fail(n, "pads has " + std::to_string(pads.size()) + " values for rank " + std::to_string(r));
+    if (pads.size() != 2 * r)
+      Fail(n, "pads has " + std::to_string(pads.size()) + " values for rank " + std::to_string(r));
     std::vector<int64_t> pre(pads.begin(), pads.begin() + r), post(pads.begin() + r, pads.end());
     std::vector<int64_t> dims = x.dims;
     for (size_t i = 0; i < r; ++i) {
@@ -484,10 +508,14 @@ class Lowerer {
     if (mode != "linear") Fail(n, "mode '" + mode + "' is not supported (linear only)");
     const std::string ct = Str(n, "coordinate_transformation_mode", "half_pixel");
     ResizeMode rm;
-    if (ct == "half_pixel") rm = ResizeMode::kHalfPixel;
-    else if (ct == "asymmetric") rm = ResizeMode::kAsymmetric;
-    else if (ct == "align_corners") rm = ResizeMode::kAlignCorners;
-    else Fail(n, "coordinate_transformation_mode '" + ct + "' is not supported");
+    if (ct == "half_pixel")
+      rm = ResizeMode::kHalfPixel;
+    else if (ct == "asymmetric")
+      rm = ResizeMode::kAsymmetric;
+    else if (ct == "align_corners")
+      rm = ResizeMode::kAlignCorners;
+    else
+      Fail(n, "coordinate_transformation_mode '" + ct + "' is not supported");
     if (Int(n, "exclude_outside", 0) != 0) Fail(n, "exclude_outside is not supported");
     int64_t oh = 0, ow = 0;
     if (HasInput(n, 3) && ConstIn(n, 3, "sizes").Count() > 0) {
@@ -531,10 +559,12 @@ class Lowerer {
       std::vector<int64_t> d = e.dims;
       uint32_t id;
       if (e.constant) {
-        if (e.constant->dims.size() != static_cast<size_t>(rank)) Fail(n, "constant input of another rank");
+        if (e.constant->dims.size() != static_cast<size_t>(rank))
+          Fail(n, "constant input of another rank");
         id = ConstLike(n, *e.constant, first, &d);
       } else {
-        if (e.nchw != first.nchw || e.dims.size() != first.dims.size()) Fail(n, "inputs of different layouts");
+        if (e.nchw != first.nchw || e.dims.size() != first.dims.size())
+          Fail(n, "inputs of different layouts");
         id = e.value;
       }
       for (int64_t k = 0; k < rank; ++k) {
@@ -563,7 +593,8 @@ class Lowerer {
       return;
     }
     // [N, C] in ONNX order = [N, 1, 1, C] physical: pool, then a reshape.
-    const uint32_t pooled = out_.AddValue(n.outputs[0] + "/pooled", {size_t(batch), 1, 1, size_t(c)});
+    const uint32_t pooled =
+        out_.AddValue(n.outputs[0] + "/pooled", {size_t(batch), 1, 1, size_t(c)});
     Emit(n, OpKind::kGlobalAvgPool, {xv}, pooled);
     const uint32_t y = Define(n, {batch, c}, false);
     Emit(n, OpKind::kReshape, {pooled}, y);
@@ -617,7 +648,8 @@ class Lowerer {
       }
     }
     if (infer >= 0 && known > 0) t[infer] = total / known;
-    if (t.empty() || std::accumulate(t.begin(), t.end(), int64_t{1}, std::multiplies<>()) != total) {
+    if (t.empty() ||
+        std::accumulate(t.begin(), t.end(), int64_t{1}, std::multiplies<>()) != total) {
       Fail(n, "cannot reshape " + DimsText(in) + " to " + DimsText(s.ints));
     }
     if (t[0] != 1) Fail(n, "the reshape must keep the batch as its leading dimension");
@@ -665,7 +697,9 @@ bool IsStaticScalar(const NhwcGraph& g, uint32_t v, float* out) {
 }
 
 // The other input of a binary node when one input is `v`.
-uint32_t Other(const NhwcNode& n, uint32_t v) { return n.inputs[0] == v ? n.inputs[1] : n.inputs[0]; }
+uint32_t Other(const NhwcNode& n, uint32_t v) {
+  return n.inputs[0] == v ? n.inputs[1] : n.inputs[0];
+}
 
 // A static value usable as a per-output-channel vector for `channels` channels: all dims 1 but
 // the last, which is 1 or `channels`. Returns the expanded vector.
@@ -683,9 +717,15 @@ bool PerChannel(const NhwcGraph& g, uint32_t v, size_t channels, std::vector<flo
   return true;
 }
 
-bool IsConv(const NhwcNode& n) { return n.kind == OpKind::kConv || n.kind == OpKind::kDepthwiseConv; }
-bool Unclamped(const NhwcNode& n) { return std::isinf(n.out_min) && std::isinf(n.out_max) && n.out_min < 0 && n.out_max > 0; }
-size_t OutChannels(const NhwcGraph& g, const NhwcNode& n) { return g.values[n.output].shape.back(); }
+bool IsConv(const NhwcNode& n) {
+  return n.kind == OpKind::kConv || n.kind == OpKind::kDepthwiseConv;
+}
+bool Unclamped(const NhwcNode& n) {
+  return std::isinf(n.out_min) && std::isinf(n.out_max) && n.out_min < 0 && n.out_max > 0;
+}
+size_t OutChannels(const NhwcGraph& g, const NhwcNode& n) {
+  return g.values[n.output].shape.back();
+}
 
 // Multiplies output channel o of a convolution's filter by s[o].
 void ScaleFilterOut(NhwcGraph* g, const NhwcNode& n, const std::vector<float>& s) {
@@ -757,7 +797,8 @@ bool FuseHardSwish(NhwcGraph* g) {
 bool FusePadIntoConv(NhwcGraph* g) {
   bool changed = false;
   for (auto& pad : g->nodes) {
-    if (pad.dead || pad.kind != OpKind::kPad || pad.pad_value != 0.f || pad.pre.size() != 4) continue;
+    if (pad.dead || pad.kind != OpKind::kPad || pad.pad_value != 0.f || pad.pre.size() != 4)
+      continue;
     if (pad.pre[0] || pad.post[0] || pad.pre[3] || pad.post[3]) continue;
     if (g->values[pad.output].graph_output) continue;
     const auto consumers = g->Consumers(pad.output);
@@ -834,9 +875,12 @@ bool FoldScaleIntoConsumers(NhwcGraph* g) {
     if (m.dead || m.kind != OpKind::kMul || !Unclamped(m)) continue;
     float s = 0;
     uint32_t x;
-    if (IsStaticScalar(*g, m.inputs[1], &s)) x = m.inputs[0];
-    else if (IsStaticScalar(*g, m.inputs[0], &s)) x = m.inputs[1];
-    else continue;
+    if (IsStaticScalar(*g, m.inputs[1], &s))
+      x = m.inputs[0];
+    else if (IsStaticScalar(*g, m.inputs[0], &s))
+      x = m.inputs[1];
+    else
+      continue;
     if (g->values[x].IsStatic() || g->values[m.output].graph_output) continue;
     const auto consumers = g->Consumers(m.output);
     bool ok = !consumers.empty();
@@ -908,8 +952,10 @@ void EliminateConcat(NhwcGraph* g, ConcatMode mode) {
         const auto& d = g->Data(x);
         std::vector<float> p(g->values[node.output].Count(), 0.f);
         for (size_t px = 0; px < d.size() / ci; ++px)
-          std::copy(d.begin() + px * ci, d.begin() + (px + 1) * ci, p.begin() + px * total + offset);
-        padded = g->AddStatic(g->values[node.output].name + "/piece" + std::to_string(i), shape, std::move(p));
+          std::copy(d.begin() + px * ci, d.begin() + (px + 1) * ci,
+                    p.begin() + px * total + offset);
+        padded = g->AddStatic(g->values[node.output].name + "/piece" + std::to_string(i), shape,
+                              std::move(p));
       } else {
         padded = g->AddValue(g->values[node.output].name + "/piece" + std::to_string(i), shape);
         NhwcNode pad;
@@ -929,7 +975,8 @@ void EliminateConcat(NhwcGraph* g, ConcatMode mode) {
         continue;
       }
       const bool last = i + 1 == node.inputs.size();
-      const uint32_t y = last ? node.output : g->AddValue(node.name + "/sum" + std::to_string(i), shape);
+      const uint32_t y =
+          last ? node.output : g->AddValue(node.name + "/sum" + std::to_string(i), shape);
       NhwcNode add;
       add.kind = OpKind::kAdd;
       add.name = node.name + "/add" + std::to_string(i);
@@ -939,7 +986,8 @@ void EliminateConcat(NhwcGraph* g, ConcatMode mode) {
       sum = y;
     }
     if (node.inputs.size() == 1) {
-      throw core::Error(g->path + ": node '" + node.name + "': Concat of one input is not supported");
+      throw core::Error(g->path + ": node '" + node.name +
+                        "': Concat of one input is not supported");
     }
   }
   g->nodes = std::move(out);

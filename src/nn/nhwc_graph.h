@@ -20,7 +20,8 @@
 //   * zero Pad over H, W in front of convolutions -> the convolutions' own padding;
 //   * Add of a per-channel constant after a convolution -> its bias; Clamp after a convolution,
 //     add, multiply or pooling -> that operator's output range; Mul by a per-channel constant
-//     after a convolution -> its weights and bias (a clamped convolution only for positive scalars).
+//     after a convolution -> its weights and bias (a clamped convolution only for positive
+//     scalars).
 // Concat (ConcatMode): XNNPACK 2022-02-16 has no Concatenate node, so
 //   * kPadAdd: Concat(a, b, ...) = Pad(a, channels after) + Pad(b, channels before) + ...
 //     (exact: x + 0 = x), one subgraph;
@@ -65,7 +66,7 @@ constexpr uint32_t kNoValue = 0xffffffffu;
 struct NhwcValue {
   std::string name;
   std::vector<size_t> shape;  // physical dims: NHWC for 4-D feature maps
-  int blob = -1;  // static tensor (weights, constants): index into NhwcGraph::blobs
+  int blob = -1;              // static tensor (weights, constants): index into NhwcGraph::blobs
   bool graph_input = false;
   bool graph_output = false;
   size_t Count() const;

@@ -16,7 +16,10 @@ namespace {
 class Reader {
  public:
   Reader(const char* p, size_t n, const std::string* path, std::string where)
-      : p_(reinterpret_cast<const uint8_t*>(p)), end_(p_ + n), path_(path), where_(std::move(where)) {}
+      : p_(reinterpret_cast<const uint8_t*>(p)),
+        end_(p_ + n),
+        path_(path),
+        where_(std::move(where)) {}
 
   bool Done() const { return p_ >= end_; }
 
@@ -77,14 +80,21 @@ class Reader {
 
   void Skip(uint32_t wire) {
     switch (wire) {
-      case 0: Varint(); break;
+      case 0:
+        Varint();
+        break;
       case 1:
         if (end_ - p_ < 8) Fail("truncated fixed64");
         p_ += 8;
         break;
-      case 2: Sub("skipped"); break;
-      case 5: Fixed32(); break;
-      default: Fail("unsupported wire type " + std::to_string(wire));
+      case 2:
+        Sub("skipped");
+        break;
+      case 5:
+        Fixed32();
+        break;
+      default:
+        Fail("unsupported wire type " + std::to_string(wire));
     }
   }
 
@@ -113,7 +123,8 @@ class Reader {
   }
 
   void Expect(uint32_t wire, uint32_t want, const char* field) {
-    if (wire != want) Fail(std::string("field ") + field + " has wire type " + std::to_string(wire));
+    if (wire != want)
+      Fail(std::string("field ") + field + " has wire type " + std::to_string(wire));
   }
 
  private:
@@ -133,20 +144,41 @@ OnnxTensor ParseTensor(Reader r) {
   uint32_t f, w;
   while (r.Next(&f, &w)) {
     switch (f) {
-      case 1: r.Int64s(w, &t.dims); break;
-      case 2: r.Expect(w, 0, "data_type"); t.data_type = static_cast<int32_t>(r.Varint()); break;
-      case 4: r.Floats(w, &t.floats); break;
-      case 5: r.Int64s(w, &int_data); break;  // int32_data (varint-encoded)
-      case 7: r.Int64s(w, &int_data); break;  // int64_data
-      case 8: r.Expect(w, 2, "name"); t.name = r.Bytes(); break;
-      case 9: r.Expect(w, 2, "raw_data"); raw = r.Bytes(); break;
-      case 13: external = true; r.Skip(w); break;
+      case 1:
+        r.Int64s(w, &t.dims);
+        break;
+      case 2:
+        r.Expect(w, 0, "data_type");
+        t.data_type = static_cast<int32_t>(r.Varint());
+        break;
+      case 4:
+        r.Floats(w, &t.floats);
+        break;
+      case 5:
+        r.Int64s(w, &int_data);
+        break;  // int32_data (varint-encoded)
+      case 7:
+        r.Int64s(w, &int_data);
+        break;  // int64_data
+      case 8:
+        r.Expect(w, 2, "name");
+        t.name = r.Bytes();
+        break;
+      case 9:
+        r.Expect(w, 2, "raw_data");
+        raw = r.Bytes();
+        break;
+      case 13:
+        external = true;
+        r.Skip(w);
+        break;
       case 14: {
         r.Expect(w, 0, "data_location");
         external = external || r.Varint() == 1;
         break;
       }
-      default: r.Skip(w);
+      default:
+        r.Skip(w);
     }
   }
   if (external) r.Fail("tensor '" + t.name + "' keeps its data in an external file");
@@ -161,7 +193,8 @@ OnnxTensor ParseTensor(Reader r) {
       std::memcpy(t.floats.data(), raw.data(), raw.size());
     } else if (t.data_type == kInt64 || t.data_type == kInt32) {
       const size_t item = t.data_type == kInt64 ? 8 : 4;
-      if (raw.size() != item * n) r.Fail("tensor '" + t.name + "': raw_data size does not fit dims");
+      if (raw.size() != item * n)
+        r.Fail("tensor '" + t.name + "': raw_data size does not fit dims");
       t.ints.resize(n);
       for (size_t i = 0; i < n; ++i) {
         if (item == 8) {
@@ -190,15 +223,38 @@ OnnxAttribute ParseAttribute(Reader r) {
   uint32_t f, w;
   while (r.Next(&f, &w)) {
     switch (f) {
-      case 1: r.Expect(w, 2, "name"); a.name = r.Bytes(); break;
-      case 2: r.Expect(w, 5, "f"); a.f = r.Float(); break;
-      case 3: r.Expect(w, 0, "i"); a.i = static_cast<int64_t>(r.Varint()); break;
-      case 4: r.Expect(w, 2, "s"); a.s = r.Bytes(); break;
-      case 5: r.Expect(w, 2, "t"); a.t = ParseTensor(r.Sub("t")); break;
-      case 7: r.Floats(w, &a.floats); break;
-      case 8: r.Int64s(w, &a.ints); break;
-      case 20: r.Expect(w, 0, "type"); a.type = static_cast<int32_t>(r.Varint()); break;
-      default: r.Skip(w);
+      case 1:
+        r.Expect(w, 2, "name");
+        a.name = r.Bytes();
+        break;
+      case 2:
+        r.Expect(w, 5, "f");
+        a.f = r.Float();
+        break;
+      case 3:
+        r.Expect(w, 0, "i");
+        a.i = static_cast<int64_t>(r.Varint());
+        break;
+      case 4:
+        r.Expect(w, 2, "s");
+        a.s = r.Bytes();
+        break;
+      case 5:
+        r.Expect(w, 2, "t");
+        a.t = ParseTensor(r.Sub("t"));
+        break;
+      case 7:
+        r.Floats(w, &a.floats);
+        break;
+      case 8:
+        r.Int64s(w, &a.ints);
+        break;
+      case 20:
+        r.Expect(w, 0, "type");
+        a.type = static_cast<int32_t>(r.Varint());
+        break;
+      default:
+        r.Skip(w);
     }
   }
   return a;
@@ -209,13 +265,32 @@ OnnxNode ParseNode(Reader r) {
   uint32_t f, w;
   while (r.Next(&f, &w)) {
     switch (f) {
-      case 1: r.Expect(w, 2, "input"); n.inputs.push_back(r.Bytes()); break;
-      case 2: r.Expect(w, 2, "output"); n.outputs.push_back(r.Bytes()); break;
-      case 3: r.Expect(w, 2, "name"); n.name = r.Bytes(); break;
-      case 4: r.Expect(w, 2, "op_type"); n.op_type = r.Bytes(); break;
-      case 5: r.Expect(w, 2, "attribute"); n.attributes.push_back(ParseAttribute(r.Sub("attribute"))); break;
-      case 7: r.Expect(w, 2, "domain"); n.domain = r.Bytes(); break;
-      default: r.Skip(w);
+      case 1:
+        r.Expect(w, 2, "input");
+        n.inputs.push_back(r.Bytes());
+        break;
+      case 2:
+        r.Expect(w, 2, "output");
+        n.outputs.push_back(r.Bytes());
+        break;
+      case 3:
+        r.Expect(w, 2, "name");
+        n.name = r.Bytes();
+        break;
+      case 4:
+        r.Expect(w, 2, "op_type");
+        n.op_type = r.Bytes();
+        break;
+      case 5:
+        r.Expect(w, 2, "attribute");
+        n.attributes.push_back(ParseAttribute(r.Sub("attribute")));
+        break;
+      case 7:
+        r.Expect(w, 2, "domain");
+        n.domain = r.Bytes();
+        break;
+      default:
+        r.Skip(w);
     }
   }
   return n;
@@ -324,7 +399,10 @@ OnnxGraph ParseOnnx(const std::string& bytes, const std::string& path) {
       Reader graph = model.Sub("graph");
       while (graph.Next(&f, &w)) {
         switch (f) {
-          case 1: graph.Expect(w, 2, "node"); g.nodes.push_back(ParseNode(graph.Sub("node"))); break;
+          case 1:
+            graph.Expect(w, 2, "node");
+            g.nodes.push_back(ParseNode(graph.Sub("node")));
+            break;
           case 5: {
             graph.Expect(w, 2, "initializer");
             OnnxTensor t = ParseTensor(graph.Sub("initializer"));
@@ -332,10 +410,18 @@ OnnxGraph ParseOnnx(const std::string& bytes, const std::string& path) {
             g.initializers[name] = std::move(t);
             break;
           }
-          case 11: graph.Expect(w, 2, "input"); inputs.push_back(ParseValueInfo(graph.Sub("input"))); break;
-          case 12: graph.Expect(w, 2, "output"); g.outputs.push_back(ParseValueInfo(graph.Sub("output"))); break;
-          case 15: graph.Fail("sparse initializers are not supported");
-          default: graph.Skip(w);
+          case 11:
+            graph.Expect(w, 2, "input");
+            inputs.push_back(ParseValueInfo(graph.Sub("input")));
+            break;
+          case 12:
+            graph.Expect(w, 2, "output");
+            g.outputs.push_back(ParseValueInfo(graph.Sub("output")));
+            break;
+          case 15:
+            graph.Fail("sparse initializers are not supported");
+          default:
+            graph.Skip(w);
         }
       }
     } else {

@@ -33,7 +33,8 @@ struct OnnxTensor {
 
 struct OnnxAttribute {
   std::string name;
-  int32_t type = 0;  // AttributeProto.AttributeType: 1 FLOAT, 2 INT, 3 STRING, 4 TENSOR, 6 FLOATS, 7 INTS
+  int32_t type =
+      0;  // AttributeProto.AttributeType: 1 FLOAT, 2 INT, 3 STRING, 4 TENSOR, 6 FLOATS, 7 INTS
   float f = 0;
   int64_t i = 0;
   std::string s;

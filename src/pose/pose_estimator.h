@@ -9,8 +9,8 @@
 //          parts outside the frame are zero-padded, the crop is resized to 256x256, RGB in [0,1].
 // Backend: nn::Model (src/nn): `backend: auto` (default: the models manifest's choice, xnnpack
 //          for the shipped BlazePoses), `xnnpack` or `opencv`; `num_threads` is fixed at Create
-//          (0 = the backend's default: 1 thread on xnnpack, OpenCV's own on opencv). After the first call, Estimate() allocates nothing but the
-//          returned pose (crop, input and outputs are reused buffers).
+//          (0 = the backend's default: 1 thread on xnnpack, OpenCV's own on opencv). After the
+//          first call, Estimate() allocates no large buffer (crop, input and outputs are reused).
 // Errors:  Create() throws core::Error naming the file for a missing/corrupt model or bad value.
 //          Estimate() returns nullopt for an empty image, an invalid box or a pose flag below
 //          `min_pose_score`.

@@ -51,9 +51,13 @@ struct Attr {
   float f = 0;
   std::string s;
   static Attr I(std::string n, int64_t v) { return {std::move(n), kInt, v, {}, 0, {}}; }
-  static Attr Is(std::string n, std::vector<int64_t> v) { return {std::move(n), kInts, 0, std::move(v), 0, {}}; }
+  static Attr Is(std::string n, std::vector<int64_t> v) {
+    return {std::move(n), kInts, 0, std::move(v), 0, {}};
+  }
   static Attr F(std::string n, float v) { return {std::move(n), kFloat, 0, {}, v, {}}; }
-  static Attr S(std::string n, std::string v) { return {std::move(n), kString, 0, {}, 0, std::move(v)}; }
+  static Attr S(std::string n, std::string v) {
+    return {std::move(n), kString, 0, {}, 0, std::move(v)};
+  }
 };
 
 // One input "input" [N, C, H, W] float; initializers, nodes and outputs as added.
@@ -61,18 +65,20 @@ class OnnxBuilder {
  public:
   explicit OnnxBuilder(std::vector<int64_t> input_dims) { Input("input", input_dims); }
 
-  std::string Init(const std::string& name, const std::vector<int64_t>& dims, const std::vector<float>& v) {
+  std::string Init(const std::string& name, const std::vector<int64_t>& dims,
+                   const std::vector<float>& v) {
     std::string raw(v.size() * 4, '\0');
     std::memcpy(raw.data(), v.data(), raw.size());
     return Tensor(name, dims, 1, raw);
   }
-  std::string InitI64(const std::string& name, const std::vector<int64_t>& dims, const std::vector<int64_t>& v) {
+  std::string InitI64(const std::string& name, const std::vector<int64_t>& dims,
+                      const std::vector<int64_t>& v) {
     std::string raw(v.size() * 8, '\0');
     std::memcpy(raw.data(), v.data(), raw.size());
     return Tensor(name, dims, 7, raw);
   }
-  void Node(const std::string& op, const std::vector<std::string>& inputs, const std::string& output,
-            const std::vector<Attr>& attrs = {}) {
+  void Node(const std::string& op, const std::vector<std::string>& inputs,
+            const std::string& output, const std::vector<Attr>& attrs = {}) {
     Pb n;
     for (const auto& i : inputs) n.Bytes(1, i);
     n.Bytes(2, output).Bytes(3, output).Bytes(4, op);
@@ -80,19 +86,27 @@ class OnnxBuilder {
       Pb p;
       p.Bytes(1, a.name);
       switch (a.kind) {
-        case Attr::kInt: p.Int(3, a.i).Int(20, 2); break;
+        case Attr::kInt:
+          p.Int(3, a.i).Int(20, 2);
+          break;
         case Attr::kInts:
           for (int64_t v : a.ints) p.Int(8, v);
           p.Int(20, 7);
           break;
-        case Attr::kFloat: p.Float(2, a.f).Int(20, 1); break;
-        case Attr::kString: p.Bytes(4, a.s).Int(20, 3); break;
+        case Attr::kFloat:
+          p.Float(2, a.f).Int(20, 1);
+          break;
+        case Attr::kString:
+          p.Bytes(4, a.s).Int(20, 3);
+          break;
       }
       n.Msg(5, p);
     }
     graph_.Msg(1, n);
   }
-  void Output(const std::string& name, const std::vector<int64_t>& dims) { graph_.Msg(12, ValueInfo(name, dims)); }
+  void Output(const std::string& name, const std::vector<int64_t>& dims) {
+    graph_.Msg(12, ValueInfo(name, dims));
+  }
 
   std::string Bytes() const {
     Pb opset;
@@ -107,7 +121,9 @@ class OnnxBuilder {
   }
 
  private:
-  void Input(const std::string& name, const std::vector<int64_t>& dims) { graph_.Msg(11, ValueInfo(name, dims)); }
+  void Input(const std::string& name, const std::vector<int64_t>& dims) {
+    graph_.Msg(11, ValueInfo(name, dims));
+  }
   static Pb ValueInfo(const std::string& name, const std::vector<int64_t>& dims) {
     Pb shape;
     for (int64_t d : dims) shape.Msg(1, Pb().Int(1, d));
@@ -119,7 +135,8 @@ class OnnxBuilder {
     v.Bytes(1, name).Msg(2, type);
     return v;
   }
-  std::string Tensor(const std::string& name, const std::vector<int64_t>& dims, int type, const std::string& raw) {
+  std::string Tensor(const std::string& name, const std::vector<int64_t>& dims, int type,
+                     const std::string& raw) {
     Pb t;
     for (int64_t d : dims) t.Int(1, d);
     t.Int(2, type).Bytes(8, name).Bytes(9, raw);

@@ -2,15 +2,15 @@
 // whose outputs are computed by hand (a wrong padding side, kernel orientation, resize mode or
 // concat layout gives other numbers), then on the shipped models (rewrites and concat modes
 // change nothing, batching changes nothing).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-
-#include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <unistd.h>
 
 #include "common/test_paths.h"
 #include "core/error.h"
@@ -32,8 +32,9 @@ std::string TempPath(const std::string& name) {
 }
 
 // Saves the model, runs it on `input` (NHWC) and returns output `index`.
-std::vector<float> RunGraph(const OnnxBuilder& b, const std::string& name, const std::vector<float>& input,
-                            Backend backend, int index = 0, ConcatMode concat = ConcatMode::kSegments) {
+std::vector<float> RunGraph(const OnnxBuilder& b, const std::string& name,
+                            const std::vector<float>& input, Backend backend, int index = 0,
+                            ConcatMode concat = ConcatMode::kSegments) {
   const std::string path = TempPath(name + ".onnx");
   b.Save(path);
   ModelOptions o;
@@ -60,7 +61,8 @@ std::vector<float> Iota(size_t n, float first = 1.f) {
   return v;
 }
 
-// --- Hand-computed graphs -------------------------------------------------------------------------
+// --- Hand-computed graphs
+// -------------------------------------------------------------------------
 
 // 3x3 stride-2 convolution with TF's SAME pads for an even size: [top, left, bottom, right] =
 // [0, 0, 1, 1], so the extra row/column is at the bottom/right; then Clip(0, 60).
@@ -69,7 +71,8 @@ OnnxBuilder AsymmetricConv() {
   b.Init("w", {1, 1, 3, 3}, std::vector<float>(9, 1.f));
   b.Init("b", {1}, {0.5f});
   b.Node("Conv", {"input", "w", "b"}, "conv",
-         {Attr::Is("kernel_shape", {3, 3}), Attr::Is("strides", {2, 2}), Attr::Is("pads", {0, 0, 1, 1})});
+         {Attr::Is("kernel_shape", {3, 3}), Attr::Is("strides", {2, 2}),
+          Attr::Is("pads", {0, 0, 1, 1})});
   b.Node("Clip", {"conv"}, "clip", {Attr::F("min", 0), Attr::F("max", 60)});
   b.Node("Transpose", {"clip"}, "out", {Attr::Is("perm", {0, 2, 3, 1})});
   b.Output("out", {1, 2, 2, 1});
@@ -93,8 +96,8 @@ TEST(NnGraphs, Depthwise5x5KernelOrientation) {
   OnnxBuilder b({1, 2, 5, 5});
   std::vector<float> w(2 * 25, 0.f);
   for (int i = 0; i < 25; ++i) w[i] = 1.f;  // channel 0: box filter
-  w[25 + 12] = 2.f;                          // channel 1: 2 x centre tap ...
-  w[25 + 0 * 5 + 4] = 1.f;                   // ... + tap at kernel row 0, column 4
+  w[25 + 12] = 2.f;                         // channel 1: 2 x centre tap ...
+  w[25 + 0 * 5 + 4] = 1.f;                  // ... + tap at kernel row 0, column 4
   b.Init("w", {2, 1, 5, 5}, w);
   b.Node("Conv", {"input", "w"}, "dw",
          {Attr::I("group", 2), Attr::Is("kernel_shape", {5, 5}), Attr::Is("pads", {2, 2, 2, 2})});
@@ -127,7 +130,8 @@ TEST(NnGraphs, ResizeCoordinateModes) {
   //   half_pixel:             (o + 0.5) / 2 - 0.5 -> 0, 0.25, 0.75, 1
   //   align_corners:          o / 3             -> 0, 1/3, 2/3, 1
   const std::vector<std::pair<std::string, std::vector<float>>> modes = {
-      {"asymmetric", {0, 0.5f, 1, 1}}, {"half_pixel", {0, 0.25f, 0.75f, 1}},
+      {"asymmetric", {0, 0.5f, 1, 1}},
+      {"half_pixel", {0, 0.25f, 0.75f, 1}},
       {"align_corners", {0, 1 / 3.f, 2 / 3.f, 1}}};
   for (const auto& [mode, r] : modes) {
     OnnxBuilder b({1, 1, 2, 2});
@@ -142,7 +146,8 @@ TEST(NnGraphs, ResizeCoordinateModes) {
       const auto out = RunGraph(b, "resize_" + mode, {0, 4, 8, 12}, be);
       for (int y = 0; y < 4; ++y) {
         for (int x = 0; x < 4; ++x) {
-          EXPECT_NEAR(out[y * 4 + x], 8 * r[y] + 4 * r[x], 1e-5) << mode << " " << BackendName(be) << " " << y << "," << x;
+          EXPECT_NEAR(out[y * 4 + x], 8 * r[y] + 4 * r[x], 1e-5)
+              << mode << " " << BackendName(be) << " " << y << "," << x;
         }
       }
     }
@@ -151,7 +156,8 @@ TEST(NnGraphs, ResizeCoordinateModes) {
 
 TEST(NnGraphs, MaxPoolChannelPadMeanReshape) {
   OnnxBuilder b({1, 1, 4, 4});
-  b.Node("MaxPool", {"input"}, "mp", {Attr::Is("kernel_shape", {2, 2}), Attr::Is("strides", {2, 2})});
+  b.Node("MaxPool", {"input"}, "mp",
+         {Attr::Is("kernel_shape", {2, 2}), Attr::Is("strides", {2, 2})});
   b.InitI64("pads", {8}, {0, 1, 0, 0, 0, 1, 0, 0});  // one zero channel before and after
   b.Node("Pad", {"mp", "pads"}, "pad", {Attr::S("mode", "constant")});
   b.Node("GlobalAveragePool", {"pad"}, "gap");
@@ -160,7 +166,8 @@ TEST(NnGraphs, MaxPoolChannelPadMeanReshape) {
   b.Output("out", {1, 3});
   for (Backend be : kBackends) {
     // Max-pool of 1..16: 6, 8, 14, 16 -> mean 11.
-    EXPECT_EQ(RunGraph(b, "mp", Iota(16), be), (std::vector<float>{0.f, 11.f, 0.f})) << BackendName(be);
+    EXPECT_EQ(RunGraph(b, "mp", Iota(16), be), (std::vector<float>{0.f, 11.f, 0.f}))
+        << BackendName(be);
   }
 }
 
@@ -176,7 +183,8 @@ OnnxBuilder ConcatGraph() {
   b.Init("wb", {2, 2, 3, 3}, wb);
   b.Init("wc", {2, 5, 1, 1}, wc);
   b.Node("Conv", {"input", "wa"}, "a", {Attr::Is("kernel_shape", {1, 1})});
-  b.Node("Conv", {"input", "wb"}, "b", {Attr::Is("kernel_shape", {3, 3}), Attr::Is("pads", {1, 1, 1, 1})});
+  b.Node("Conv", {"input", "wb"}, "b",
+         {Attr::Is("kernel_shape", {3, 3}), Attr::Is("pads", {1, 1, 1, 1})});
   b.Node("Concat", {"a", "b"}, "cat", {Attr::I("axis", 1)});
   b.Node("Relu", {"cat"}, "relu");
   b.Node("Conv", {"relu", "wc"}, "c", {Attr::Is("kernel_shape", {1, 1})});
@@ -230,12 +238,13 @@ TEST(NnGraphs, HardSwishIsFusedWithTheGraphsOwnConstant) {
     const auto out = RunGraph(b, "hs", in, be);
     for (size_t i = 0; i < in.size(); ++i) {
       const float x = in[i];
-      EXPECT_NEAR(out[i], 2 * x * c * std::min(std::max(x + 3, 0.f), 6.f), 2e-6) << BackendName(be) << " x=" << x;
+      EXPECT_NEAR(out[i], 2 * x * c * std::min(std::max(x + 3, 0.f), 6.f), 2e-6)
+          << BackendName(be) << " x=" << x;
     }
   }
   NhwcGraph g = Lowered(b, true);
   EXPECT_EQ(g.CountLive(OpKind::kHardSwish), 1u);
-  EXPECT_EQ(g.CountLive(OpKind::kMul), 0u);    // 6c folded into the convolution's weights
+  EXPECT_EQ(g.CountLive(OpKind::kMul), 0u);  // 6c folded into the convolution's weights
   EXPECT_EQ(g.CountLive(OpKind::kClamp), 0u);
   EXPECT_EQ(g.CountLive(OpKind::kAdd), 0u);
 }
@@ -261,7 +270,8 @@ TEST(NnGraphs, BatchedRunEqualsSingleRuns) {
   }
 }
 
-// --- Bad input ------------------------------------------------------------------------------------
+// --- Bad input
+// ------------------------------------------------------------------------------------
 
 TEST(NnErrors, UnsupportedOperatorNamesTheNode) {
   OnnxBuilder b({1, 1, 2, 2});
@@ -295,7 +305,8 @@ TEST(NnErrors, NchwOutputAndTruncatedFile) {
   EXPECT_THROW(ParseBackend("tensorrt", "pose.backend"), core::Error);
 }
 
-// --- The shipped models ---------------------------------------------------------------------------
+// --- The shipped models
+// ---------------------------------------------------------------------------
 
 cv::Mat Fixture(const std::string& name) {
   cv::Mat bgr = cv::imread(std::string(P2CWS_SOURCE_DIR) + "/tests/fixtures/models/" + name);
@@ -309,7 +320,8 @@ std::vector<std::vector<float>> RunModel(const std::string& file, const cv::Mat&
   SetInputFromImage(bgr, scale, true, m->Input(), m->InputHeight(), m->InputWidth());
   m->Run();
   std::vector<std::vector<float>> outs;
-  for (int i = 0; i < m->NumOutputs(); ++i) outs.emplace_back(m->Output(i), m->Output(i) + m->OutputCount(i));
+  for (int i = 0; i < m->NumOutputs(); ++i)
+    outs.emplace_back(m->Output(i), m->Output(i) + m->OutputCount(i));
   return outs;
 }
 
@@ -359,7 +371,8 @@ TEST(NnShipped, ManifestDefaultBackend) {
   EXPECT_EQ(ManifestBackend("/anywhere/my-own-model.onnx"), "");
   // Another manifest through P2CWS_MANIFEST.
   const std::string path = TempPath("manifest");
-  std::ofstream(path) << "models:\n  - name: x\n    onnx: blazepose-full.onnx\n    backend: opencv\n";
+  std::ofstream(path)
+      << "models:\n  - name: x\n    onnx: blazepose-full.onnx\n    backend: opencv\n";
   setenv("P2CWS_MANIFEST", path.c_str(), 1);
   EXPECT_EQ(ManifestBackend("blazepose-full.onnx"), "opencv");
   std::ofstream(path) << "models:\n  - name: x\n    onnx: blazepose-full.onnx\n    backend: gpu\n";
