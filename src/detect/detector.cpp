@@ -180,8 +180,8 @@ class CenterNetDetector : public Detector {
     nn::ModelOptions o;
     o.num_threads = config_.num_threads;
     model_ = nn::LoadConfigured(config_.model_path, config_.backend, o, "detector.backend");
-    if (model_->InputWidth() != config_.input_width || model_->InputHeight() != config_.input_height ||
-        model_->InputChannels() != 3) {
+    if (model_->InputWidth() != config_.input_width ||
+        model_->InputHeight() != config_.input_height || model_->InputChannels() != 3) {
       throw core::Error("detector: '" + config_.model_path + "' takes " +
                         std::to_string(model_->InputWidth()) + "x" +
                         std::to_string(model_->InputHeight()) + " input, the config says " +
@@ -220,8 +220,10 @@ class CenterNetDetector : public Detector {
     float ox = 0, oy = 0;  // input-pixel offset of the image inside the letterbox
     const cv::Mat* net_in = &image;
     if (config_.resize == "letterbox") {
-      const float scale = std::min(static_cast<float>(iw) / image.cols, static_cast<float>(ih) / image.rows);
-      const int nw = std::max(1, cvRound(image.cols * scale)), nh = std::max(1, cvRound(image.rows * scale));
+      const float scale =
+          std::min(static_cast<float>(iw) / image.cols, static_cast<float>(ih) / image.rows);
+      const int nw = std::max(1, cvRound(image.cols * scale));
+      const int nh = std::max(1, cvRound(image.rows * scale));
       const int x0 = (iw - nw) / 2, y0 = (ih - nh) / 2;
       canvas_.create(ih, iw, CV_8UC3);
       canvas_.setTo(cv::Scalar::all(0));
@@ -240,8 +242,9 @@ class CenterNetDetector : public Detector {
     const float* heat = Hwc(heat_, &heat_hwc_);
     const float* wh = Hwc(wh_, &wh_hwc_);
     const float stride = static_cast<float>(iw) / heat_.w;
-    auto raw = DecodeCenterNet(heat, wh, heat_.h, heat_.w, heat_.c, stride, config_.score_threshold,
-                               config_.peak_kernel, sx, sy, /*max_candidates=*/4 * config_.max_detections);
+    auto raw = DecodeCenterNet(heat, wh, heat_.h, heat_.w, heat_.c, stride,
+                               config_.score_threshold, config_.peak_kernel, sx, sy,
+                               /*max_candidates=*/4 * config_.max_detections);
     if (ox != 0 || oy != 0) {
       for (auto& r : raw) {
         r.box.x -= ox * sx;

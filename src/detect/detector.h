@@ -50,7 +50,7 @@ struct DetectorConfig {
   int peak_kernel = 3;              // CenterNet heatmap peak window (odd, cells)
   std::string yolo_layout = "auto"; // yolo-onnx: auto | v5 | v8
   std::vector<std::string> labels;  // model label names; empty: COCO-80
-  int num_threads = 0;              // inference threads; 0 = backend default (xnnpack 1, OpenCV its own)
+  int num_threads = 0;              // inference threads; 0 = backend default (xnnpack: 1)
   std::string backend = "auto";     // centernet: auto | xnnpack | opencv (YOLO: opencv only)
   std::string resize = "stretch";   // centernet: stretch | letterbox
 };

@@ -121,7 +121,8 @@ void PoseEstimator::RunNet(const cv::Mat& crop_bgr) {
 PoseEstimator::RawOutput PoseEstimator::Run(const cv::Mat& crop_bgr) {
   RunNet(crop_bgr);
   RawOutput r;
-  r.ld_3d = cv::Mat(kModelLandmarks, 5, CV_32F, const_cast<float*>(model_->Output(idx_ld_))).clone();
+  r.ld_3d =
+      cv::Mat(kModelLandmarks, 5, CV_32F, const_cast<float*>(model_->Output(idx_ld_))).clone();
   r.world_3d =
       cv::Mat(kModelLandmarks, 3, CV_32F, const_cast<float*>(model_->Output(idx_world_))).clone();
   r.pose_flag = model_->Output(idx_flag_)[0];

@@ -43,7 +43,7 @@ struct PoseConfig {
   int input_size = 256;          // BlazePose GHUM 3D input, pixels (square)
   float roi_scale = 1.25f;       // crop side / longer box side
   float min_pose_score = 0.5f;   // pose flag threshold, [0,1]
-  int num_threads = 0;           // inference threads; 0 = backend default (xnnpack 1, OpenCV its own)
+  int num_threads = 0;           // inference threads; 0 = backend default (xnnpack: 1)
   std::string backend = "auto";  // auto | xnnpack | opencv
 };
 
