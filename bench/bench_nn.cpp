@@ -12,11 +12,13 @@
 //                                  for tools/reference/onnx_f64.py
 //   bench_nn --serve BACKEND SPEC  reads requests from stdin, one a line:
 //                                    run MODEL_ID THREADS MIN_MS MIN_ITERS
-//                                  and answers "ok T1 T2 ..." (ms per inference, after one
-//                                  warm-up run) or "error MESSAGE". SPEC is the driver's JSON:
+//                                  and answers "ok W1:C1 W2:C2 ..." (per inference, after one
+//                                  warm-up run: W wall-clock ms, C ms of CPU time of the whole
+//                                  process, all threads) or "error MESSAGE". SPEC is the driver's JSON:
 //                                  {"models": {ID: {"onnx": PATH, "input": PATH, ...}}}.
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -46,6 +48,12 @@ void WriteRaw(const std::string& path, const cv::Mat& rgb, float scale) {
 }
 
 std::vector<float> ReadRaw(const std::string& path, size_t count);
+
+double CpuMs() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
 
 int MakeInputs(const std::string& dir) {
   cv::VideoCapture cap(core::DemoVideo());
@@ -140,19 +148,21 @@ int Serve(const std::string& backend_name, const std::string& spec_path) {
       nn::Model& model = *models[key];
       if (backend == nn::Backend::kOpenCv) cv::setNumThreads(threads);  // one global pool
       model.Run();                                                      // warm-up
-      std::vector<double> ms;
+      std::vector<double> ms, cpu;
       const auto start = std::chrono::steady_clock::now();
       while (static_cast<int>(ms.size()) < min_iters ||
              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
                      .count() < min_ms) {
         const auto t0 = std::chrono::steady_clock::now();
+        const double c0 = CpuMs();
         model.Run();
+        cpu.push_back(CpuMs() - c0);
         ms.push_back(
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                 .count());
       }
       std::cout << "ok";
-      for (double t : ms) std::cout << " " << t;
+      for (size_t i = 0; i < ms.size(); ++i) std::cout << " " << ms[i] << ":" << cpu[i];
       std::cout << std::endl;
     } catch (const std::exception& e) {
       std::string msg = e.what();

@@ -10,9 +10,13 @@ Usage: /usr/bin/python3 tools/bench/bench_peers.py --spec SPEC.json --bench-nn B
 Method: one long-lived process per runner, all given the same input tensors (real frames, written
 by bench_nn --make-inputs). A round runs every (model, threads) pair once on every runner, the pair
 order and the runner order rotating from round to round; only one runner computes at a time. One
-request = a warm-up inference, then inferences until MIN_MS have passed (at least 5); its figure
-is the median. Reported: the median over rounds and the spread (min-max over rounds); a ratio is
-computed within each round (same machine state) and its median is reported.
+request = a warm-up inference, then inferences until MIN_MS have passed (at least 5); its figures
+are the medians of the wall-clock time and of the CPU time the runner's process used (all its
+threads) per inference. Reported, for each metric: the median over rounds and the spread (min-max
+over rounds); a ratio is computed within each round (same machine state) and its median is
+reported. On a shared machine the CPU time is the robust figure for one thread (waiting for a
+core does not count); with two threads it is the sum over both, so latency needs the wall clock
+of a quiet machine.
 """
 import argparse
 import json
@@ -49,8 +53,10 @@ class Runner:
         parts = line.split()
         if parts[0] != "ok":
             return None, line.strip()
-        times = [float(t) for t in parts[1:]]
-        return statistics.median(times), None
+        pairs = [t.split(":") for t in parts[1:]]
+        wall = statistics.median(float(w) for w, _ in pairs)
+        cpu = statistics.median(float(c) for _, c in pairs)
+        return (wall, cpu), None
 
     def close(self):
         try:
@@ -141,39 +147,49 @@ def main(argv):
     for runner in runners.values():
         runner.close()
 
-    def ratio(a, b, model, th):
-        xa, xb = results.get((a, model, th), []), results.get((b, model, th), [])
+    def series(name, model, th, k):
+        return [v[k] for v in results.get((name, model, th), [])]
+
+    def ratio(a, b, model, th, k):
+        xa, xb = series(a, model, th, k), series(b, model, th, k)
         if len(xa) != len(xb) or not xa:
             return "n/a"
         vals = [p / q for p, q in zip(xa, xb)]
         return f"{statistics.median(vals):.2f}"
 
     cols = [n for n in RUNNERS if n in runners]
-    head = ["model", "threads"] + [LABELS[n] + " ms" for n in cols]
     peers = [p for p in ("ort", "tfjs-wasm") if p in runners]
-    if "xnnpack" in runners:
-        head += [f"XNNPACK / {LABELS[p]}" for p in peers]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for model in models:
-        for th in threads:
-            row = [spec["models"][model].get("label", model), str(th)]
-            row += [fmt(results.get((n, model, th), [])) for n in cols]
-            if "xnnpack" in runners:
-                row += [ratio("xnnpack", p, model, th) for p in peers]
-            lines.append("| " + " | ".join(row) + " |")
+
+    def table(k):
+        head = ["model", "threads"] + [LABELS[n] + " ms" for n in cols]
+        if "xnnpack" in runners:
+            head += [f"XNNPACK / {LABELS[p]}" for p in peers]
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for model in models:
+            for th in threads:
+                row = [spec["models"][model].get("label", model), str(th)]
+                row += [fmt(series(n, model, th, k)) for n in cols]
+                if "xnnpack" in runners:
+                    row += [ratio("xnnpack", p, model, th, k) for p in peers]
+                lines.append("| " + " | ".join(row) + " |")
+        return "\n".join(lines)
+
     print(f"Machine: {start_machine} (start); {end_machine} (end).")
     print(f"{args.rounds} rounds, {args.min_ms:.0f} ms per request, {time.strftime('%Y-%m-%d %H:%M %Z')}; "
           f"median over rounds (min–max); ratios: median of per-round ratios.")
     for n, note in notes.items():
         print(f"{LABELS[n]}: {note}.")
-    print()
-    print("\n".join(lines))
+    print("\nCPU time per inference (the runner's process, all threads):\n")
+    print(table(1))
+    print("\nWall-clock time per inference:\n")
+    print(table(0))
     for (name, model, th), err in sorted(errors.items()):
         print(f"\n{LABELS[name]} on {model} at {th} thread(s): {err}")
     if args.json:
         out = {"machine_start": start_machine, "machine_end": end_machine, "rounds": args.rounds,
                "min_ms": args.min_ms, "notes": notes,
-               "results": [{"runner": n, "model": m, "threads": t, "ms": v}
+               "results": [{"runner": n, "model": m, "threads": t,
+                            "wall_ms": [w for w, _ in v], "cpu_ms": [c for _, c in v]}
                            for (n, m, t), v in sorted(results.items())],
                "errors": [{"runner": n, "model": m, "threads": t, "error": e}
                           for (n, m, t), e in sorted(errors.items())]}

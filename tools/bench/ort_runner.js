@@ -4,7 +4,8 @@
 // Each model runs the ORT variant of our converted ONNX file (spec "ort_onnx": Clip with min/max
 // inputs, as ORT requires) with one session per thread count: intra-op threads = THREADS,
 // inter-op 1, sequential execution, all graph optimisations. Answers "ok T1 T2 ..." (ms per
-// inference, after one warm-up run) or "error MESSAGE".
+// inference, after one warm-up run) or "error MESSAGE", each T as WALL:CPU (ms; CPU = time of the
+// whole process, all threads, process.cpuUsage).
 'use strict';
 
 const fs = require('fs');
@@ -54,10 +55,13 @@ async function handle(line) {
   const start = process.hrtime.bigint();
   while (ms.length < Number(minIters) || Number(process.hrtime.bigint() - start) / 1e6 < Number(minMs)) {
     const t0 = process.hrtime.bigint();
+    const c0 = process.cpuUsage();
     await s.run(feeds);
-    ms.push(Number(process.hrtime.bigint() - t0) / 1e6);
+    const c = process.cpuUsage(c0);
+    const wall = Number(process.hrtime.bigint() - t0) / 1e6;
+    ms.push(`${wall.toFixed(4)}:${((c.user + c.system) / 1e3).toFixed(4)}`);
   }
-  return 'ok ' + ms.map((t) => t.toFixed(4)).join(' ');
+  return 'ok ' + ms.join(' ');
 }
 
 const rl = readline.createInterface({ input: process.stdin });

@@ -7,7 +7,8 @@
 // false there), and forcing it on fails (its pthread workers come from blob: URLs, which
 // worker_threads rejects with ERR_WORKER_PATH); "ready" reports the count actually used. Each run executes only the model's requested outputs (spec "tfjs_outputs":
 // the nodes our ONNX files keep, so TF.js prunes the same heads) and reads them back
-// (dataSync), as the other runners have their outputs in memory. Answers "ok T1 T2 ..." or
+// (dataSync), as the other runners have their outputs in memory. Answers "ok T1 T2 ..." (each T
+// as WALL:CPU ms, CPU = the whole process, process.cpuUsage) or
 // "error MESSAGE"; the first line printed is "ready THREADS_USED SIMD".
 'use strict';
 
@@ -65,10 +66,13 @@ async function handle(line) {
   const start = process.hrtime.bigint();
   while (ms.length < Number(minIters) || Number(process.hrtime.bigint() - start) / 1e6 < Number(minMs)) {
     const t0 = process.hrtime.bigint();
+    const c0 = process.cpuUsage();
     runOnce(m);
-    ms.push(Number(process.hrtime.bigint() - t0) / 1e6);
+    const c = process.cpuUsage(c0);
+    const wall = Number(process.hrtime.bigint() - t0) / 1e6;
+    ms.push(`${wall.toFixed(4)}:${((c.user + c.system) / 1e3).toFixed(4)}`);
   }
-  return 'ok ' + ms.map((t) => t.toFixed(4)).join(' ');
+  return 'ok ' + ms.join(' ');
 }
 
 let chain = init().catch((e) => {
