@@ -8,10 +8,12 @@
 // overlaps it with IoU >= 0.5, each detection matching at most one box (greedy by IoU). "extra"
 // counts detections of the two groups that match no hand box (some are real objects too small
 // or too occluded to box by hand: see the notes in the table). Time: median ms per Detect()
-// (resize, inference, decode) at 1 thread, after one warm-up, interleaved over the configs.
+// (resize, inference, decode) at 1 thread, after one warm-up, interleaved over the configs: CPU
+// time of the process and wall-clock time.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -146,7 +148,7 @@ int main(int argc, char** argv) {
     int size;
     std::string resize;
     std::unique_ptr<detect::Detector> det;
-    std::vector<double> ms;
+    std::vector<double> ms, cpu;
   };
   std::vector<Config> configs;
   for (int size : {512, 384, 320}) {
@@ -184,25 +186,35 @@ int main(int argc, char** argv) {
       }
     }
   }
-  // Timing on vtest frame 200, interleaved over the configs.
+  // Timing on vtest frame 200, interleaved over the configs: CPU time of the process (robust on
+  // a shared machine at one thread) and wall-clock time.
+  auto cpu_ms = [] {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+  };
   for (int r = 0; r < reps; ++r) {
     for (auto& c : configs) {
       const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = cpu_ms();
       c.det->Detect(frames[0].image);
+      c.cpu.push_back(cpu_ms() - c0);
       c.ms.push_back(
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     }
   }
-  std::printf("| input | resize | ms / frame (vtest, 1 thread, %s) |", backend.c_str());
+  std::printf("| input | resize | CPU / wall ms per frame (vtest, 1 thread, %s) |",
+              backend.c_str());
   for (const auto& f : frames) std::printf(" %s: persons | vehicles | extra |", f.name.c_str());
   std::printf(" all: persons | all: vehicles |\n|---|---|---|");
   for (size_t f = 0; f < frames.size(); ++f) std::printf("---|---|---|");
   std::printf("---|---|\n");
   for (size_t c = 0; c < configs.size(); ++c) {
-    auto ms = configs[c].ms;
+    auto ms = configs[c].ms, cpu = configs[c].cpu;
     std::sort(ms.begin(), ms.end());
-    std::printf("| %d | %s | %.1f |", configs[c].size, configs[c].resize.c_str(),
-                ms[ms.size() / 2]);
+    std::sort(cpu.begin(), cpu.end());
+    std::printf("| %d | %s | %.1f / %.1f |", configs[c].size, configs[c].resize.c_str(),
+                cpu[cpu.size() / 2], ms[ms.size() / 2]);
     int p = 0, pf = 0, v = 0, vf = 0;
     for (size_t f = 0; f < frames.size(); ++f) {
       const Score& s = scores[{c, f}];

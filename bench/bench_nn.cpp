@@ -14,7 +14,8 @@
 //                                    run MODEL_ID THREADS MIN_MS MIN_ITERS
 //                                  and answers "ok W1:C1 W2:C2 ..." (per inference, after one
 //                                  warm-up run: W wall-clock ms, C ms of CPU time of the whole
-//                                  process, all threads) or "error MESSAGE". SPEC is the driver's JSON:
+//                                  process, all threads) or "error MESSAGE". SPEC is the driver's
+//                                  JSON:
 //                                  {"models": {ID: {"onnx": PATH, "input": PATH, ...}}}.
 #include <algorithm>
 #include <chrono>

@@ -16,6 +16,8 @@
 //          Run(). Nothing is allocated per Run() on the xnnpack backend.
 // Errors:  Load throws core::Error naming the file (missing, corrupt, an operator or layout the
 //          backend cannot run). Run throws core::Error only if the backend fails (xnnpack status).
+// Threads: a Model is used by one thread at a time (Input/Run/Output share its buffers); models
+//          are independent of each other (the opencv backend shares OpenCV's process-wide pool).
 // Example:
 //   nn::ModelOptions o;  o.backend = nn::Backend::kXnnpack;  o.num_threads = 2;
 //   auto m = nn::Model::Load("models/cache/blazepose-full.onnx", o);
