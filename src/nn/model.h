@@ -45,8 +45,8 @@ struct ModelOptions {
   Backend backend = Backend::kXnnpack;
   int num_threads = 0;  // >= 0; 0 = the backend's default (xnnpack: 1, opencv: OpenCV's)
   int batch = 1;        // images per Run(); the opencv backend runs them one by one
-  // xnnpack: how CenterNet's channel concatenations are run (nn/nhwc_graph.h). kSegments
-  // measured faster (docs/PERFORMANCE.md).
+  // xnnpack: how CenterNet's channel concatenations are run (nn/nhwc_graph.h); the two measured
+  // equal within noise, kSegments never materialises padded copies (docs/PERFORMANCE.md).
   ConcatMode concat = ConcatMode::kSegments;
   bool optimize = true;  // xnnpack: the rewrites of nn::Optimize (off: for tests and profiling)
 };
