@@ -85,7 +85,6 @@ std::map<std::string, std::vector<float>> RunModel(const std::string& model, con
                                                    float scale, nn::Backend backend) {
   nn::ModelOptions o;
   o.backend = backend;
-  o.optimize = getenv("NOOPT") == nullptr;
   auto m = nn::Model::Load(testing::Model(model + ".onnx"), o);
   nn::SetInputFromImage(rgb, scale, /*swap_rb=*/false, m->Input(), m->InputHeight(),
                         m->InputWidth());
@@ -112,7 +111,9 @@ double Compare(const std::string& what, const float* got, size_t n, const Fixtur
   EXPECT_EQ(bad, 0u) << what << ": " << bad << " of " << n << " values outside " << tol
                      << " (max error " << max_err << ", max |ref| " << max_ref << ")";
   const double rel = max_ref > 0 ? max_err / max_ref : max_err;
-  std::printf("    %-50s max_abs %.2e  rel %.2e\n", what.c_str(), max_err, rel);
+  // Printed for the record (docs/MODELS.md quotes these figures).
+  std::printf("    %s: max_abs %.2e, rel %.2e\n", what.substr(what.rfind('/') + 1).c_str(), max_err,
+              rel);
   return rel;
 }
 
