@@ -34,6 +34,7 @@ APT_PACKAGES=(
   libspdlog-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libtorch-dev libopenblas0-pthread   # intention models; OpenBLAS: LibTorch is 13x slower without
+  libxnnpack-dev libpthreadpool-dev   # XNNPACK inference backend (src/nn)
   python3 python3-numpy python3-onnx  # model converter (tools/)
   tshark                              # V2X interop test: Wireshark's ETSI ITS dissectors
   clang-14 libclang-rt-14-dev         # V2X fuzz targets (tools/fuzz.sh: libFuzzer, ASan, UBSan)
