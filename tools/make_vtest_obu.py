@@ -6,8 +6,10 @@ itself over V2X (an OBU report every 100 ms, docs/WARNINGS.md) and drives the `e
 of sites/vtest.yaml through crosswalk cw1 while the people in the video cross there (frames
 118-145, t = 11.8-14.5 s: tracks walking across the lane at x 650-740 px).
 
-The car approaches from 60 m west of the view at 30 km/h, is warned, brakes at 3.4 m/s^2 after a
-1.5 s reaction and stops short of the crosswalk, waits, then drives on. The lane is taken from
+The car approaches from far west of the view at 30 km/h. The people crossing at t = 11.2-12.0 s
+are tracked long enough for a warning at about 12 s, when the car is 25 m short of the crosswalk
+(3.0 s away: T_warn at 30 km/h). Its driver reacts in 1.5 s, brakes at 3.4 m/s^2, stops 2.3 m
+short of the crosswalk, waits until the crossers are gone (21 s), then drives on. The lane is taken from
 the site file in pixels and mapped to metres with the same pinhole model the site's ground-plane
 pairs come from (camera 6.5 m up, f = 700 px, horizon at v = -15, principal column 384).
 
@@ -66,14 +68,16 @@ def arc_of(p):
 
 V0 = 30 / 3.6          # m/s
 DECEL = 3.4            # m/s^2 (AASHTO)
-STOP_BEFORE_M = 3.0    # stops this far before the crosswalk
+T_WARN, DIST_AT_WARN = 12.0, 25.0  # expected warning time and the car's distance to the crosswalk
+REACTION_S = 1.5
 T_START, T_END, DT = 4.0, 30.0, 0.1
-T_GO = 17.0            # drives on when the crossers are gone
+T_GO = 21.0            # drives on when the crossers are gone
 s_cw = arc_of(to_m(*CROSSWALK_ENTRY_PX))
-s_stop = s_cw - STOP_BEFORE_M
+t_brake = T_WARN + REACTION_S
+HALF_LENGTH = 2.25     # the reports give the footprint's centre; distances are to its front
+s_brake = s_cw - HALF_LENGTH - DIST_AT_WARN + V0 * REACTION_S
 brake_dist = V0 ** 2 / (2 * DECEL)
-s_brake = s_stop - brake_dist
-t_brake = 10.3 + 1.5   # the demo's warning comes at about 10.3 s, then the driver reacts
+s_stop = s_brake + brake_dist
 s_start = s_brake - V0 * (t_brake - T_START)
 
 t = T_START

@@ -71,6 +71,9 @@ CommandRegistrar reg("run", [](CLI::App& app) {
                   "Recorded OBU vehicle reports (JSON Lines: id, t_s, x_m/y_m or lat/lon, "
                   "speed_mps, heading_deg), replayed in video time into the warning engine and "
                   "fused with the camera's vehicle tracks");
+  cmd->add_option("--pcap", a->pcap,
+                  "Also write the ETSI DENMs / CPMs the RSU would send (pcap, GeoNetworking; needs "
+                  "the site's reference_position)");
   cmd->add_option("--max-frames", a->max_frames, "Stop after N frames");
   cmd->add_option("--pose-variant", a->pose_variant, "BlazePose lite | full | heavy");
   cmd->add_option("--threads", a->threads, "Inference threads, set once for the run (0: OpenCV's default)");

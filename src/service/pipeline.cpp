@@ -239,10 +239,16 @@ Pipeline::~Pipeline() = default;
 std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
   std::unique_ptr<Pipeline> p(new Pipeline());
   p->config_ = config;
-  // Threads are the service's: set once here, never inside a stage.
-  if (config.threads > 0) cv::setNumThreads(config.threads);
-  p->detector_ = detect::Detector::Create(config.detector);
-  if (config.schedule.pose) p->pose_ = pose::PoseEstimator::Create(config.pose);
+  // Threads are the service's: set once here, never inside a stage. OpenCV's pool (the opencv
+  // backend, image operations) and each XNNPACK model's own pool get the same count.
+  detect::DetectorConfig dc = config.detector;
+  pose::PoseConfig pc = config.pose;
+  if (config.threads > 0) {
+    cv::setNumThreads(config.threads);
+    dc.num_threads = pc.num_threads = config.threads;
+  }
+  p->detector_ = detect::Detector::Create(dc);
+  if (config.schedule.pose) p->pose_ = pose::PoseEstimator::Create(pc);
 #ifdef P2CWS_HAVE_TRACK
   if (config.tracking) {
     const std::string where = (config.config_path.empty() ? "config" : config.config_path) + ": tracker";

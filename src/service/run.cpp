@@ -20,6 +20,7 @@
 #include "warn/event_json.h"
 #include "io/video_source.h"
 #include "service/pipeline.h"
+#include "service/v2x_out.h"
 
 namespace p2cws::service {
 
@@ -154,6 +155,16 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   cv::VideoWriter video;
   if (!a.no_video)
     video = OpenVideoWriter(a.out, source->Fps(), {source->Width(), source->Height()}, &video_path);
+  std::unique_ptr<V2xPublisher> v2x_out;
+  if (!a.pcap.empty()) {
+    if (!pipeline->WarningsActive() || !cfg.site->reference)
+      throw core::Error("--pcap: V2X messages need a site with a ground_plane and a "
+                        "reference_position (docs/SITE.md)");
+    V2xOutOptions vo;
+    vo.pcap = a.pcap;
+    vo.origin = *cfg.site->reference;
+    v2x_out = std::make_unique<V2xPublisher>(vo);
+  }
   std::unique_ptr<io::JsonlWriter> events;
   if (pipeline->WarningsActive()) events = std::make_unique<io::JsonlWriter>(a.out + "/events.jsonl");
   io::Annotator annotator;
@@ -181,6 +192,7 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   while ((a.max_frames < 0 || n < a.max_frames) && source->Read(&frame)) {
     if (replay) replay->FeedUntil(frame.t_us * 1e-6, reports.get());
     core::FrameResult r = pipeline->Process(frame);
+    if (v2x_out) v2x_out->Tick(r.t_us, r.warnings, r.pedestrians, r.vehicles);
     for (const auto& e : r.warnings) {
       events->Write(warn::EventToJson(e));
       ++event_counts[core::EventKindName(e.kind)];
@@ -237,6 +249,7 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
                             {"summary", a.out + "/summary.json"}};
   if (csv) outputs["features"] = a.out + "/features.csv";
   if (events) outputs["events"] = a.out + "/events.jsonl";
+  if (v2x_out) outputs["pcap"] = a.pcap;
   nlohmann::json warnings = nullptr;
   if (pipeline->WarningsActive()) {
     nlohmann::json by_level = {{"advisory", 0}, {"warning", 0}, {"imminent", 0}};
@@ -278,6 +291,7 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
                             {"tracks_freed", st.tracks_freed},
                             {"decode_failures", ss.decode_failures},
                             {"warnings", warnings},
+                            {"v2x", v2x_out ? v2x_out->Stats() : nlohmann::json(nullptr)},
                             {"stages", stages},
                             {"outputs", outputs}};
   std::ofstream(a.out + "/summary.json") << summary.dump(2) << "\n";

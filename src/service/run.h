@@ -30,6 +30,9 @@ struct RunOptions {
   // Recorded OBU vehicle reports (JSON Lines, io/vehicle_report.h), replayed in video time:
   // each report is delivered when the video reaches its t_s. Bad lines are reported and skipped.
   std::string vehicle_reports;
+  // Write the DENMs / CPMs the RSU would have sent (service/v2x_out.h) to this pcap; needs the
+  // site's reference_position. Message time = 2026-01-01T00:00:00Z + video time.
+  std::string pcap;
   int64_t max_frames = -1;
   std::string pose_variant;
   int threads = 0;

@@ -87,7 +87,8 @@ double GaussianNoise::Next() {
   return r * std::cos(phi);
 }
 
-ScenarioResult RunScenario(const Scenario& sc, const EngineConfig& config) {
+ScenarioResult RunScenario(const Scenario& sc, const EngineConfig& config,
+                           const TickObserver& on_tick) {
   ScenarioResult res;
   res.file = std::filesystem::path(sc.file).filename().string();
   res.name = sc.name;
@@ -138,7 +139,9 @@ ScenarioResult RunScenario(const Scenario& sc, const EngineConfig& config) {
       o.width_m = v.width_m;
       tick.vehicles.push_back(o);
     }
-    for (const WarningEvent& e : engine.Process(tick)) {
+    const std::vector<WarningEvent> events = engine.Process(tick);
+    if (on_tick) on_tick(tick, events);
+    for (const WarningEvent& e : events) {
       res.events.push_back(e);
       if (e.kind == EventKind::kCancel) continue;
       const auto key = std::make_tuple(e.pedestrian_id, e.vehicle_id, static_cast<int>(e.level));

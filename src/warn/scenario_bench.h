@@ -21,6 +21,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
@@ -75,7 +76,11 @@ struct BenchReport {
   int passed = 0, failed = 0, errors = 0;
 };
 
-ScenarioResult RunScenario(const Scenario& scenario, const EngineConfig& config = {});
+// `on_tick` (optional) sees every tick's input and the events it produced (e.g. to publish them
+// as V2X messages).
+using TickObserver = std::function<void(const TickInput&, const std::vector<WarningEvent>&)>;
+ScenarioResult RunScenario(const Scenario& scenario, const EngineConfig& config = {},
+                           const TickObserver& on_tick = {});
 // Every *.yaml in `dir` (sorted by name); a file that does not load becomes an error result and
 // the others still run. Throws core::Error when `dir` is not a readable directory or has no
 // *.yaml file.

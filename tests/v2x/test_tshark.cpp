@@ -8,6 +8,8 @@
 // Without tshark the test skips with a message, unless P2CWS_REQUIRE_DATA=1 (CI), where it fails.
 #include <gtest/gtest.h>
 
+#include "common/tshark.h"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -27,58 +29,8 @@ using testing::TestSiteOrigin;
 
 constexpr int64_t kMs = 1000;
 
-std::string Run(const std::string& cmd) {
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  pclose(p);
-  return out;
-}
-
-bool HaveTshark() {
-  return Run("tshark --version 2>/dev/null").find("TShark") != std::string::npos;
-}
-
-#define REQUIRE_TSHARK()                                                                     \
-  do {                                                                                       \
-    if (!HaveTshark()) {                                                                     \
-      const char* req = std::getenv("P2CWS_REQUIRE_DATA");                                   \
-      if (req && std::string(req) == "1") FAIL() << "tshark missing (P2CWS_REQUIRE_DATA=1)"; \
-      GTEST_SKIP() << "tshark not installed (Debian package tshark; scripts/setup.sh "       \
-                      "installs it): interoperability not checked";                          \
-    }                                                                                        \
-  } while (0)
-
-std::vector<std::string> Split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  std::istringstream in(s);
-  while (std::getline(in, cur, sep)) out.push_back(cur);
-  if (!s.empty() && s.back() == sep) out.push_back("");
-  return out;
-}
-
-// One map per frame: field -> value (occurrences joined by ',').
-std::vector<std::map<std::string, std::string>> Fields(const std::string& pcap,
-                                                       const std::vector<std::string>& fields) {
-  std::string cmd = "tshark -r '" + pcap +
-                    "' -T fields -E separator='|' -E occurrence=a "
-                    "-E aggregator=,";
-  for (const std::string& f : fields) cmd += " -e " + f;
-  cmd += " 2>/dev/null";
-  std::vector<std::map<std::string, std::string>> rows;
-  for (const std::string& line : Split(Run(cmd), '\n')) {
-    if (line.empty()) continue;
-    const std::vector<std::string> cols = Split(line, '|');
-    std::map<std::string, std::string> row;
-    for (size_t i = 0; i < fields.size(); ++i) row[fields[i]] = i < cols.size() ? cols[i] : "";
-    rows.push_back(row);
-  }
-  return rows;
-}
+using p2cws::testing::TsharkFields;
+#define REQUIRE_TSHARK() P2CWS_REQUIRE_TSHARK()
 
 std::string OutDir() {
   const std::string dir = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out";
@@ -146,7 +98,7 @@ std::string WriteScenarioPcap() {
 TEST(Tshark, DecodesTheScenarioDenmsAsSent) {
   REQUIRE_TSHARK();
   const std::string pcap = WriteScenarioPcap();
-  const auto rows = Fields(
+  const auto rows = TsharkFields(
       pcap, {"frame.time_epoch", "btpb.dstport", "its.protocolVersion", "its.messageID",
              "its.stationID", "its.causeCode", "its.subCauseCode", "its.originatingStationID",
              "its.sequenceNumber", "denm.termination", "denm.validityDuration",
@@ -202,7 +154,7 @@ TEST(Tshark, DecodesTheScenarioCpmsAsSent) {
   REQUIRE_TSHARK();
   const std::string pcap = WriteScenarioPcap();
   const auto rows =
-      Fields(pcap, {"frame.time_epoch", "btpb.dstport", "its.protocolVersion", "its.messageID",
+      TsharkFields(pcap, {"frame.time_epoch", "btpb.dstport", "its.protocolVersion", "its.messageID",
                     "cpm.stationType", "cpm.generationDeltaTime", "cpm.numberOfPerceivedObjects",
                     "cpm.perceivedObjectContainer", "cpm.objectID", "cpm.value",
                     "cpm.timeOfMeasurement", "cpm.type", "cpm.sensorInformationContainer",
@@ -370,7 +322,7 @@ TEST(Tshark, DecodesACamAndEveryOptionalComponentWithoutComplaint) {
     pcap.Write(t0 + 30, WrapEthernet(gn, BuildShbBtpB(gn, pv, 627084805100, kBtpPortCpm,
                                                       EncodeCpm(c), 2, 1000)));
   }
-  const auto rows = Fields(
+  const auto rows = TsharkFields(
       path, {"frame.protocols", "its.messageID", "its.stationID", "its.speedValue",
              "its.headingValue", "cam.stationType", "cam.generationDeltaTime", "its.deltaLatitude",
              "its.sequenceNumber", "cpm.totalMsgSegments", "cpm.sensorHeight", "cpm.objectID",
