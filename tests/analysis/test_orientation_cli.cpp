@@ -29,9 +29,9 @@ std::string Tmp(const std::string& name) { return ::testing::TempDir() + "orient
 void Write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
 #define REQUIRE_MODELS()                                             \
-  P2CWS_REQUIRE_SHARED(p2cws::core::DemoVideo());                    \
+  P2CWS_REQUIRE_VIDEO(p2cws::core::DemoVideo());                     \
   P2CWS_REQUIRE_MODEL(p2cws::testing::Model("blazepose-full.onnx")); \
-  if (std::getenv("P2CWS_BIN") == nullptr) GTEST_SKIP() << "P2CWS_BIN not set"
+  P2CWS_REQUIRE_BINARY()
 
 TEST(OrientationCli, BoxFacingTheCamera) {
   REQUIRE_MODELS();
@@ -110,7 +110,7 @@ TEST(EvalOrientationCli, FixtureRawAndCalibrated) {
 }
 
 TEST(EvalOrientationCli, RefusesToFitOnTheScoredList) {
-  if (std::getenv("P2CWS_BIN") == nullptr) GTEST_SKIP() << "P2CWS_BIN not set";
+  P2CWS_REQUIRE_BINARY();
   const std::string list = Fixture("vtest_orientation.csv");
   const auto same = RunP2cws("eval orientation --list " + list + " --calibrate " + list, true);
   EXPECT_EQ(same.status, 2);

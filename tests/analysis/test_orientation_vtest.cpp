@@ -51,7 +51,7 @@ TEST(OrientationFixture, ListsAreLargeDisjointAndIn45DegreeSteps) {
 }
 
 TEST(OrientationFixture, RealPosesMeetTheFloors) {
-  P2CWS_REQUIRE_SHARED(core::DemoVideo());
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
   P2CWS_REQUIRE_MODEL(testing::Model("blazepose-full.onnx"));
   const auto samples = LoadOrientationList(Fixture("vtest_orientation.csv"));
   pose::PoseConfig pc;

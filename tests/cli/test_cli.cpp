@@ -34,8 +34,10 @@ std::string GreyImage(const std::string& dir) {
 }
 
 TEST(DetectCli, JsonFindsThePedestriansWithPoses) {
+  P2CWS_REQUIRE_BINARY();
   const std::string image = testing::SharedData("cctv/pose_example.png");
   P2CWS_REQUIRE_SHARED(image);
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
   const testing::CliResult r = testing::RunP2cws("detect --image " + image + " --pose --json");
   ASSERT_EQ(r.status, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
@@ -56,7 +58,9 @@ TEST(DetectCli, JsonFindsThePedestriansWithPoses) {
 }
 
 TEST(RunCli, WritesVideoJsonlAndSummaryOnTheDemoVideo) {
-  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  P2CWS_REQUIRE_BINARY();
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
   const std::string out = TempDir("run");
   const testing::CliResult r = P2cws("run --max-frames 12 --pose-variant lite --out " + out);
   ASSERT_EQ(r.status, 0) << r.out;
@@ -80,12 +84,14 @@ TEST(RunCli, WritesVideoJsonlAndSummaryOnTheDemoVideo) {
 }
 
 TEST(BadInput, MissingVideoIsAClearError) {
+  P2CWS_REQUIRE_BINARY();
   const testing::CliResult r = P2cws("run --input /nonexistent/clip.mp4 --out " + TempDir("missing"));
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("/nonexistent/clip.mp4"), std::string::npos) << r.out;
 }
 
 TEST(BadInput, UnreadableVideoIsAClearError) {
+  P2CWS_REQUIRE_BINARY();
   const std::string dir = TempDir("garbage");
   const std::string path = dir + "/garbage.avi";
   std::ofstream(path) << std::string(4096, 'x');
@@ -95,6 +101,7 @@ TEST(BadInput, UnreadableVideoIsAClearError) {
 }
 
 TEST(BadInput, CorruptModelFileIsAClearError) {
+  P2CWS_REQUIRE_BINARY();
   const std::string dir = TempDir("model");
   std::ofstream(dir + "/centernet.onnx") << "not a model";
   const std::string cfg = dir + "/cfg.yaml";
@@ -106,6 +113,7 @@ TEST(BadInput, CorruptModelFileIsAClearError) {
 }
 
 TEST(BadInput, ImageWithoutPeopleGivesAnEmptyResult) {
+  P2CWS_REQUIRE_BINARY();
   const std::string dir = TempDir("empty");
   const std::string image = GreyImage(dir);
   const testing::CliResult r = testing::RunP2cws("detect --image " + image + " --json --pose");

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "common/test_paths.h"
 #include "core/paths.h"
 #include "features/feature_vector.h"
 #include "features/pcnc_csv.h"
@@ -239,7 +240,7 @@ TEST(FeatureVector, EncodesMeasurementsLikeTheReferenceExtractor) {
 
 TEST(PcncData, ReadsTheReleasedValidationSplit) {
   const std::string dir = core::DataDir() + "/pcnc/val";
-  if (!core::FileExists(dir)) GTEST_SKIP() << "PCNC data not found at " << dir << " (P2CWS_DATA_DIR)";
+  P2CWS_REQUIRE_SHARED(dir);
   const auto tracks = ReadPcncDir(dir);
   ASSERT_EQ(tracks.size(), 7u);
   size_t rows = 0, missing_v_angle = 0, missing_e_angle = 0, crossing = 0;

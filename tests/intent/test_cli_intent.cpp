@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "common/test_paths.h"
 #include "features/pcnc_csv.h"
 
 namespace {
@@ -58,7 +59,7 @@ void WriteSplit(const fs::path& dir, int video0) {
 class IntentCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!std::getenv("P2CWS_BIN")) GTEST_SKIP() << "P2CWS_BIN not set (run through ctest)";
+    P2CWS_REQUIRE_BINARY();
     root_ = fs::temp_directory_path() / ("p2cws_cli_intent_" + std::to_string(::getpid()));
     WriteSplit(root_ / "train", 1);
     WriteSplit(root_ / "val", 11);

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "common/test_paths.h"
 #include "core/paths.h"
 #include "features/pcnc_csv.h"
 #include "intent/crossval.h"
@@ -277,7 +278,8 @@ TEST(CrossValidation, EveryWindowIsPredictedOutOfFold) {
 // scored on the 70 val windows of c = 0.5 s, h = 1.5 s. Reported in docs/INTENTION.md.
 TEST(Presets, ReproduceTheReportedValidationNumbers) {
   const std::string dir = core::DataDir() + "/pcnc";
-  if (!core::FileExists(dir + "/train")) GTEST_SKIP() << "PCNC data not found at " << dir;
+  P2CWS_REQUIRE_SHARED(dir + "/train");
+  P2CWS_REQUIRE_SHARED(dir + "/val");
   const auto train_tracks = features::ReadPcncDir(dir + "/train");
   const auto val_tracks = features::ReadPcncDir(dir + "/val");
   for (const char* name : {"best-state", "best-nostate"}) {

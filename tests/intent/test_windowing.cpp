@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "common/test_paths.h"
 #include "core/paths.h"
 #include "features/pcnc_csv.h"
 #include "intent/dataset.h"
@@ -120,7 +121,7 @@ TEST(Windowing, RequestLongerThanEveryTrackIsAClearError) {
 // last observed state is right in 67) and 80 at h = 0.5 s.
 TEST(Windowing, ValidationSplitCounts) {
   const std::string dir = core::DataDir() + "/pcnc/val";
-  if (!core::FileExists(dir)) GTEST_SKIP() << "PCNC data not found at " << dir << " (P2CWS_DATA_DIR)";
+  P2CWS_REQUIRE_SHARED(dir);
   const auto tracks = features::ReadPcncDir(dir);
   WindowProtocol p;
   p.context_s = 0.5;

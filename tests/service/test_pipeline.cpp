@@ -33,7 +33,7 @@ PipelineConfig LitePipeline() {
 }
 
 TEST(Pipeline, DeterministicOverRepeatedRuns) {
-  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
   P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
   const auto frames = DemoFrames(8);
   ASSERT_EQ(frames.size(), 8u);
@@ -46,7 +46,7 @@ TEST(Pipeline, DeterministicOverRepeatedRuns) {
 }
 
 TEST(Pipeline, TracksPersistAndPosesCarryTrackIds) {
-  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
   P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
   auto p = Pipeline::Create(LitePipeline());
   std::map<int, int> frames_confirmed;  // track id -> frames in which it was confirmed
@@ -76,7 +76,7 @@ TEST(Pipeline, TracksPersistAndPosesCarryTrackIds) {
 }
 
 TEST(Pipeline, PoseRateIsLimitedPerTrack) {
-  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
   P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
   PipelineConfig c = LitePipeline();
   c.source_fps = 30;  // pretend the frames come at 30 fps: 15 Hz is every second frame

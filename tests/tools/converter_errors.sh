@@ -11,7 +11,10 @@ fail=0
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 if [[ ! -f $pkg/centernet.json ]]; then
-  echo "model package not found at '$pkg' (scripts/setup.sh installs it)"; exit 1
+  # The policy of tests/common/test_paths.h: fail under P2CWS_REQUIRE_DATA=1, else skip (77).
+  echo "model package not found at '$pkg' (scripts/setup.sh installs it)"
+  if [[ ${P2CWS_REQUIRE_DATA:-0} == 1 ]]; then exit 1; fi
+  echo "skipped; P2CWS_REQUIRE_DATA=1 makes this a failure"; exit 77
 fi
 
 expect() {  # expect NAME PATTERN CMD... : CMD must fail and print PATTERN on stderr/stdout

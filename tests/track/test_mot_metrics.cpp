@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "common/test_paths.h"
 #include "core/paths.h"
 #include "track/mot_format.h"
 #include "track/mot_metrics.h"
@@ -103,9 +104,8 @@ TEST(MotMetrics, BoxesUseOneMinusIou) {
 
 TEST(MotMetrics, ReproducesPyMotmetricsOnTudCampus) {
   const std::string dir = core::DataDir() + "/mot15/TUD-Campus";
-  if (!core::FileExists(dir + "/gt/gt.txt")) {
-    GTEST_SKIP() << "shared data not found at " << dir << " (set P2CWS_DATA_DIR)";
-  }
+  P2CWS_REQUIRE_SHARED(dir + "/gt/gt.txt");
+  P2CWS_REQUIRE_SHARED(dir + "/reference-tracker/test.txt");
   MotReadOptions opts;
   opts.strict = true;  // both files are clean: any skipped line would be a reader bug
   const auto gt = ReadMotFile(dir + "/gt/gt.txt", opts);

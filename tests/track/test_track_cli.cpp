@@ -10,6 +10,7 @@
 #include <string>
 
 #include "common/run_cli.h"
+#include "common/test_paths.h"
 #include "core/paths.h"
 
 namespace {
@@ -18,10 +19,9 @@ using p2cws::testing::RunP2cws;
 
 std::string TudDir() { return p2cws::core::DataDir() + "/mot15/TUD-Campus"; }
 
-#define SKIP_WITHOUT_DATA()                                                             \
-  if (!p2cws::core::FileExists(TudDir() + "/gt/gt.txt")) {                              \
-    GTEST_SKIP() << "shared data not found at " << TudDir() << " (set P2CWS_DATA_DIR)"; \
-  }
+#define SKIP_WITHOUT_DATA()                    \
+  P2CWS_REQUIRE_SHARED(TudDir() + "/gt/gt.txt"); \
+  P2CWS_REQUIRE_BINARY()
 
 TEST(EvalMotCli, JsonHasEveryKeyAsFractions) {
   SKIP_WITHOUT_DATA();
@@ -41,6 +41,7 @@ TEST(EvalMotCli, JsonHasEveryKeyAsFractions) {
 }
 
 TEST(EvalMotCli, MissingFileIsAClearError) {
+  P2CWS_REQUIRE_BINARY();
   const auto r = RunP2cws("eval mot --gt /nonexistent/gt.txt --pred /nonexistent/p.txt");
   EXPECT_NE(r.status, 0);
 }
@@ -78,6 +79,7 @@ TEST(TrackCli, SortOnTudCampusScoresItsPublishedMotaAndIdsw) {
 }
 
 TEST(TrackCli, BadLinesAreSkippedOrRejectedWithStrict) {
+  P2CWS_REQUIRE_BINARY();
   const std::string det = TempPath("bad_det.txt");
   WriteFile(det,
             "2,-1,100,100,40,100,0.9\n"  // unsorted: frame 2 first
@@ -95,6 +97,7 @@ TEST(TrackCli, BadLinesAreSkippedOrRejectedWithStrict) {
 }
 
 TEST(TrackCli, EmptyDetectionFileGivesEmptyTracks) {
+  P2CWS_REQUIRE_BINARY();
   const std::string det = TempPath("empty_det.txt");
   WriteFile(det, "");
   const std::string out = TempPath("empty_out.txt");
@@ -103,6 +106,7 @@ TEST(TrackCli, EmptyDetectionFileGivesEmptyTracks) {
 }
 
 TEST(TrackCli, BadConfigIsAClearError) {
+  P2CWS_REQUIRE_BINARY();
   const std::string det = TempPath("cfg_det.txt");
   WriteFile(det, "1,-1,100,100,40,100,0.9\n");
   const std::string cfg = TempPath("cfg.yaml");

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/test_paths.h"
 #include "core/paths.h"
 #include "track/mot_format.h"
 #include "track/mot_metrics.h"
@@ -271,11 +272,10 @@ const TudRun* RunTud() {
   return result;
 }
 
-#define SKIP_WITHOUT_TUD()                                                              \
-  if (RunTud() == nullptr) {                                                            \
-    GTEST_SKIP() << "shared data not found under " << core::DataDir() << "/mot15 (set " \
-                 << "P2CWS_DATA_DIR)";                                                  \
-  }
+#define SKIP_WITHOUT_TUD()                                                        \
+  P2CWS_REQUIRE_SHARED(core::DataDir() + "/mot15/TUD-Campus/det/det.txt");         \
+  P2CWS_REQUIRE_SHARED(core::DataDir() + "/mot15/TUD-Campus/gt/gt.txt");           \
+  ASSERT_NE(RunTud(), nullptr)
 
 TEST(TudCampus, SortReproducesItsPublishedRow) {
   SKIP_WITHOUT_TUD();
