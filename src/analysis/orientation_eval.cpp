@@ -280,7 +280,7 @@ CalibrationSet LoadCalibration(const std::string& path) {
 std::string FileContentHash(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw core::Error("cannot read '" + path + "' to hash it");
-  uint64_t h = 1469598103934665603ULL;  // FNV-1a 64 offset basis
+  uint64_t h = 14695981039346656037ULL;  // FNV-1a 64 offset basis (0xcbf29ce484222325)
   char buf[1 << 14];
   while (in) {
     in.read(buf, sizeof buf);

@@ -8,7 +8,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "analysis/orientation_dataset.h"
 #include "analysis/orientation_eval.h"
@@ -27,6 +30,54 @@ std::string Fixture(const std::string& name) {
 std::string Tmp(const std::string& name) { return ::testing::TempDir() + "orient_cli_" + name; }
 
 void Write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+// One row of `eval orientation --per-person`: image,x,y,w,h,camera,truth_deg,estimate_deg,
+// error_deg,calibrated_deg,calibrated_error_deg,problem (empty cell: no value).
+struct PersonRow {
+  std::vector<std::string> cells;
+  std::optional<double> Num(size_t i) const {
+    if (i >= cells.size() || cells[i].empty()) return std::nullopt;
+    return std::stod(cells[i]);
+  }
+};
+
+std::vector<PersonRow> ReadPerPerson(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<PersonRow> rows;
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    PersonRow r;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) r.cells.push_back(cell);
+    if (!line.empty() && line.back() == ',') r.cells.emplace_back();
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+// Scores the per-person estimates in column `est_col` against column 6 (truth) with the
+// library's scorer, for comparison with the summary the command printed.
+p2cws::analysis::OrientationScore ScoreRows(const std::vector<PersonRow>& rows, size_t est_col) {
+  std::vector<std::optional<double>> est;
+  std::vector<double> truth;
+  for (const auto& r : rows) {
+    est.push_back(r.Num(est_col));
+    truth.push_back(*r.Num(6));
+  }
+  return p2cws::analysis::ScoreOrientation(est, truth);
+}
+
+// The summary numbers (rounded to 0.001 in the JSON) against a recomputation from the rows
+// (estimates rounded to 0.01 deg in the CSV).
+void ExpectSummaryMatches(const nlohmann::json& j, const p2cws::analysis::OrientationScore& s) {
+  EXPECT_EQ(j["people"].get<int>(), s.people);
+  EXPECT_EQ(j["estimated"].get<int>(), s.estimated);
+  EXPECT_EQ(j["misses"].get<int>(), s.misses);
+  EXPECT_NEAR(j["acc22_5"].get<double>(), s.accuracy_pct[0], 1e-3);
+  EXPECT_NEAR(j["acc45"].get<double>(), s.accuracy_pct[1], 1e-3);
+  EXPECT_NEAR(j["mae_deg"].get<double>(), s.mae_deg, 0.01);
+}
 
 #define REQUIRE_MODELS()                                             \
   P2CWS_REQUIRE_VIDEO(p2cws::core::DemoVideo());                     \
@@ -95,10 +146,21 @@ TEST(EvalOrientationCli, FixtureRawAndCalibrated) {
     const cv::Mat png = cv::imread(p.get<std::string>());
     EXPECT_EQ(png.cols, 900) << p;
   }
-  std::ifstream pp(per_person);
-  int lines = 0;
-  for (std::string line; std::getline(pp, line);) ++lines;
-  EXPECT_EQ(lines, 29);  // header + 28 people
+  // The summary is the score of the per-person estimates (raw: column 7, calibrated: 9), and
+  // each error column is the circular error of its estimate.
+  const auto rows = ReadPerPerson(per_person);
+  ASSERT_EQ(rows.size(), 28u);  // one row per listed person
+  for (const auto& row : rows) {
+    ASSERT_EQ(row.cells.size(), 12u) << row.cells[0];
+    for (size_t est : {7u, 9u}) {
+      if (!row.Num(est)) continue;
+      EXPECT_NEAR(*row.Num(est + 1), p2cws::analysis::CircularErrorDeg(*row.Num(est), *row.Num(6)),
+                  0.011)
+          << row.cells[0];
+    }
+  }
+  ExpectSummaryMatches(j, ScoreRows(rows, 7));
+  ExpectSummaryMatches(j["calibrated"], ScoreRows(rows, 9));
 
   // Never score with a calibration fitted on the scored list.
   const auto refused =
@@ -127,7 +189,11 @@ TEST(EvalOrientationCli, RefusesToFitOnTheScoredList) {
         "image,x,y,w,h,orientation_deg\nvtest.avi#100,377,177,32,84,270\n"
         "vtest.avi#101,1,1,30,80,0\nvtest.avi#102,1,1,30,80,0\n");
   p2cws::analysis::CalibrationSet set;
-  for (const std::string& fitted : {copy, overlap}) {
+  // Each is refused by its own check: the content hash (the copy), the shared person (overlap).
+  const std::pair<std::string, std::string> cases[] = {
+      {copy, "was fitted on a file with the same content as '" + list + "'"},
+      {overlap, "was fitted on 1 of the people being scored (e.g. vtest.avi#100|377,177,32,84)"}};
+  for (const auto& [fitted, message] : cases) {
     set.fitted_on = fitted;
     set.fitted_on_content_hash = p2cws::analysis::FileContentHash(fitted);
     set.fitted_sample_keys.clear();
@@ -139,7 +205,7 @@ TEST(EvalOrientationCli, RefusesToFitOnTheScoredList) {
     const auto r =
         RunP2cws("eval orientation --no-plots --list " + list + " --calibration " + cal, true);
     EXPECT_EQ(r.status, 2) << fitted;
-    EXPECT_NE(r.out.find("fit"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(message), std::string::npos) << r.out;
   }
 }
 
@@ -198,15 +264,37 @@ TEST(EvalOrientationCli, TudFolderEndToEnd) {
   Write(dir + "/finalMeanAnnotationTUD.csv",
         "name,angle\ntest_00001,270\ntest_00001,180\nval_00001,270\nval_00001,270\n"
         "val_00001,135\n");
+  const std::string per_person = Tmp("tud_per_person.csv");
   const auto r = RunP2cws("eval orientation --json --no-plots --threads 1,2 --tud " + dir +
-                          " --calibrate " + dir);
+                          " --calibrate " + dir + " --per-person " + per_person);
   ASSERT_EQ(r.status, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["people"], 2);
   EXPECT_EQ(j["misses"], 0);
-  EXPECT_GE(j["acc45"].get<double>(), 50.0);
-  ASSERT_TRUE(j.contains("paper_table_iv"));
-  EXPECT_DOUBLE_EQ(j["paper_table_iv"]["acc45"].get<double>(), 89.3);
+  // The loader's work, person by person: <x1..x2, y1..y2> became x,y,w,h and the Hara CSV's
+  // angles were given to the people in file order (270 to the first, 180 to the second).
+  const auto rows = ReadPerPerson(per_person);
+  ASSERT_EQ(rows.size(), 2u);
+  const char* boxes[] = {"377,177,32,84", "346,203,34,71"};
+  const double truth[] = {270, 180};
+  for (int i = 0; i < 2; ++i) {
+    ASSERT_EQ(rows[i].cells.size(), 12u);
+    EXPECT_EQ(rows[i].cells[1] + "," + rows[i].cells[2] + "," + rows[i].cells[3] + "," +
+                  rows[i].cells[4],
+              boxes[i]);
+    EXPECT_DOUBLE_EQ(*rows[i].Num(6), truth[i]);
+    // The same person through `p2cws orientation` on the same image and box: the same angle.
+    const auto one = RunP2cws("orientation --json --pose-variant full --image " + dir +
+                              "/test/00001.png --box " + boxes[i]);
+    ASSERT_EQ(one.status, 0) << one.out;
+    const auto body = nlohmann::json::parse(one.out)["people"][0]["body"];
+    ASSERT_FALSE(body.is_null()) << one.out;
+    ASSERT_TRUE(rows[i].Num(7).has_value()) << "no estimate for person " << i;
+    EXPECT_NEAR(*rows[i].Num(7), body["angle_deg"].get<double>(), 0.006) << boxes[i];
+  }
+  // Acc / MAE recomputed from those estimates and the Hara angles.
+  ExpectSummaryMatches(j, ScoreRows(rows, 7));
+  ASSERT_TRUE(j.contains("paper_table_iv"));  // only for a TUD folder
   EXPECT_GT(j["fps_by_threads"]["1"].get<double>(), 0.0);  // the step timed at 1 and 2 threads
   EXPECT_GT(j["fps_by_threads"]["2"].get<double>(), 0.0);
   ASSERT_TRUE(j.contains("calibrated")) << r.out;  // fitted on viewpoints_validate.al

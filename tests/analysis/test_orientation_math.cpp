@@ -4,8 +4,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <limits>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "analysis/orientation.h"
@@ -247,8 +249,24 @@ TEST(Calibration, SaveLoadRoundTripAndErrors) {
     EXPECT_NE(std::string(e.what()).find("global.sign"), std::string::npos) << e.what();
   }
   EXPECT_THROW(LoadCalibration(::testing::TempDir() + "/does_not_exist.json"), core::Error);
-  EXPECT_EQ(FileContentHash(path), FileContentHash(path));
-  EXPECT_NE(FileContentHash(path), FileContentHash(bad));
+}
+
+// FNV-1a 64 known answers: the published test vectors (Fowler/Noll/Vo; IETF
+// draft-eastlake-fnv) for "", "a" and "foobar", and a 40000-byte file (bytes i % 251) that spans
+// the reader's 16 KiB buffers, computed with an independent Python implementation.
+TEST(FileContentHash, KnownAnswers) {
+  auto hash_of = [](const std::string& name, const std::string& bytes) {
+    const std::string path = ::testing::TempDir() + "/fnv_" + name;
+    std::ofstream(path, std::ios::binary) << bytes;
+    return FileContentHash(path);
+  };
+  EXPECT_EQ(hash_of("empty", ""), "cbf29ce484222325");
+  EXPECT_EQ(hash_of("a", "a"), "af63dc4c8601ec8c");
+  EXPECT_EQ(hash_of("foobar", "foobar"), "85944171f73967e8");
+  std::string big(40000, '\0');
+  for (size_t i = 0; i < big.size(); ++i) big[i] = static_cast<char>(i % 251);
+  EXPECT_EQ(hash_of("big", big), "d690cd5539db7e65");
+  EXPECT_THROW(FileContentHash(::testing::TempDir() + "/fnv_absent"), core::Error);
 }
 
 }  // namespace

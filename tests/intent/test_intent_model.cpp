@@ -177,7 +177,7 @@ TEST(IntentModel, FeatureOptionsAndThresholdsSurviveTheModelFile) {
 TEST(IntentModel, RuntimeBatchesPedestriansLikeOfflinePrediction) {
   const auto tracks = TrendTracks(6, 9);
   const auto set = BuildWindowSet(tracks, Protocol(), WindowStride::kReference, NoState());
-  const IntentModel m = Train(set, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), FastConfig());
+  IntentModel m = Train(set, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), FastConfig());
   const auto offline = Predict(m, set);
   // Every window of the set as one pedestrian whose history ends at the window's last row.
   std::vector<PedestrianHistory> peds;
@@ -186,9 +186,8 @@ TEST(IntentModel, RuntimeBatchesPedestriansLikeOfflinePrediction) {
     peds.push_back({w, tracks[win.track].rows.data(), win.rows.back() + 1});
   }
   peds.push_back({999, tracks[0].rows.data(), 3});  // too short: not ready
-  auto rt = IntentRuntime::FromModel(Train(set, nullptr, Spec(Arch::kGru, 1, 8), NoState(),
-                                           Protocol(), FastConfig()),
-                                     1);
+  // The runtime wraps the very model whose offline predictions it must reproduce.
+  auto rt = IntentRuntime::FromModel(std::move(m), 1);
   std::vector<IntentionEstimate> out;
   rt->Process(peds, &out);
   ASSERT_EQ(out.size(), peds.size());
@@ -289,11 +288,24 @@ TEST(Presets, ReproduceTheReportedValidationNumbers) {
     const IntentModel m = Train(train, &val, p.spec, p.features, p.protocol, p.train);
     const auto ms = Evaluate(val, Predict(m, val), m.info().thresholds, p.features.with_state);
     ASSERT_EQ(ms[0].windows(), 70);
-    EXPECT_EQ(ms[0].copy_state.Correct(), 67);
+    EXPECT_EQ(ms[0].copy_state.Correct(), 67);  // the protocol's count (test_windowing.cpp)
+    EXPECT_EQ(ms[0].majority.Correct(), 44);
+    const Confusion& model = ms[0].model;
+    const Confusion& copy = ms[0].copy_state;
     if (p.features.with_state) {
-      EXPECT_GE(ms[0].model.Correct(), 65) << name;  // 66 when recorded: one false flip
+      // Against copy-state computed on the same windows: a change-head model keeps the state
+      // unless sure, so it may lose at most one window to a false flip (val has 3 state
+      // changes, none predictable: docs/INTENTION.md), and never more.
+      EXPECT_GE(model.Correct(), copy.Correct() - 1) << name;
+      EXPECT_LE(model.fp + model.fn, copy.fp + copy.fn + 1) << name;
+      EXPECT_GE(model.tp, copy.tp) << name;  // a crossing pedestrian is never un-flagged
+      EXPECT_GE(model.F1(), copy.F1() - 0.02) << name;
     } else {
-      EXPECT_GE(ms[0].model.Correct(), 54) << name;  // 56 when recorded; majority is 44
+      // No state to copy: against the best constant predictor on the same windows (majority,
+      // 44 of 70 = 0.63). The preset reaches 0.80; a model that learnt nothing scores about
+      // majority, one that learnt the wrong sign of a feature far below it.
+      EXPECT_GE(model.Correct(), ms[0].majority.Correct() + 10) << name;
+      EXPECT_GT(model.F1(), 0.6) << name;  // majority's F1 is 0: it never predicts crossing
     }
   }
 }
