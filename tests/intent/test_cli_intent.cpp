@@ -5,13 +5,19 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "common/test_paths.h"
 #include "features/pcnc_csv.h"
+#include "intent/dataset.h"
+#include "intent/intent_model.h"
+#include "intent/trainer.h"
 
 namespace {
 
@@ -74,17 +80,76 @@ TEST_F(IntentCli, TrainThenEvalJson) {
                " --arch ffnn --layers 2 --hidden 8 --epochs 2 --context 0.5 --horizons 0.5,1.5 --out " + model);
   ASSERT_EQ(t.code, 0) << t.out;
   ASSERT_TRUE(fs::exists(model));
-  CmdResult e = Exec("intent eval --model " + model + " --data " + (root_ / "val").string() + " --json");
+  const std::string dump = (root_ / "windows.csv").string();
+  CmdResult e = Exec("intent eval --model " + model + " --data " + (root_ / "val").string() +
+                     " --json --dump " + dump);
   ASSERT_EQ(e.code, 0) << e.out;
   const auto j = nlohmann::json::parse(e.out);
-  for (const char* h : {"0.5", "1.5"}) {
-    ASSERT_TRUE(j["horizons"].contains(h)) << e.out;
-    const auto& m = j["horizons"][h];
-    for (const char* key : {"windows", "accuracy", "f1", "copy_state_accuracy", "majority_accuracy",
-                            "transition_windows", "transition_accuracy"})
-      EXPECT_TRUE(m.contains(key)) << key;
-    EXPECT_GT(m["windows"].get<int>(), 0);
-    EXPECT_GE(m["copy_state_accuracy"].get<double>(), 0.5);
+
+  // The model's own probabilities, from the library on the same model file and windows.
+  namespace in = p2cws::intent;
+  const in::IntentModel m = in::IntentModel::Load(model);
+  const auto set = in::BuildWindowSet(ft::ReadPcncDir((root_ / "val").string()),
+                                      m.info().protocol, in::WindowStride::kReference,
+                                      m.info().features);
+  const auto probs = in::Predict(m, set);
+  ASSERT_EQ(set.H, 2);
+
+  // Every window of the dump: last_state (col 5), then per horizon label_frame, label, p, pred.
+  std::ifstream in_dump(dump);
+  std::string line;
+  std::getline(in_dump, line);  // header
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in_dump, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    ASSERT_EQ(cells.size(), 6u + 4 * 2) << line;
+    rows.push_back(cells);
+  }
+  ASSERT_EQ(static_cast<int>(rows.size()), set.size());
+  const char* keys[] = {"0.5", "1.5"};
+  for (int h = 0; h < 2; ++h) {
+    ASSERT_TRUE(j["horizons"].contains(keys[h])) << e.out;
+    const auto& jm = j["horizons"][keys[h]];
+    // The confusion of the model, copy-state and the labels' majority, counted here.
+    int64_t tp = 0, tn = 0, fp = 0, fn = 0, copy_right = 0, positives = 0, changes = 0,
+            changes_right = 0;
+    for (size_t w = 0; w < rows.size(); ++w) {
+      const int state = std::stoi(rows[w][5]);
+      const int label = std::stoi(rows[w][6 + 4 * h + 1]);
+      const float p = std::stof(rows[w][6 + 4 * h + 2]);
+      const int pred = std::stoi(rows[w][6 + 4 * h + 3]);
+      EXPECT_NEAR(p, probs[w * set.H + h], 1e-5) << "window " << w;
+      EXPECT_EQ(pred, p > 0.5f ? 1 : 0) << "window " << w;  // no state input: argmax
+      tp += label && pred;
+      tn += !label && !pred;
+      fp += !label && pred;
+      fn += label && !pred;
+      copy_right += state == label;
+      positives += label;
+      changes += state != label;
+      changes_right += state != label && pred == label;
+    }
+    const double n = static_cast<double>(rows.size());
+    EXPECT_EQ(jm["windows"].get<int64_t>(), static_cast<int64_t>(rows.size()));
+    EXPECT_EQ(jm["confusion"]["tp"].get<int64_t>(), tp);
+    EXPECT_EQ(jm["confusion"]["tn"].get<int64_t>(), tn);
+    EXPECT_EQ(jm["confusion"]["fp"].get<int64_t>(), fp);
+    EXPECT_EQ(jm["confusion"]["fn"].get<int64_t>(), fn);
+    EXPECT_DOUBLE_EQ(jm["accuracy"].get<double>(), (tp + tn) / n);
+    EXPECT_DOUBLE_EQ(jm["f1"].get<double>(), (2 * tp + fp + fn) ? 2.0 * tp / (2 * tp + fp + fn) : 0);
+    EXPECT_DOUBLE_EQ(jm["copy_state_accuracy"].get<double>(), copy_right / n);
+    EXPECT_DOUBLE_EQ(jm["majority_accuracy"].get<double>(),
+                     std::max<int64_t>(positives, rows.size() - positives) / n);
+    EXPECT_EQ(jm["transition_windows"].get<int64_t>(), changes);
+    if (changes > 0) {
+      EXPECT_DOUBLE_EQ(jm["transition_accuracy"].get<double>(),
+                       static_cast<double>(changes_right) / changes);
+    }
+    // Each pedestrian starts crossing once: the windows that end before the start with a label
+    // after it change state, so the transition numbers are exercised.
+    EXPECT_GT(changes, 0);
   }
   // A multi-task window needs a label row for every horizon, so both heads share the windows.
   EXPECT_EQ(j["horizons"]["0.5"]["windows"], j["horizons"]["1.5"]["windows"]);
