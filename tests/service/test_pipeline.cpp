@@ -1,16 +1,19 @@
 // The whole per-frame chain on real footage: deterministic, robust to bad frames, poses tied to
 // track ids.
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <set>
 
 #include <gtest/gtest.h>
 #include <opencv2/videoio.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "common/test_paths.h"
 #include "core/error.h"
 #include "io/json.h"
 #include "service/pipeline.h"
+#include "track/tracker.h"
 
 namespace p2cws::service {
 namespace {
@@ -102,8 +105,164 @@ TEST(Pipeline, BadFrameIsCountedAndSkipped) {
   const auto r = p->Process(empty);
   EXPECT_TRUE(r.detections.empty());
   EXPECT_EQ(p->Stats().failures[kStageDetect], 1);
+  // The next, good frame is processed normally: a flat grey image holds nobody.
   core::Frame grey{cv::Mat(240, 320, CV_8UC3, cv::Scalar(90, 90, 90)), 1, 100000};
-  EXPECT_NO_THROW(p->Process(grey));
+  const auto g = p->Process(grey);
+  EXPECT_EQ(g.frame_index, 1);
+  EXPECT_EQ(g.t_us, 100000);
+  EXPECT_TRUE(g.detections.empty());
+  EXPECT_TRUE(g.tracks.empty());
+  EXPECT_TRUE(g.poses.empty());
+  EXPECT_EQ(p->Stats().frames, 2);
+  EXPECT_EQ(p->Stats().failures[kStageDetect], 1);  // no new failure
+  EXPECT_EQ(p->Stats().calls[kStageDetect], 1);     // the detector ran on the grey frame only
+  EXPECT_EQ(p->Stats().failures[kStageTrack], 0);
+}
+
+// Tracks as the pipeline reports them, compared field by field.
+void ExpectSameTracks(const std::vector<core::Track>& got, const std::vector<core::Track>& want,
+                      int64_t frame) {
+  ASSERT_EQ(got.size(), want.size()) << "frame " << frame;
+  for (size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].id, want[i].id) << "frame " << frame;
+    EXPECT_EQ(got[i].state, want[i].state) << "frame " << frame << " track " << got[i].id;
+    EXPECT_EQ(got[i].frames_since_update, want[i].frames_since_update) << "frame " << frame;
+    EXPECT_EQ(got[i].hits, want[i].hits) << "frame " << frame << " track " << got[i].id;
+    EXPECT_FLOAT_EQ(got[i].box.x, want[i].box.x) << "frame " << frame << " track " << got[i].id;
+    EXPECT_FLOAT_EQ(got[i].box.y, want[i].box.y) << "frame " << frame << " track " << got[i].id;
+    EXPECT_FLOAT_EQ(got[i].box.w, want[i].box.w) << "frame " << frame << " track " << got[i].id;
+    EXPECT_FLOAT_EQ(got[i].box.h, want[i].box.h) << "frame " << frame << " track " << got[i].id;
+  }
+}
+
+// detect_every_n_frames = 3: the detector runs on frames 0, 3, 6, 9 only; in between the
+// tracker extrapolates (Predict), it is not updated with an empty detection list (which would
+// age every track towards `lost`). Checked against a tracker driven by hand with the
+// pipeline's own detections, and against constant-velocity motion of the boxes.
+TEST(Pipeline, DetectorEveryThirdFrameTrackerPredictsInBetween) {
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  PipelineConfig c = LitePipeline();
+  c.schedule.detect_every_n_frames = 3;
+  c.schedule.pose = false;
+  c.tracker_yaml = "{high_score: 0.35, new_track_score: 0.4, low_score: 0.2, frame_rate_hz: 10}";
+  auto p = Pipeline::Create(c);
+  auto reference = track::MultiClassTracker::Create(
+      track::LoadMultiClassTrackerConfig(YAML::Load(c.tracker_yaml), "test"));
+  std::vector<core::Track> previous;
+  int predicted_frames_with_tracks = 0;
+  for (const auto& f : DemoFrames(12)) {
+    const auto r = p->Process(f);
+    const bool detector_frame = f.index % 3 == 0;
+    std::vector<core::Track> want;
+    if (detector_frame) {
+      EXPECT_GE(r.detections.size(), 3u) << "frame " << f.index;  // vtest: people in view
+      want = reference->Update(r.detections, f.t_us);
+    } else {
+      EXPECT_TRUE(r.detections.empty()) << "frame " << f.index;
+      want = reference->Predict(f.t_us);
+    }
+    ExpectSameTracks(r.tracks, want, f.index);
+    if (!detector_frame && f.index % 3 == 1) {
+      // The frame after an update: the same tracks, each box moved by its velocity over
+      // 0.1 s, same size, and still reported (confirmed, updated by the last detector frame).
+      ASSERT_EQ(r.tracks.size(), previous.size() - std::count_if(previous.begin(), previous.end(),
+                                                                 [](const core::Track& t) {
+                                                                   return t.state ==
+                                                                          core::TrackState::kRemoved;
+                                                                 }))
+          << "frame " << f.index;
+      std::map<int, core::Track> before;
+      for (const auto& t : previous) before[t.id] = t;
+      for (const auto& t : r.tracks) {
+        ASSERT_TRUE(before.count(t.id)) << "new track " << t.id << " on a predicted frame";
+        const core::Track& b = before[t.id];
+        EXPECT_EQ(t.state, b.state) << t.id;
+        EXPECT_NEAR(t.box.CenterX(), b.box.CenterX() + b.vx_pxps * 0.1f, 0.05f) << t.id;
+        EXPECT_NEAR(t.box.CenterY(), b.box.CenterY() + b.vy_pxps * 0.1f, 0.05f) << t.id;
+      }
+      predicted_frames_with_tracks += std::count_if(r.tracks.begin(), r.tracks.end(),
+                                                    [](const core::Track& t) {
+                                                      return track::IsReported(t);
+                                                    }) >= 3;
+    }
+    previous = r.tracks;
+  }
+  EXPECT_GE(predicted_frames_with_tracks, 2);  // frames 4, 7, 10: >= 3 people each
+  EXPECT_EQ(p->Stats().frames, 12);
+  EXPECT_EQ(p->Stats().calls[kStageDetect], 4);
+  EXPECT_EQ(p->Stats().calls[kStageTrack], 12);
+  EXPECT_EQ(p->Stats().failures[kStageDetect], 0);
+}
+
+// max_poses_per_frame = 2 with no rate limit: each frame, BlazePose runs on the two tallest
+// reported pedestrian boxes (>= pose_min_box_height_px), the others are counted as skipped.
+TEST(Pipeline, PoseBudgetGoesToTheTallestBoxes) {
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  P2CWS_REQUIRE_MODEL(testing::Model("blazepose-lite.onnx"));
+  PipelineConfig c = LitePipeline();
+  c.schedule.max_poses_per_frame = 2;
+  c.schedule.pose_rate_hz = 0;
+  auto p = Pipeline::Create(c);
+  int64_t skipped = 0, attempted = 0, poses = 0;
+  for (const auto& f : DemoFrames(6)) {
+    const auto r = p->Process(f);
+    std::vector<core::Track> eligible;
+    for (const auto& t : r.tracks) {
+      if (track::IsReported(t) && t.cls == core::ObjectClass::kPerson &&
+          t.box.h >= c.schedule.pose_min_box_height_px) {
+        eligible.push_back(t);
+      }
+    }
+    std::stable_sort(eligible.begin(), eligible.end(),
+                     [](const core::Track& a, const core::Track& b) { return a.box.h > b.box.h; });
+    const size_t budget = std::min<size_t>(2, eligible.size());
+    attempted += static_cast<int64_t>(budget);
+    skipped += static_cast<int64_t>(eligible.size() - budget);
+    EXPECT_LE(r.poses.size(), budget) << "frame " << f.index;
+    for (const auto& pose : r.poses) {
+      // Each pose is one of the two tallest boxes, with that track's id and exact box.
+      bool found = false;
+      for (size_t k = 0; k < budget; ++k) {
+        if (eligible[k].id == pose.track_id) {
+          found = true;
+          EXPECT_FLOAT_EQ(pose.person_box.h, eligible[k].box.h);
+          EXPECT_FLOAT_EQ(pose.person_box.x, eligible[k].box.x);
+        }
+      }
+      EXPECT_TRUE(found) << "frame " << f.index << ": pose for track " << pose.track_id
+                         << ", not one of the two tallest";
+    }
+    poses += static_cast<int64_t>(r.poses.size());
+  }
+  EXPECT_GT(skipped, 0) << "the budget never bit: the test needs frames with > 2 people";
+  EXPECT_EQ(p->Stats().poses_skipped_budget, skipped);
+  EXPECT_EQ(p->Stats().calls[kStagePose], attempted);
+  EXPECT_EQ(p->Stats().poses_skipped_rate, 0);
+  EXPECT_GE(poses, attempted - 2);  // BlazePose finds the tall, well-lit walkers
+}
+
+// Budget 0: no pose at all, every eligible box counted as skipped by the budget.
+TEST(Pipeline, ZeroPoseBudgetEstimatesNothing) {
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  P2CWS_REQUIRE_MODEL(testing::Model("blazepose-lite.onnx"));
+  PipelineConfig c = LitePipeline();
+  c.schedule.max_poses_per_frame = 0;
+  c.schedule.pose_rate_hz = 0;
+  auto p = Pipeline::Create(c);
+  int64_t eligible = 0;
+  for (const auto& f : DemoFrames(3)) {
+    const auto r = p->Process(f);
+    EXPECT_TRUE(r.poses.empty());
+    for (const auto& t : r.tracks) {
+      eligible += track::IsReported(t) && t.cls == core::ObjectClass::kPerson &&
+                  t.box.h >= c.schedule.pose_min_box_height_px;
+    }
+  }
+  EXPECT_EQ(p->Stats().poses_skipped_budget, eligible);
+  EXPECT_EQ(p->Stats().calls[kStagePose], 0);
 }
 
 TEST(PipelineConfig, ErrorsNameFileAndKey) {
@@ -123,8 +282,51 @@ TEST(PipelineConfig, ErrorsNameFileAndKey) {
   }
   EXPECT_THROW(LoadPipelineConfig(path), core::Error);
   EXPECT_THROW(LoadPipelineConfig("/nonexistent.yaml"), core::Error);
-  // The shipped demo site config loads.
-  EXPECT_NO_THROW(LoadPipelineConfig(std::string(P2CWS_SOURCE_DIR) + "/sites/vtest.yaml"));
+  // The shipped demo site config loads, with the values it writes out.
+  const PipelineConfig demo = LoadPipelineConfig(std::string(P2CWS_SOURCE_DIR) + "/sites/vtest.yaml");
+  EXPECT_EQ(demo.detector.kind, "centernet");
+  EXPECT_EQ(demo.detector.input_width, 512);
+  EXPECT_FLOAT_EQ(demo.detector.score_threshold, 0.2f);
+  EXPECT_EQ(demo.pose.variant, "full");
+  EXPECT_EQ(demo.schedule.max_poses_per_frame, 32);
+  EXPECT_DOUBLE_EQ(demo.schedule.pose_rate_hz, 15);
+  const YAML::Node tracker = YAML::Load(demo.tracker_yaml);
+  EXPECT_FLOAT_EQ(tracker["high_score"].as<float>(), 0.35f);
+  EXPECT_FLOAT_EQ(tracker["new_track_score"].as<float>(), 0.4f);
+
+  // Non-default values reach the config (a loader that ignored the file would give defaults).
+  {
+    std::ofstream(path) << "detector: {score_threshold: 0.45, max_detections: 7}\n"
+                           "pose: {variant: lite, roi_scale: 1.5}\n"
+                           "schedule: {detect_every_n_frames: 3, pose: false, "
+                           "pose_min_box_height_px: 40, max_poses_per_frame: 5, pose_rate_hz: 7.5}\n"
+                           "tracking: false\n";
+  }
+  const PipelineConfig c = LoadPipelineConfig(path);
+  EXPECT_FLOAT_EQ(c.detector.score_threshold, 0.45f);
+  EXPECT_EQ(c.detector.max_detections, 7);
+  EXPECT_EQ(c.pose.variant, "lite");
+  EXPECT_FLOAT_EQ(c.pose.roi_scale, 1.5f);
+  EXPECT_EQ(c.schedule.detect_every_n_frames, 3);
+  EXPECT_FALSE(c.schedule.pose);
+  EXPECT_FLOAT_EQ(c.schedule.pose_min_box_height_px, 40.f);
+  EXPECT_EQ(c.schedule.max_poses_per_frame, 5);
+  EXPECT_DOUBLE_EQ(c.schedule.pose_rate_hz, 7.5);
+  EXPECT_FALSE(c.tracking);
+  EXPECT_EQ(c.config_path, path);
+  // Out-of-range schedule values name the key.
+  for (const char* bad : {"schedule: {detect_every_n_frames: 0}\n",
+                          "schedule: {max_poses_per_frame: -1}\n",
+                          "schedule: {pose_rate_hz: 2000}\n"}) {
+    std::ofstream(path) << bad;
+    try {
+      LoadPipelineConfig(path);
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const core::Error& e) {
+      const std::string key = std::string(bad).substr(11, std::string(bad).find(':', 11) - 11);
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
 }
 
 }  // namespace
