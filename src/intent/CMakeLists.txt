@@ -6,7 +6,10 @@ if(NOT P2CWS_WITH_TORCH)
   return()
 endif()
 
-find_package(Torch REQUIRED PATHS /usr/lib/x86_64-linux-gnu/cmake/Torch)
+# Debian's libtorch-dev puts its package config in /usr/lib/<multiarch triplet>/cmake/Torch
+# (x86_64-linux-gnu, aarch64-linux-gnu, ...), which find_package searches by itself through
+# CMAKE_LIBRARY_ARCHITECTURE; the hint only makes that explicit. Another LibTorch: -DTorch_DIR=.
+find_package(Torch REQUIRED HINTS "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/Torch")
 
 add_library(p2cws_intent
   windowing.cpp
