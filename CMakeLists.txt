@@ -34,6 +34,16 @@ set(P2CWS_DEMO_VIDEO "/usr/share/doc/opencv-doc/examples/data/vtest.avi" CACHE F
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# AddressSanitizer + UndefinedBehaviorSanitizer for the unit tests (scripts/sanitize.sh builds
+# build-asan/ with it, docs/TESTING.md). Any finding aborts the test that triggered it.
+option(P2CWS_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(P2CWS_SANITIZE)
+  set(P2CWS_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all
+                           -fno-omit-frame-pointer)
+  add_compile_options(${P2CWS_SANITIZE_FLAGS} -O1)  # -O1: ASan's usual speed/debuggability mix
+  add_link_options(${P2CWS_SANITIZE_FLAGS})
+endif()
+
 include_directories(${CMAKE_SOURCE_DIR}/src)
 
 add_subdirectory(src)

@@ -8,7 +8,7 @@
 # Environment: P2CWS_CACHE (default $XDG_CACHE_HOME/p2cws, else ~/.cache/p2cws),
 #              P2CWS_BUILD_DIR (default build), P2CWS_SKIP_APT=1 to skip the package step,
 #              P2CWS_JOBS (default nproc), P2CWS_BUILD_TARGETS (default: all; ./run.sh builds
-#              only p2cws).
+#              only p2cws), P2CWS_SKIP_BUILD=1 to stop after the models (steps 1-3; .ci/run).
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -96,6 +96,7 @@ if [ ! -L "$ROOT/models/cache" ] || [ "$(readlink "$ROOT/models/cache")" != "$ON
 fi
 
 # --- 4. Build -----------------------------------------------------------------------------------
+if [ "${P2CWS_SKIP_BUILD:-0}" = 1 ]; then exit 0; fi
 step "Build (Release) in $BUILD_DIR"
 mkdir -p "$BUILD_DIR"
 cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release \

@@ -279,9 +279,9 @@ TEST(EvalOrientationCli, TudFolderEndToEnd) {
   const double truth[] = {270, 180};
   for (int i = 0; i < 2; ++i) {
     ASSERT_EQ(rows[i].cells.size(), 12u);
-    EXPECT_EQ(rows[i].cells[1] + "," + rows[i].cells[2] + "," + rows[i].cells[3] + "," +
-                  rows[i].cells[4],
-              boxes[i]);
+    EXPECT_EQ(
+        rows[i].cells[1] + "," + rows[i].cells[2] + "," + rows[i].cells[3] + "," + rows[i].cells[4],
+        boxes[i]);
     EXPECT_DOUBLE_EQ(*rows[i].Num(6), truth[i]);
     // The same person through `p2cws orientation` on the same image and box: the same angle.
     const auto one = RunP2cws("orientation --json --pose-variant full --image " + dir +
@@ -294,7 +294,7 @@ TEST(EvalOrientationCli, TudFolderEndToEnd) {
   }
   // Acc / MAE recomputed from those estimates and the Hara angles.
   ExpectSummaryMatches(j, ScoreRows(rows, 7));
-  ASSERT_TRUE(j.contains("paper_table_iv"));  // only for a TUD folder
+  ASSERT_TRUE(j.contains("paper_table_iv"));               // only for a TUD folder
   EXPECT_GT(j["fps_by_threads"]["1"].get<double>(), 0.0);  // the step timed at 1 and 2 threads
   EXPECT_GT(j["fps_by_threads"]["2"].get<double>(), 0.0);
   ASSERT_TRUE(j.contains("calibrated")) << r.out;  // fitted on viewpoints_validate.al

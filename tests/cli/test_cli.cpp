@@ -1,11 +1,11 @@
 // The `p2cws` executable as a user runs it: detect --json, run on the demo video, and the
 // errors a user sees for bad input (exit status 2 and a message naming the file).
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "common/run_cli.h"
@@ -85,7 +85,8 @@ TEST(RunCli, WritesVideoJsonlAndSummaryOnTheDemoVideo) {
 
 TEST(BadInput, MissingVideoIsAClearError) {
   P2CWS_REQUIRE_BINARY();
-  const testing::CliResult r = P2cws("run --input /nonexistent/clip.mp4 --out " + TempDir("missing"));
+  const testing::CliResult r =
+      P2cws("run --input /nonexistent/clip.mp4 --out " + TempDir("missing"));
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("/nonexistent/clip.mp4"), std::string::npos) << r.out;
 }
@@ -114,6 +115,8 @@ TEST(BadInput, CorruptModelFileIsAClearError) {
 
 TEST(BadInput, ImageWithoutPeopleGivesAnEmptyResult) {
   P2CWS_REQUIRE_BINARY();
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  P2CWS_REQUIRE_MODEL(testing::Model("blazepose-full.onnx"));
   const std::string dir = TempDir("empty");
   const std::string image = GreyImage(dir);
   const testing::CliResult r = testing::RunP2cws("detect --image " + image + " --json --pose");

@@ -1,11 +1,11 @@
 // Decoding logic of the detectors on hand-made tensors and self-written tiny networks.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <unistd.h>
-
-#include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
 #include "core/error.h"
@@ -23,7 +23,7 @@ TEST(CocoMapping, PaperClasses) {
   EXPECT_EQ(MapLabel(l[3]), core::ObjectClass::kCyclist);  // motorcycle
   EXPECT_EQ(MapLabel(l[5]), core::ObjectClass::kBus);
   EXPECT_EQ(MapLabel(l[7]), core::ObjectClass::kTruck);
-  EXPECT_FALSE(MapLabel(l[6]).has_value());  // train
+  EXPECT_FALSE(MapLabel(l[6]).has_value());   // train
   EXPECT_FALSE(MapLabel(l[16]).has_value());  // dog
 }
 
@@ -36,11 +36,11 @@ TEST(CenterNetDecode, PeaksAndBoxesHandComputed) {
     float* d = &wh[(y * W + x) * 4];
     d[0] = l, d[1] = t, d[2] = r, d[3] = b;
   };
-  set(2, 3, 0, 0.9f);   // peak
-  set(2, 4, 0, 0.6f);   // neighbour of the peak: suppressed by the 3x3 max
-  set(6, 6, 0, 0.5f);   // second peak, far away
-  set(5, 1, 1, 0.8f);   // class 1 peak
-  set(0, 0, 1, 0.2f);   // below threshold
+  set(2, 3, 0, 0.9f);  // peak
+  set(2, 4, 0, 0.6f);  // neighbour of the peak: suppressed by the 3x3 max
+  set(6, 6, 0, 0.5f);  // second peak, far away
+  set(5, 1, 1, 0.8f);  // class 1 peak
+  set(0, 0, 1, 0.2f);  // below threshold
   setwh(2, 3, 2, 3, 4, 5);
   setwh(6, 6, 1, 1, 1, 1);
   setwh(5, 1, 0.5f, 0.5f, 0.5f, 0.5f);
@@ -84,18 +84,21 @@ TEST(Nms, PerClassGreedy) {
 
 // A Darknet YOLO written by the test: conv 1x1 with zero weights, so every cell outputs the
 // biases; maxpool to a 2x2 grid; [yolo] with 3 anchors and 1 class. Every box is then known:
-//   cx = (col + sigmoid(0)) / 2, w = exp(0) * anchor_w / 64, obj = sigmoid(bias_o), cls = sigmoid(10)
+//   cx = (col + sigmoid(0)) / 2, w = exp(0) * anchor_w / 64, obj = sigmoid(bias_o), cls =
+//   sigmoid(10)
 class TinyDarknet : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = std::filesystem::temp_directory_path() / ("p2cws_tiny_yolo_" + std::to_string(::getpid()));
+    dir_ =
+        std::filesystem::temp_directory_path() / ("p2cws_tiny_yolo_" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir_);
     cfg_ = (dir_ / "tiny.cfg").string();
     weights_ = (dir_ / "tiny.weights").string();
-    std::ofstream(cfg_) << "[net]\nwidth=64\nheight=64\nchannels=3\n\n"
-                           "[maxpool]\nsize=32\nstride=32\n\n"
-                           "[convolutional]\nfilters=18\nsize=1\nstride=1\npad=0\nactivation=linear\n\n"
-                           "[yolo]\nmask=0,1,2\nanchors=10,14, 23,27, 20,20\nclasses=1\nnum=3\n";
+    std::ofstream(cfg_)
+        << "[net]\nwidth=64\nheight=64\nchannels=3\n\n"
+           "[maxpool]\nsize=32\nstride=32\n\n"
+           "[convolutional]\nfilters=18\nsize=1\nstride=1\npad=0\nactivation=linear\n\n"
+           "[yolo]\nmask=0,1,2\nanchors=10,14, 23,27, 20,20\nclasses=1\nnum=3\n";
     std::ofstream w(weights_, std::ios::binary);
     const int32_t header[3] = {0, 2, 0};
     const uint64_t seen = 0;
@@ -158,9 +161,10 @@ class TinyYoloOnnx : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(TinyYoloOnnx, DecodesKnownBoxes) {
   const std::string layout = GetParam();
-  const std::string model = (std::filesystem::temp_directory_path() /
-                             ("p2cws_tiny_yolo_" + layout + "_" + std::to_string(::getpid()) + ".onnx"))
-                                .string();
+  const std::string model =
+      (std::filesystem::temp_directory_path() /
+       ("p2cws_tiny_yolo_" + layout + "_" + std::to_string(::getpid()) + ".onnx"))
+          .string();
   const std::string cmd = "/usr/bin/python3 " + std::string(P2CWS_SOURCE_DIR) +
                           "/tests/detect/make_tiny_yolo_onnx.py " + layout + " " + model;
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd << " (needs python3-onnx, installed by setup)";

@@ -48,10 +48,9 @@ TEST(CenterNetReal, FindsAllFourPedestriansOnPoseExample) {
 
 // vtest.avi frame 200, boxes drawn by hand (x, y, w, h): the seven people in view, and the two
 // parked vehicles at the top right (the white van, the light-blue car cut by the right edge).
-const core::BoxTlwhPx kVtest200People[] = {{83, 153, 27, 62},  {220, 190, 30, 77},
-                                           {487, 143, 31, 77}, {677, 99, 21, 55},
-                                           {703, 103, 18, 52}, {617, 263, 33, 105},
-                                           {705, 253, 38, 100}};
+const core::BoxTlwhPx kVtest200People[] = {
+    {83, 153, 27, 62},  {220, 190, 30, 77},  {487, 143, 31, 77}, {677, 99, 21, 55},
+    {703, 103, 18, 52}, {617, 263, 33, 105}, {705, 253, 38, 100}};
 const core::BoxTlwhPx kVtest200Vehicles[] = {{652, 43, 72, 53}, {733, 50, 35, 42}};
 
 // Both ways: every person and vehicle is found, and little else. At the default 0.3 threshold

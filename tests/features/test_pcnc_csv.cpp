@@ -1,13 +1,13 @@
 // PCNC CSV reader/writer and the F_t assembly of Table II.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
-#include <gtest/gtest.h>
-
-#include "core/error.h"
 #include "common/test_paths.h"
+#include "core/error.h"
 #include "core/paths.h"
 #include "features/feature_vector.h"
 #include "features/pcnc_csv.h"
@@ -59,9 +59,9 @@ class PcncCsvTest : public ::testing::Test {
 };
 
 TEST_F(PcncCsvTest, ReadsValuesAndMissingCells) {
-  const std::string p = Write("a.csv", Header() + "\n" + Row(0, 3, "1,0.2,0.5,,0.1,0.3,,12", 0) +
-                                           "\n" + Row(1, 4, "0,0.25,0.5,1.5,0.1,0.3,0.2,6", 1) +
-                                           "\r\n");
+  const std::string p =
+      Write("a.csv", Header() + "\n" + Row(0, 3, "1,0.2,0.5,,0.1,0.3,,12", 0) + "\n" +
+                         Row(1, 4, "0,0.25,0.5,1.5,0.1,0.3,0.2,6", 1) + "\r\n");
   auto tracks = ReadPcncCsv(p);
   ASSERT_EQ(tracks.size(), 1u);
   const auto& t = tracks[0];
@@ -99,16 +99,19 @@ TEST_F(PcncCsvTest, WriteReadRoundTripIsExact) {
     EXPECT_EQ(back[0].rows[i].crossing, t.rows[i].crossing);
     for (int k = 0; k < kNumFeatureColumns; ++k) {
       const float a = t.rows[i].values[k], b = back[0].rows[i].values[k];
-      if (std::isnan(a)) EXPECT_TRUE(std::isnan(b));
-      else EXPECT_EQ(a, b) << "row " << i << " col " << FeatureColumnName(k);  // bit exact
+      if (std::isnan(a))
+        EXPECT_TRUE(std::isnan(b));
+      else
+        EXPECT_EQ(a, b) << "row " << i << " col " << FeatureColumnName(k);  // bit exact
     }
   }
 }
 
 TEST_F(PcncCsvTest, SplitsTracksByPedestrian) {
-  const std::string p = Write("two.csv", Header() + "\n" + Row(0, 1, "0,0,0,0,0,0,0,6", 0, "5", "1") +
-                                             "\n" + Row(1, 2, "0,0,0,0,0,0,0,6", 0, "5", "1") +
-                                             "\n" + Row(2, 0, "0,0,0,0,0,0,0,6", 1, "5", "2") + "\n");
+  const std::string p =
+      Write("two.csv", Header() + "\n" + Row(0, 1, "0,0,0,0,0,0,0,6", 0, "5", "1") + "\n" +
+                           Row(1, 2, "0,0,0,0,0,0,0,6", 0, "5", "1") + "\n" +
+                           Row(2, 0, "0,0,0,0,0,0,0,6", 1, "5", "2") + "\n");
   auto tracks = ReadPcncCsv(p);
   ASSERT_EQ(tracks.size(), 2u);
   EXPECT_EQ(tracks[0].rows.size(), 2u);
@@ -184,11 +187,11 @@ TEST(FeatureVector, OptionsBeyondThePaper) {
   ASSERT_EQ(FeatureDim(c), 7 + 6 + 1);
   float f[64];
   AssembleFt(r, c, f);
-  EXPECT_FLOAT_EQ(f[0], 0.25f);  // n_group
-  EXPECT_FLOAT_EQ(f[1], 0.5f);   // p_speed
+  EXPECT_FLOAT_EQ(f[0], 0.25f);                  // n_group
+  EXPECT_FLOAT_EQ(f[1], 0.5f);                   // p_speed
   const float sidewalk[6] = {0, 0, 1, 0, 0, 0};  // none, road, sidewalk, person, car, other
   for (int i = 0; i < 6; ++i) EXPECT_EQ(f[7 + i], sidewalk[i]) << i;
-  EXPECT_EQ(f[13], 1.f);  // state last
+  EXPECT_EQ(f[13], 1.f);      // state last
   r.values[kColELoc] = 93.f;  // an unlisted class -> "other"
   AssembleFt(r, c, f);
   EXPECT_EQ(f[12], 1.f);
@@ -224,12 +227,12 @@ TEST(FeatureVector, EncodesMeasurementsLikeTheReferenceExtractor) {
   const PcncRow r = EncodePcncRow(m);
   EXPECT_EQ(r.frame, 12);
   EXPECT_FLOAT_EQ(r.values[kColNGroup], 3.f);
-  EXPECT_FLOAT_EQ(r.values[kColPSpeed], 0.3f);             // 1.5 / 5
-  EXPECT_NEAR(r.values[kColVDist], 0.36787944f, 1e-6);     // exp(-10 / 10)
-  EXPECT_FLOAT_EQ(r.values[kColVAngle], 0.75f);            // 1 - cos
-  EXPECT_FLOAT_EQ(r.values[kColVSpeed], 0.8f);             // 8 / 10
-  EXPECT_NEAR(r.values[kColEDist], 0.60653066f, 1e-6);     // exp(-5 / 10)
-  EXPECT_TRUE(std::isnan(r.values[kColEAngle]));           // no direction: missing
+  EXPECT_FLOAT_EQ(r.values[kColPSpeed], 0.3f);          // 1.5 / 5
+  EXPECT_NEAR(r.values[kColVDist], 0.36787944f, 1e-6);  // exp(-10 / 10)
+  EXPECT_FLOAT_EQ(r.values[kColVAngle], 0.75f);         // 1 - cos
+  EXPECT_FLOAT_EQ(r.values[kColVSpeed], 0.8f);          // 8 / 10
+  EXPECT_NEAR(r.values[kColEDist], 0.60653066f, 1e-6);  // exp(-5 / 10)
+  EXPECT_TRUE(std::isnan(r.values[kColEAngle]));        // no direction: missing
   EXPECT_FLOAT_EQ(r.values[kColELoc], 11.f);
   PedestrianMeasurement none;
   const PcncRow z = EncodePcncRow(none);

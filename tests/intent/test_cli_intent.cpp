@@ -1,17 +1,17 @@
 // `p2cws intent` end to end through the binary (P2CWS_BIN): train -> model file -> eval --json,
 // and the bad-input paths (missing column, text in a numeric cell, a window request longer
 // than every track, an incompatible model file) as clear errors with a non-zero exit.
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "common/test_paths.h"
 #include "features/pcnc_csv.h"
@@ -76,8 +76,10 @@ class IntentCli : public ::testing::Test {
 
 TEST_F(IntentCli, TrainThenEvalJson) {
   const std::string model = (root_ / "m.p2int").string();
-  CmdResult t = Exec("intent train --data " + root_.string() +
-               " --arch ffnn --layers 2 --hidden 8 --epochs 2 --context 0.5 --horizons 0.5,1.5 --out " + model);
+  CmdResult t =
+      Exec("intent train --data " + root_.string() +
+           " --arch ffnn --layers 2 --hidden 8 --epochs 2 --context 0.5 --horizons 0.5,1.5 --out " +
+           model);
   ASSERT_EQ(t.code, 0) << t.out;
   ASSERT_TRUE(fs::exists(model));
   const std::string dump = (root_ / "windows.csv").string();
@@ -89,9 +91,8 @@ TEST_F(IntentCli, TrainThenEvalJson) {
   // The model's own probabilities, from the library on the same model file and windows.
   namespace in = p2cws::intent;
   const in::IntentModel m = in::IntentModel::Load(model);
-  const auto set = in::BuildWindowSet(ft::ReadPcncDir((root_ / "val").string()),
-                                      m.info().protocol, in::WindowStride::kReference,
-                                      m.info().features);
+  const auto set = in::BuildWindowSet(ft::ReadPcncDir((root_ / "val").string()), m.info().protocol,
+                                      in::WindowStride::kReference, m.info().features);
   const auto probs = in::Predict(m, set);
   ASSERT_EQ(set.H, 2);
 
@@ -138,7 +139,8 @@ TEST_F(IntentCli, TrainThenEvalJson) {
     EXPECT_EQ(jm["confusion"]["fp"].get<int64_t>(), fp);
     EXPECT_EQ(jm["confusion"]["fn"].get<int64_t>(), fn);
     EXPECT_DOUBLE_EQ(jm["accuracy"].get<double>(), (tp + tn) / n);
-    EXPECT_DOUBLE_EQ(jm["f1"].get<double>(), (2 * tp + fp + fn) ? 2.0 * tp / (2 * tp + fp + fn) : 0);
+    EXPECT_DOUBLE_EQ(jm["f1"].get<double>(),
+                     (2 * tp + fp + fn) ? 2.0 * tp / (2 * tp + fp + fn) : 0);
     EXPECT_DOUBLE_EQ(jm["copy_state_accuracy"].get<double>(), copy_right / n);
     EXPECT_DOUBLE_EQ(jm["majority_accuracy"].get<double>(),
                      std::max<int64_t>(positives, rows.size() - positives) / n);
@@ -167,8 +169,12 @@ TEST_F(IntentCli, BadInputsAreClearErrors) {
     out << header.substr(0, header.rfind(",e_loc")) + ",crossing\n";
   }
   const std::string model = (root_ / "m.p2int").string();
-  ASSERT_EQ(Exec("intent train --data " + root_.string() + " --arch gru --layers 1 --hidden 4 "
-                 "--epochs 1 --out " + model).code, 0);
+  ASSERT_EQ(Exec("intent train --data " + root_.string() +
+                 " --arch gru --layers 1 --hidden 4 "
+                 "--epochs 1 --out " +
+                 model)
+                .code,
+            0);
   CmdResult r = Exec("intent eval --model " + model + " --data " + bad.string());
   EXPECT_EQ(r.code, 2) << r.out;
   EXPECT_NE(r.out.find("nocol.csv"), std::string::npos) << r.out;

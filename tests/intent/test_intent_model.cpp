@@ -1,5 +1,7 @@
 // Models, training, the model file and runtime inference. Tiny models and few epochs: the whole
 // file runs in well under a minute on 2 cores.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -7,10 +9,8 @@
 #include <random>
 #include <string>
 
-#include <gtest/gtest.h>
-
-#include "core/error.h"
 #include "common/test_paths.h"
+#include "core/error.h"
 #include "core/paths.h"
 #include "features/pcnc_csv.h"
 #include "intent/crossval.h"
@@ -85,8 +85,8 @@ ModelSpec Spec(Arch a, int layers, int hidden) {
 }
 
 std::string TempPath(const std::string& name) {
-  return (fs::temp_directory_path() /
-          ("p2cws_intent_" + std::to_string(::getpid()) + "_" + name)).string();
+  return (fs::temp_directory_path() / ("p2cws_intent_" + std::to_string(::getpid()) + "_" + name))
+      .string();
 }
 
 TEST(IntentModel, ParameterCountsReproduceTableIII) {
@@ -109,7 +109,8 @@ TEST(IntentModel, FlatAdamWMatchesTorchAdamW) {
 class LearnsTrend : public ::testing::TestWithParam<Arch> {};
 
 TEST_P(LearnsTrend, FromSyntheticWindows) {
-  const auto train = BuildWindowSet(TrendTracks(40, 1), Protocol(), WindowStride::kDense, NoState());
+  const auto train =
+      BuildWindowSet(TrendTracks(40, 1), Protocol(), WindowStride::kDense, NoState());
   const auto test = BuildWindowSet(TrendTracks(20, 2), Protocol(), WindowStride::kDense, NoState());
   const ModelSpec spec = Spec(GetParam(), 2, 16);
   const IntentModel m = Train(train, nullptr, spec, NoState(), Protocol(), FastConfig());
@@ -241,8 +242,8 @@ TEST(IntentModel, IncompatibleModelFilesAreClearErrors) {
   version[8] = 7;
   expect_error(write_variant("version.p2int", version), "format version 7");
   expect_error(write_variant("short.p2int", bytes.substr(0, bytes.size() - 10)), "truncated");
-  for (const char* n : {"text.p2int", "good.p2int", "shape.p2int", "arch.p2int", "version.p2int",
-                        "short.p2int"})
+  for (const char* n :
+       {"text.p2int", "good.p2int", "shape.p2int", "arch.p2int", "version.p2int", "short.p2int"})
     fs::remove(TempPath(n));
 }
 
@@ -250,11 +251,13 @@ TEST(IntentModel, RejectsInconsistentRequests) {
   const auto set = BuildWindowSet(TrendTracks(4, 3), Protocol(), WindowStride::kDense, NoState());
   TrainConfig cfg = FastConfig();
   cfg.predict_change = true;  // change heads without the state input
-  EXPECT_THROW(Train(set, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), cfg), core::Error);
+  EXPECT_THROW(Train(set, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), cfg),
+               core::Error);
   // Windows built with state given to a no-state model.
   const auto with_state = BuildWindowSet(TrendTracks(4, 3), Protocol(), WindowStride::kDense, {});
-  EXPECT_THROW(Train(with_state, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), FastConfig()),
-               core::Error);
+  EXPECT_THROW(
+      Train(with_state, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), FastConfig()),
+      core::Error);
   EXPECT_THROW(ParseArch("lstm"), core::Error);
   EXPECT_THROW(GetPreset("nope"), core::Error);
   for (const auto& name : PresetNames()) EXPECT_NO_THROW(GetPreset(name));
@@ -263,14 +266,16 @@ TEST(IntentModel, RejectsInconsistentRequests) {
 TEST(CrossValidation, EveryWindowIsPredictedOutOfFold) {
   const auto tracks = TrendTracks(12, 11);
   TrainConfig cfg = FastConfig();
-  const auto r = CrossValidate(tracks, nullptr, 3, Spec(Arch::kFfnn, 2, 8), NoState(), Protocol(), cfg);
+  const auto r =
+      CrossValidate(tracks, nullptr, 3, Spec(Arch::kFfnn, 2, 8), NoState(), Protocol(), cfg);
   const auto all = BuildWindowSet(tracks, Protocol(), WindowStride::kReference, NoState());
   EXPECT_EQ(r.windows.size(), all.size());
   ASSERT_EQ(r.pooled.size(), 2u);
   EXPECT_EQ(r.pooled[0].windows(), all.size());
   EXPECT_GE(r.pooled[0].model.Accuracy(), 0.9);
-  EXPECT_THROW(CrossValidate(tracks, nullptr, 13, Spec(Arch::kFfnn, 2, 8), NoState(), Protocol(), cfg),
-               core::Error);
+  EXPECT_THROW(
+      CrossValidate(tracks, nullptr, 13, Spec(Arch::kFfnn, 2, 8), NoState(), Protocol(), cfg),
+      core::Error);
 }
 
 // The two presets on the released data: trained on train (val is not used to pick anything),

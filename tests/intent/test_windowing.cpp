@@ -1,12 +1,12 @@
 // The reference evaluation protocol: hand-worked windows on a small track, and the counts the
 // issue gives for the released validation split.
+#include <gtest/gtest.h>
+
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
-
-#include "core/error.h"
 #include "common/test_paths.h"
+#include "core/error.h"
 #include "core/paths.h"
 #include "features/pcnc_csv.h"
 #include "intent/dataset.h"
@@ -34,7 +34,8 @@ features::PcncTrack HandTrack() {
 }
 
 // c = 0.2 s: context frames < f0 + 6 + 3, T = floor(15 * 0.2) = 3 rows.
-// h = 0.2 s: target f0 + 12, search [f0 + 9, f0 + 15); h = 0.4 s: target f0 + 18, [f0 + 15, f0 + 21).
+// h = 0.2 s: target f0 + 12, search [f0 + 9, f0 + 15); h = 0.4 s: target f0 + 18, [f0 + 15, f0 +
+// 21).
 WindowProtocol HandProtocol(std::vector<double> horizons) {
   WindowProtocol p;
   p.context_s = 0.2;
@@ -43,7 +44,8 @@ WindowProtocol HandProtocol(std::vector<double> horizons) {
 }
 
 TEST(Windowing, HandTrackTwoHorizons) {
-  const auto w = MakeTrackWindows(HandTrack(), 0, HandProtocol({0.2, 0.4}), WindowStride::kReference);
+  const auto w =
+      MakeTrackWindows(HandTrack(), 0, HandProtocol({0.2, 0.4}), WindowStride::kReference);
   // Window 1: f0 = 0, context frames 0..8 (rows 0-4), last 3 = rows 2,3,4; first past = row 5.
   //   h 0.2: target 12 -> frames 10, 11, 13 in [9, 15); 11 and 13 tie at 1 -> earlier, row 6 (1).
   //   h 0.4: target 18 -> 16 and 20 tie at 2 -> row 8 (1).
@@ -146,9 +148,9 @@ TEST(Metrics, DecisionRules) {
   EXPECT_EQ(Decide(0.6f, 1, 0.65f, false), 0);
   // With state: flip iff P(label != state) > t; t = 0.5 is the argmax.
   EXPECT_EQ(Decide(0.6f, 0, 0.5f, true), 1);
-  EXPECT_EQ(Decide(0.6f, 0, 0.65f, true), 0);   // not sure enough to flip 0 -> 1
-  EXPECT_EQ(Decide(0.3f, 1, 0.65f, true), 0);   // P(flip) 0.7 > 0.65: 1 -> 0
-  EXPECT_EQ(Decide(0.4f, 1, 0.65f, true), 1);   // P(flip) 0.6: keeps the state
+  EXPECT_EQ(Decide(0.6f, 0, 0.65f, true), 0);  // not sure enough to flip 0 -> 1
+  EXPECT_EQ(Decide(0.3f, 1, 0.65f, true), 0);  // P(flip) 0.7 > 0.65: 1 -> 0
+  EXPECT_EQ(Decide(0.4f, 1, 0.65f, true), 1);  // P(flip) 0.6: keeps the state
   for (float p : {0.1f, 0.49f, 0.51f, 0.9f})
     for (int s : {0, 1}) EXPECT_EQ(Decide(p, s, 0.5f, true), Decide(p, s, 0.5f, false));
 }

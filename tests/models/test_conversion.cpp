@@ -4,12 +4,12 @@
 // identically on both sides, so only float32 summation order differs; measured errors are about
 // 100x below this — docs/MODELS.md). A wrong transpose, padding mode or resize mode gives
 // relative errors of 0.2 to 10 (tools/reference/break_test.sh), far outside it.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
-
-#include <gtest/gtest.h>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -73,9 +73,9 @@ cv::Mat FixtureRgb(const std::string& name) {
 }
 
 cv::Mat InputFor(const std::string& input, int size) {
-  return input == "random" ? RandomRgb(size)
-                           : FixtureRgb(size == 512 ? "vtest_f200_full_512.png"
-                                                    : "vtest_f200_person_256.png");
+  return input == "random"
+             ? RandomRgb(size)
+             : FixtureRgb(size == 512 ? "vtest_f200_full_512.png" : "vtest_f200_person_256.png");
 }
 
 std::map<std::string, cv::Mat> RunOnnx(const std::string& model, const cv::Mat& rgb, double scale) {
@@ -123,8 +123,10 @@ TEST_P(ConversionTest, MatchesTfjs) {
     std::vector<float> c0(128 * 128), s97;
     for (size_t i = 0; i < c0.size(); ++i) c0[i] = k[i * 80];
     for (size_t i = 0; i < kp.total(); i += 97) s97.push_back(k[i]);
-    Compare(prefix + "keypoints.c0", c0.data(), c0.size(), ReadF32(prefix + "tower_0_keypoints.c0.f32"));
-    Compare(prefix + "keypoints.s97", s97.data(), s97.size(), ReadF32(prefix + "tower_0_keypoints.s97.f32"));
+    Compare(prefix + "keypoints.c0", c0.data(), c0.size(),
+            ReadF32(prefix + "tower_0_keypoints.c0.f32"));
+    Compare(prefix + "keypoints.s97", s97.data(), s97.size(),
+            ReadF32(prefix + "tower_0_keypoints.s97.f32"));
     Compare(prefix + "wh", wh.ptr<float>(), wh.total(), ReadF32(prefix + "tower_0_wh.f32"));
   } else {
     auto outs = RunOnnx(model, InputFor(input, 256), 1 / 255.0);
@@ -135,16 +137,17 @@ TEST_P(ConversionTest, MatchesTfjs) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    AllShippedModels, ConversionTest,
-    ::testing::Combine(::testing::Values("centernet", "blazepose-lite", "blazepose-full",
-                                         "blazepose-heavy"),
-                       ::testing::Values("random", "vtest")),
-    [](const auto& info) {
-      std::string n = std::string(std::get<0>(info.param)) + "_" + std::get<1>(info.param);
-      for (char& c : n) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-      return n;
-    });
+INSTANTIATE_TEST_SUITE_P(AllShippedModels, ConversionTest,
+                         ::testing::Combine(::testing::Values("centernet", "blazepose-lite",
+                                                              "blazepose-full", "blazepose-heavy"),
+                                            ::testing::Values("random", "vtest")),
+                         [](const auto& info) {
+                           std::string n =
+                               std::string(std::get<0>(info.param)) + "_" + std::get<1>(info.param);
+                           for (char& c : n)
+                             c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                           return n;
+                         });
 
 // The C++ CenterNet decoder against the graph's own decode (`tower_0/detections`, TF.js): every
 // graph detection above the score threshold is found by DecodeCenterNet at the same box.

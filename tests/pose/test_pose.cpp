@@ -1,5 +1,6 @@
 // BlazePose stage: ROI geometry by hand, and the real model on real pedestrians.
 #include <gtest/gtest.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 

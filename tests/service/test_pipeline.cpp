@@ -1,13 +1,13 @@
 // The whole per-frame chain on real footage: deterministic, robust to bad frames, poses tied to
 // track ids.
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <fstream>
 #include <map>
-#include <set>
-
-#include <gtest/gtest.h>
 #include <opencv2/videoio.hpp>
-#include <yaml-cpp/yaml.h>
+#include <set>
 
 #include "common/test_paths.h"
 #include "core/error.h"
@@ -166,11 +166,11 @@ TEST(Pipeline, DetectorEveryThirdFrameTrackerPredictsInBetween) {
     if (!detector_frame && f.index % 3 == 1) {
       // The frame after an update: the same tracks, each box moved by its velocity over
       // 0.1 s, same size, and still reported (confirmed, updated by the last detector frame).
-      ASSERT_EQ(r.tracks.size(), previous.size() - std::count_if(previous.begin(), previous.end(),
-                                                                 [](const core::Track& t) {
-                                                                   return t.state ==
-                                                                          core::TrackState::kRemoved;
-                                                                 }))
+      ASSERT_EQ(r.tracks.size(),
+                previous.size() - std::count_if(previous.begin(), previous.end(),
+                                                [](const core::Track& t) {
+                                                  return t.state == core::TrackState::kRemoved;
+                                                }))
           << "frame " << f.index;
       std::map<int, core::Track> before;
       for (const auto& t : previous) before[t.id] = t;
@@ -181,10 +181,9 @@ TEST(Pipeline, DetectorEveryThirdFrameTrackerPredictsInBetween) {
         EXPECT_NEAR(t.box.CenterX(), b.box.CenterX() + b.vx_pxps * 0.1f, 0.05f) << t.id;
         EXPECT_NEAR(t.box.CenterY(), b.box.CenterY() + b.vy_pxps * 0.1f, 0.05f) << t.id;
       }
-      predicted_frames_with_tracks += std::count_if(r.tracks.begin(), r.tracks.end(),
-                                                    [](const core::Track& t) {
-                                                      return track::IsReported(t);
-                                                    }) >= 3;
+      predicted_frames_with_tracks +=
+          std::count_if(r.tracks.begin(), r.tracks.end(),
+                        [](const core::Track& t) { return track::IsReported(t); }) >= 3;
     }
     previous = r.tracks;
   }
@@ -267,9 +266,7 @@ TEST(Pipeline, ZeroPoseBudgetEstimatesNothing) {
 
 TEST(PipelineConfig, ErrorsNameFileAndKey) {
   const std::string path = ::testing::TempDir() + "/p2cws_bad_config.yaml";
-  {
-    std::ofstream(path) << "detector:\n  score_treshold: 0.4\n";
-  }
+  { std::ofstream(path) << "detector:\n  score_treshold: 0.4\n"; }
   try {
     LoadPipelineConfig(path);
     FAIL() << "expected an error";
@@ -277,13 +274,12 @@ TEST(PipelineConfig, ErrorsNameFileAndKey) {
     EXPECT_NE(std::string(e.what()).find("score_treshold"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
-  {
-    std::ofstream(path) << "schedule: {detect_every_n_frames: [1\n";
-  }
+  { std::ofstream(path) << "schedule: {detect_every_n_frames: [1\n"; }
   EXPECT_THROW(LoadPipelineConfig(path), core::Error);
   EXPECT_THROW(LoadPipelineConfig("/nonexistent.yaml"), core::Error);
   // The shipped demo site config loads, with the values it writes out.
-  const PipelineConfig demo = LoadPipelineConfig(std::string(P2CWS_SOURCE_DIR) + "/sites/vtest.yaml");
+  const PipelineConfig demo =
+      LoadPipelineConfig(std::string(P2CWS_SOURCE_DIR) + "/sites/vtest.yaml");
   EXPECT_EQ(demo.detector.kind, "centernet");
   EXPECT_EQ(demo.detector.input_width, 512);
   EXPECT_FLOAT_EQ(demo.detector.score_threshold, 0.2f);
@@ -296,11 +292,12 @@ TEST(PipelineConfig, ErrorsNameFileAndKey) {
 
   // Non-default values reach the config (a loader that ignored the file would give defaults).
   {
-    std::ofstream(path) << "detector: {score_threshold: 0.45, max_detections: 7}\n"
-                           "pose: {variant: lite, roi_scale: 1.5}\n"
-                           "schedule: {detect_every_n_frames: 3, pose: false, "
-                           "pose_min_box_height_px: 40, max_poses_per_frame: 5, pose_rate_hz: 7.5}\n"
-                           "tracking: false\n";
+    std::ofstream(path)
+        << "detector: {score_threshold: 0.45, max_detections: 7}\n"
+           "pose: {variant: lite, roi_scale: 1.5}\n"
+           "schedule: {detect_every_n_frames: 3, pose: false, "
+           "pose_min_box_height_px: 40, max_poses_per_frame: 5, pose_rate_hz: 7.5}\n"
+           "tracking: false\n";
   }
   const PipelineConfig c = LoadPipelineConfig(path);
   EXPECT_FLOAT_EQ(c.detector.score_threshold, 0.45f);
@@ -315,9 +312,9 @@ TEST(PipelineConfig, ErrorsNameFileAndKey) {
   EXPECT_FALSE(c.tracking);
   EXPECT_EQ(c.config_path, path);
   // Out-of-range schedule values name the key.
-  for (const char* bad : {"schedule: {detect_every_n_frames: 0}\n",
-                          "schedule: {max_poses_per_frame: -1}\n",
-                          "schedule: {pose_rate_hz: 2000}\n"}) {
+  for (const char* bad :
+       {"schedule: {detect_every_n_frames: 0}\n", "schedule: {max_poses_per_frame: -1}\n",
+        "schedule: {pose_rate_hz: 2000}\n"}) {
     std::ofstream(path) << bad;
     try {
       LoadPipelineConfig(path);

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <limits>
 
-#include "core/error.h"
 #include "common/test_paths.h"
+#include "core/error.h"
 #include "core/paths.h"
 #include "track/mot_format.h"
 #include "track/mot_metrics.h"

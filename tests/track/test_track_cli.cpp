@@ -19,7 +19,7 @@ using p2cws::testing::RunP2cws;
 
 std::string TudDir() { return p2cws::core::DataDir() + "/mot15/TUD-Campus"; }
 
-#define SKIP_WITHOUT_DATA()                    \
+#define SKIP_WITHOUT_DATA()                      \
   P2CWS_REQUIRE_SHARED(TudDir() + "/gt/gt.txt"); \
   P2CWS_REQUIRE_BINARY()
 

@@ -272,9 +272,9 @@ const TudRun* RunTud() {
   return result;
 }
 
-#define SKIP_WITHOUT_TUD()                                                        \
-  P2CWS_REQUIRE_SHARED(core::DataDir() + "/mot15/TUD-Campus/det/det.txt");         \
-  P2CWS_REQUIRE_SHARED(core::DataDir() + "/mot15/TUD-Campus/gt/gt.txt");           \
+#define SKIP_WITHOUT_TUD()                                                 \
+  P2CWS_REQUIRE_SHARED(core::DataDir() + "/mot15/TUD-Campus/det/det.txt"); \
+  P2CWS_REQUIRE_SHARED(core::DataDir() + "/mot15/TUD-Campus/gt/gt.txt");   \
   ASSERT_NE(RunTud(), nullptr)
 
 TEST(TudCampus, SortReproducesItsPublishedRow) {
