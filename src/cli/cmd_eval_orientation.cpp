@@ -348,6 +348,7 @@ void WritePlots(const std::string& dir, const std::string& tag, const Dataset& d
   pc.angle_bin_deg = steps45 ? 45 : 10;
   const auto truth = Truth(d);
   std::vector<double> est_deg;
+  est_deg.reserve(est.size());
   for (const auto& e : est) est_deg.push_back(e ? *e : std::nan(""));
   const std::string what = tag == "raw" ? "" : " (" + tag + ")";
   const std::string a = dir + "/fig8a_error_distribution_" + tag + ".png";

@@ -22,7 +22,7 @@ const std::vector<std::string>& ColumnNames() {
         n.push_back("pose_" + std::to_string(j) + "_" + axis);
     for (const char* s :
          {"n_group", "p_speed", "v_dist", "v_angle", "v_speed", "e_dist", "e_angle", "e_loc"})
-      n.push_back(s);
+      n.emplace_back(s);
     return n;
   }();
   return names;
@@ -99,6 +99,7 @@ std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
   // Header: map every required column to its field index.
   std::vector<std::string_view> header = SplitFields(line);
   std::vector<std::string> header_names;
+  header_names.reserve(header.size());
   for (auto h : header) header_names.emplace_back(Trim(h));
   auto find_col = [&](const std::string& name) {
     auto it = std::find(header_names.begin(), header_names.end(), name);
@@ -109,7 +110,7 @@ std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
   const int c_cross = find_col("crossing");
   for (auto [c, name] : {std::pair{c_video, "video"}, {c_ped, "ped_id"}, {c_frame, "frame"},
                          {c_cross, "crossing"}})
-    if (c < 0) missing.push_back(name);
+    if (c < 0) missing.emplace_back(name);
   std::array<int, kNumFeatureColumns> c_feat{};
   for (int i = 0; i < kNumFeatureColumns; ++i) {
     c_feat[i] = find_col(FeatureColumnName(i));

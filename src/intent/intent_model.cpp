@@ -47,7 +47,7 @@ IntentNetImpl::IntentNetImpl(const ModelSpec& spec, int D, int T, int H)
     case Arch::kFfnn: {
       int in = D * T;
       for (int i = 0; i + 1 < spec.layers; ++i) {
-        hidden_.push_back(register_module("fc" + std::to_string(i), nn::Linear(in, spec.hidden)));
+        hidden_.emplace_back(register_module("fc" + std::to_string(i), nn::Linear(in, spec.hidden)));
         nn::init::xavier_uniform_(hidden_.back()->weight);  // as the reference
         in = spec.hidden;
       }
@@ -86,7 +86,7 @@ IntentNetImpl::IntentNetImpl(const ModelSpec& spec, int D, int T, int H)
     }
   }
   for (int h = 0; h < H; ++h)
-    heads_.push_back(register_module("head" + std::to_string(h), nn::Linear(feat, 2)));
+    heads_.emplace_back(register_module("head" + std::to_string(h), nn::Linear(feat, 2)));
 }
 
 torch::Tensor IntentNetImpl::forward(torch::Tensor x) {
