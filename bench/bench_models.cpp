@@ -5,6 +5,7 @@
 //               --benchmark_report_aggregates_only=true
 // Figures go to docs/PERFORMANCE.md with the machine; nothing here asserts a time.
 #include <benchmark/benchmark.h>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -75,12 +76,24 @@ void BM_BlazePose(benchmark::State& state, const char* variant) {
   for (auto _ : state) benchmark::DoNotOptimize(est->Estimate(frame, box));
   state.counters["threads"] = threads;
 }
-BENCHMARK_CAPTURE(BM_BlazePose, lite, "lite")->Arg(1)->Arg(2)->ArgName("threads")
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_BlazePose, full, "full")->Arg(1)->Arg(2)->ArgName("threads")
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(BM_BlazePose, heavy, "heavy")->Arg(1)->Arg(2)->ArgName("threads")
-    ->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_BlazePose, lite, "lite")
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_BlazePose, full, "full")
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_BlazePose, heavy, "heavy")
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

@@ -1,7 +1,6 @@
 // `p2cws detect --image F [--pose] [--json]`: detections (and poses) of one image.
 #include <cstdio>
 #include <iostream>
-
 #include <opencv2/imgcodecs.hpp>
 
 #include "cli/command.h"
@@ -23,7 +22,8 @@ void RunDetect(const DetectArgs& a) {
   cv::Mat image;
   if (!core::FileExists(a.image)) throw core::Error("detect: image '" + a.image + "' not found");
   image = cv::imread(a.image, cv::IMREAD_COLOR);
-  if (image.empty()) throw core::Error("detect: '" + a.image + "' is not an image OpenCV can decode");
+  if (image.empty())
+    throw core::Error("detect: '" + a.image + "' is not an image OpenCV can decode");
   service::PipelineConfig cfg = service::LoadPipelineConfig(a.config);
   cfg.schedule.pose = a.pose;
   cfg.tracking = false;
@@ -51,7 +51,9 @@ void RunDetect(const DetectArgs& a) {
       if (a.pose) d["pose"] = pose_of[i] ? io::ToJson(*pose_of[i]) : nlohmann::json(nullptr);
       dets.push_back(d);
     }
-    std::cout << nlohmann::json{{"image", a.image}, {"width", image.cols}, {"height", image.rows},
+    std::cout << nlohmann::json{{"image", a.image},
+                                {"width", image.cols},
+                                {"height", image.rows},
                                 {"detections", dets}}
                      .dump()
               << "\n";
@@ -72,9 +74,9 @@ void RunDetect(const DetectArgs& a) {
                   p.pose_score);
       for (int j = 0; j < core::kNumPaperJoints; ++j) {
         const int k = core::kPaperJointToLandmark[j];
-        std::printf("         %-15s %6.1f %6.1f  %.2f  %+.3f %+.3f %+.3f\n", core::PoseLandmarkName(k),
-                    p.image[k].u_px, p.image[k].v_px, p.image[k].visibility, p.world[k].x_m,
-                    p.world[k].y_m, p.world[k].z_m);
+        std::printf("         %-15s %6.1f %6.1f  %.2f  %+.3f %+.3f %+.3f\n",
+                    core::PoseLandmarkName(k), p.image[k].u_px, p.image[k].v_px,
+                    p.image[k].visibility, p.world[k].x_m, p.world[k].y_m, p.world[k].z_m);
       }
     }
   }

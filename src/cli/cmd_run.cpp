@@ -4,15 +4,15 @@
 //   DIR/frames.jsonl    one JSON object per frame (docs/OUTPUTS.md)
 //   DIR/summary.json    frames, wall time, FPS, milliseconds per stage, failure counters
 // and prints the same summary.
+#include <spdlog/spdlog.h>
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <set>
-
 #include <opencv2/videoio.hpp>
-#include <spdlog/spdlog.h>
+#include <set>
 
 #include "cli/command.h"
 #include "cli/progress.h"
@@ -149,10 +149,11 @@ void RunMain(const RunArgs& a) {
                 static_cast<long long>(st.calls[s]), st.total_ms[s] / st.calls[s],
                 static_cast<long long>(st.failures[s]));
   }
-  std::printf("  person detections %lld, poses %lld, confirmed tracks %zu, undecodable frames "
-              "skipped %lld\n",
-              static_cast<long long>(people), static_cast<long long>(poses), track_ids.size(),
-              static_cast<long long>(ss.decode_failures));
+  std::printf(
+      "  person detections %lld, poses %lld, confirmed tracks %zu, undecodable frames "
+      "skipped %lld\n",
+      static_cast<long long>(people), static_cast<long long>(poses), track_ids.size(),
+      static_cast<long long>(ss.decode_failures));
   std::printf("outputs:\n  %s\n  %s/frames.jsonl\n  %s/summary.json\n",
               video_path.empty() ? "(no video: --no-video)" : video_path.c_str(), a.out.c_str(),
               a.out.c_str());

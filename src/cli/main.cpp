@@ -1,9 +1,9 @@
 // p2cws — predictive pedestrian collision warning service. See README.md and `p2cws --help`.
-#include <algorithm>
-#include <iostream>
-
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <iostream>
 
 #include "cli/command.h"
 #include "core/error.h"

@@ -1,7 +1,8 @@
 #include "core/paths.h"
 
-#include <cstdlib>
 #include <sys/stat.h>
+
+#include <cstdlib>
 
 namespace p2cws::core {
 namespace {

@@ -28,11 +28,16 @@ BoxTlwhPx ClipBox(const BoxTlwhPx& b, int width, int height) {
 
 const char* ObjectClassName(ObjectClass c) {
   switch (c) {
-    case ObjectClass::kPerson: return "person";
-    case ObjectClass::kCyclist: return "cyclist";
-    case ObjectClass::kCar: return "car";
-    case ObjectClass::kBus: return "bus";
-    case ObjectClass::kTruck: return "truck";
+    case ObjectClass::kPerson:
+      return "person";
+    case ObjectClass::kCyclist:
+      return "cyclist";
+    case ObjectClass::kCar:
+      return "car";
+    case ObjectClass::kBus:
+      return "bus";
+    case ObjectClass::kTruck:
+      return "truck";
   }
   return "unknown";
 }
@@ -51,22 +56,27 @@ bool IsVehicle(ObjectClass c) {
 
 const char* TrackStateName(TrackState s) {
   switch (s) {
-    case TrackState::kTentative: return "tentative";
-    case TrackState::kConfirmed: return "confirmed";
-    case TrackState::kLost: return "lost";
-    case TrackState::kRemoved: return "removed";
+    case TrackState::kTentative:
+      return "tentative";
+    case TrackState::kConfirmed:
+      return "confirmed";
+    case TrackState::kLost:
+      return "lost";
+    case TrackState::kRemoved:
+      return "removed";
   }
   return "unknown";
 }
 
 namespace {
 constexpr const char* kLandmarkNames[kNumPoseLandmarks] = {
-    "nose", "left_eye_inner", "left_eye", "left_eye_outer", "right_eye_inner", "right_eye",
-    "right_eye_outer", "left_ear", "right_ear", "mouth_left", "mouth_right", "left_shoulder",
-    "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist", "left_pinky",
-    "right_pinky", "left_index", "right_index", "left_thumb", "right_thumb", "left_hip",
-    "right_hip", "left_knee", "right_knee", "left_ankle", "right_ankle", "left_heel",
-    "right_heel", "left_foot_index", "right_foot_index"};
+    "nose",        "left_eye_inner",  "left_eye",        "left_eye_outer", "right_eye_inner",
+    "right_eye",   "right_eye_outer", "left_ear",        "right_ear",      "mouth_left",
+    "mouth_right", "left_shoulder",   "right_shoulder",  "left_elbow",     "right_elbow",
+    "left_wrist",  "right_wrist",     "left_pinky",      "right_pinky",    "left_index",
+    "right_index", "left_thumb",      "right_thumb",     "left_hip",       "right_hip",
+    "left_knee",   "right_knee",      "left_ankle",      "right_ankle",    "left_heel",
+    "right_heel",  "left_foot_index", "right_foot_index"};
 }  // namespace
 
 const char* PoseLandmarkName(int i) {
@@ -79,7 +89,7 @@ const char* PoseLandmarkName(int i) {
 // rows: docs/INTENTION.md). These are the same anatomical joints of BlazePose's 33.
 const std::array<int, kNumPaperJoints> kPaperJointToLandmark = {
     kRightShoulder, kRightElbow, kRightWrist, kLeftShoulder, kLeftElbow, kLeftWrist, kRightHip,
-    kRightKnee,     kRightAnkle, kLeftHip,    kLeftKnee,     kLeftAnkle, kRightEye, kLeftEye};
+    kRightKnee,     kRightAnkle, kLeftHip,    kLeftKnee,     kLeftAnkle, kRightEye,  kLeftEye};
 
 const char* PaperJointName(int j) {
   if (j < 0 || j >= kNumPaperJoints) return "invalid";

@@ -5,11 +5,10 @@
 
 #include <array>
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 namespace p2cws::core {
 
@@ -47,7 +46,7 @@ struct Frame {
 struct Detection {
   BoxTlwhPx box;
   ObjectClass cls = ObjectClass::kPerson;
-  float score = 0;          // detector confidence in [0,1]
+  float score = 0;           // detector confidence in [0,1]
   int source_class_id = -1;  // the detector's own label (e.g. COCO id), for diagnostics
 };
 
@@ -59,22 +58,50 @@ struct Track {
   int id = -1;
   ObjectClass cls = ObjectClass::kPerson;
   TrackState state = TrackState::kTentative;
-  BoxTlwhPx box;            // current estimate (filtered) in pixels
+  BoxTlwhPx box;                   // current estimate (filtered) in pixels
   float vx_pxps = 0, vy_pxps = 0;  // centre velocity, pixels per second
-  float score = 0;          // score of the last associated detection
-  int hits = 0;             // total associated detections
-  int age_frames = 0;       // frames since creation
+  float score = 0;                 // score of the last associated detection
+  int hits = 0;                    // total associated detections
+  int age_frames = 0;              // frames since creation
   int frames_since_update = 0;
 };
 
 // BlazePose GHUM 3D landmark topology: 33 body landmarks (MediaPipe order).
 constexpr int kNumPoseLandmarks = 33;
 enum PoseLandmark : int {
-  kNose = 0, kLeftEyeInner, kLeftEye, kLeftEyeOuter, kRightEyeInner, kRightEye, kRightEyeOuter,
-  kLeftEar, kRightEar, kMouthLeft, kMouthRight, kLeftShoulder, kRightShoulder, kLeftElbow,
-  kRightElbow, kLeftWrist, kRightWrist, kLeftPinky, kRightPinky, kLeftIndex, kRightIndex,
-  kLeftThumb, kRightThumb, kLeftHip, kRightHip, kLeftKnee, kRightKnee, kLeftAnkle, kRightAnkle,
-  kLeftHeel, kRightHeel, kLeftFootIndex, kRightFootIndex
+  kNose = 0,
+  kLeftEyeInner,
+  kLeftEye,
+  kLeftEyeOuter,
+  kRightEyeInner,
+  kRightEye,
+  kRightEyeOuter,
+  kLeftEar,
+  kRightEar,
+  kMouthLeft,
+  kMouthRight,
+  kLeftShoulder,
+  kRightShoulder,
+  kLeftElbow,
+  kRightElbow,
+  kLeftWrist,
+  kRightWrist,
+  kLeftPinky,
+  kRightPinky,
+  kLeftIndex,
+  kRightIndex,
+  kLeftThumb,
+  kRightThumb,
+  kLeftHip,
+  kRightHip,
+  kLeftKnee,
+  kRightKnee,
+  kLeftAnkle,
+  kRightAnkle,
+  kLeftHeel,
+  kRightHeel,
+  kLeftFootIndex,
+  kRightFootIndex
 };
 const char* PoseLandmarkName(int i);
 
@@ -97,9 +124,9 @@ struct WorldLandmark {
 };
 
 struct Pose3D {
-  int track_id = -1;       // -1 when not associated with a track
-  BoxTlwhPx person_box;    // the box the crop was made from
-  float pose_score = 0;    // the model's person-presence flag, [0,1]
+  int track_id = -1;     // -1 when not associated with a track
+  BoxTlwhPx person_box;  // the box the crop was made from
+  float pose_score = 0;  // the model's person-presence flag, [0,1]
   std::array<Landmark, kNumPoseLandmarks> image;
   std::array<WorldLandmark, kNumPoseLandmarks> world;
 };

@@ -1,14 +1,14 @@
 #include "detect/detector.h"
 
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
-#include <spdlog/spdlog.h>
-#include <yaml-cpp/yaml.h>
 
 #include "core/error.h"
 #include "core/paths.h"
@@ -18,23 +18,33 @@ namespace p2cws::detect {
 // --- Labels -----------------------------------------------------------------------------------
 
 const std::vector<std::string>& CocoLabels() {
-  static const std::vector<std::string> labels = {
-      "person",        "bicycle",      "car",           "motorcycle",    "airplane",
-      "bus",           "train",        "truck",         "boat",          "traffic light",
-      "fire hydrant",  "stop sign",    "parking meter", "bench",         "bird",
-      "cat",           "dog",          "horse",         "sheep",         "cow",
-      "elephant",      "bear",         "zebra",         "giraffe",       "backpack",
-      "umbrella",      "handbag",      "tie",           "suitcase",      "frisbee",
-      "skis",          "snowboard",    "sports ball",   "kite",          "baseball bat",
-      "baseball glove", "skateboard",  "surfboard",     "tennis racket", "bottle",
-      "wine glass",    "cup",          "fork",          "knife",         "spoon",
-      "bowl",          "banana",       "apple",         "sandwich",      "orange",
-      "broccoli",      "carrot",       "hot dog",       "pizza",         "donut",
-      "cake",          "chair",        "couch",         "potted plant",  "bed",
-      "dining table",  "toilet",       "tv",            "laptop",        "mouse",
-      "remote",        "keyboard",     "cell phone",    "microwave",     "oven",
-      "toaster",       "sink",         "refrigerator",  "book",          "clock",
-      "vase",          "scissors",     "teddy bear",    "hair drier",    "toothbrush"};
+  static const std::vector<std::string> labels = {"person",        "bicycle",      "car",
+                                                  "motorcycle",    "airplane",     "bus",
+                                                  "train",         "truck",        "boat",
+                                                  "traffic light", "fire hydrant", "stop sign",
+                                                  "parking meter", "bench",        "bird",
+                                                  "cat",           "dog",          "horse",
+                                                  "sheep",         "cow",          "elephant",
+                                                  "bear",          "zebra",        "giraffe",
+                                                  "backpack",      "umbrella",     "handbag",
+                                                  "tie",           "suitcase",     "frisbee",
+                                                  "skis",          "snowboard",    "sports ball",
+                                                  "kite",          "baseball bat", "baseball glove",
+                                                  "skateboard",    "surfboard",    "tennis racket",
+                                                  "bottle",        "wine glass",   "cup",
+                                                  "fork",          "knife",        "spoon",
+                                                  "bowl",          "banana",       "apple",
+                                                  "sandwich",      "orange",       "broccoli",
+                                                  "carrot",        "hot dog",      "pizza",
+                                                  "donut",         "cake",         "chair",
+                                                  "couch",         "potted plant", "bed",
+                                                  "dining table",  "toilet",       "tv",
+                                                  "laptop",        "mouse",        "remote",
+                                                  "keyboard",      "cell phone",   "microwave",
+                                                  "oven",          "toaster",      "sink",
+                                                  "refrigerator",  "book",         "clock",
+                                                  "vase",          "scissors",     "teddy bear",
+                                                  "hair drier",    "toothbrush"};
   return labels;
 }
 
@@ -42,7 +52,8 @@ std::optional<core::ObjectClass> MapLabel(const std::string& label) {
   using core::ObjectClass;
   if (label == "person" || label == "pedestrian") return ObjectClass::kPerson;
   // A two-wheeler with its rider: the paper's "cyclist" (Table I, 1.5 m).
-  if (label == "bicycle" || label == "motorcycle" || label == "cyclist") return ObjectClass::kCyclist;
+  if (label == "bicycle" || label == "motorcycle" || label == "cyclist")
+    return ObjectClass::kCyclist;
   if (label == "car") return ObjectClass::kCar;
   if (label == "bus") return ObjectClass::kBus;
   if (label == "truck") return ObjectClass::kTruck;
@@ -59,20 +70,34 @@ void LoadDetectorConfig(const YAML::Node& node, const std::string& where, Detect
     const YAML::Node& v = kv.second;
     const std::string at = where + "." + key;
     try {
-      if (key == "kind") c->kind = v.as<std::string>();
-      else if (key == "model") c->model_path = v.as<std::string>();
-      else if (key == "weights") c->weights_path = v.as<std::string>();
-      else if (key == "input_size") c->input_width = c->input_height = v.as<int>();
-      else if (key == "input_width") c->input_width = v.as<int>();
-      else if (key == "input_height") c->input_height = v.as<int>();
-      else if (key == "score_threshold") c->score_threshold = v.as<float>();
-      else if (key == "nms_iou_threshold") c->nms_iou_threshold = v.as<float>();
-      else if (key == "max_detections") c->max_detections = v.as<int>();
-      else if (key == "peak_kernel") c->peak_kernel = v.as<int>();
-      else if (key == "yolo_layout") c->yolo_layout = v.as<std::string>();
-      else if (key == "labels") c->labels = v.as<std::vector<std::string>>();
-      else if (key == "num_threads") c->num_threads = v.as<int>();
-      else throw core::Error(at + ": unknown key");
+      if (key == "kind")
+        c->kind = v.as<std::string>();
+      else if (key == "model")
+        c->model_path = v.as<std::string>();
+      else if (key == "weights")
+        c->weights_path = v.as<std::string>();
+      else if (key == "input_size")
+        c->input_width = c->input_height = v.as<int>();
+      else if (key == "input_width")
+        c->input_width = v.as<int>();
+      else if (key == "input_height")
+        c->input_height = v.as<int>();
+      else if (key == "score_threshold")
+        c->score_threshold = v.as<float>();
+      else if (key == "nms_iou_threshold")
+        c->nms_iou_threshold = v.as<float>();
+      else if (key == "max_detections")
+        c->max_detections = v.as<int>();
+      else if (key == "peak_kernel")
+        c->peak_kernel = v.as<int>();
+      else if (key == "yolo_layout")
+        c->yolo_layout = v.as<std::string>();
+      else if (key == "labels")
+        c->labels = v.as<std::vector<std::string>>();
+      else if (key == "num_threads")
+        c->num_threads = v.as<int>();
+      else
+        throw core::Error(at + ": unknown key");
     } catch (const YAML::Exception& e) {
       throw core::Error(at + ": bad value (" + e.msg + ")");
     }
@@ -120,8 +145,8 @@ cv::dnn::Net LoadNet(const std::string& what, const std::function<cv::dnn::Net()
   try {
     net = load();
   } catch (const cv::Exception& e) {
-    throw core::Error("detector: cannot load " + what + " (corrupt or unsupported model): " +
-                      e.msg);
+    throw core::Error("detector: cannot load " + what +
+                      " (corrupt or unsupported model): " + e.msg);
   }
   if (net.empty()) throw core::Error("detector: " + what + " loaded as an empty network");
   net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
@@ -218,8 +243,8 @@ class CenterNetDetector : public Detector {
       ok = ToHwc(outs[first], classes, heat, &hk, &wk) && ToHwc(outs[1 - first], 4, wh, &hw, &ww);
     }
     if (!ok || hk != hw || wk != ww) {
-      throw core::Error("detector: unexpected CenterNet output shapes from '" +
-                        config_.model_path + "'");
+      throw core::Error("detector: unexpected CenterNet output shapes from '" + config_.model_path +
+                        "'");
     }
     const float stride = static_cast<float>(config_.input_width) / wk;
     const float sx = static_cast<float>(image.cols) / config_.input_width;
@@ -272,9 +297,9 @@ class YoloDetector : public Detector {
     std::vector<RawDetection> raw;
     if (config_.kind == "yolo-darknet") {
       // Darknet: RGB in [0,1], stretched (as darknet and OpenCV's sample do).
-      cv::Mat blob = cv::dnn::blobFromImage(image, 1 / 255.0,
-                                            {config_.input_width, config_.input_height},
-                                            cv::Scalar(), true, false, CV_32F);
+      cv::Mat blob =
+          cv::dnn::blobFromImage(image, 1 / 255.0, {config_.input_width, config_.input_height},
+                                 cv::Scalar(), true, false, CV_32F);
       net_.setInput(blob);
       std::vector<cv::Mat> outs;
       net_.forward(outs, out_names_);
@@ -334,11 +359,14 @@ class YoloDetector : public Detector {
     const int nc = static_cast<int>(labels_.size());
     std::string layout = config_.yolo_layout;
     if (layout == "auto") {
-      if (b == 5 + nc) layout = "v5";
-      else if (a == 4 + nc) layout = "v8";
-      else throw core::Error("detector: cannot tell YOLO layout from output [1," +
-                             std::to_string(a) + "," + std::to_string(b) + "] with " +
-                             std::to_string(nc) + " labels; set yolo_layout");
+      if (b == 5 + nc)
+        layout = "v5";
+      else if (a == 4 + nc)
+        layout = "v8";
+      else
+        throw core::Error("detector: cannot tell YOLO layout from output [1," + std::to_string(a) +
+                          "," + std::to_string(b) + "] with " + std::to_string(nc) +
+                          " labels; set yolo_layout");
     }
     const float* p = out.ptr<float>();
     const bool v8 = layout == "v8";
@@ -349,7 +377,9 @@ class YoloDetector : public Detector {
       throw core::Error("detector: YOLO output has " + std::to_string(fields - first_cls) +
                         " classes but " + std::to_string(nc) + " labels are configured");
     }
-    auto at = [&](int i, int f) { return v8 ? p[static_cast<size_t>(f) * n + i] : p[static_cast<size_t>(i) * fields + f]; };
+    auto at = [&](int i, int f) {
+      return v8 ? p[static_cast<size_t>(f) * n + i] : p[static_cast<size_t>(i) * fields + f];
+    };
     for (int i = 0; i < n; ++i) {
       const float obj = v8 ? 1.f : at(i, 4);
       int best = -1;
@@ -398,7 +428,10 @@ std::vector<RawDetection> DecodeCenterNet(const float* heat, const float* wh, in
           for (int dx = -r; dx <= r; ++dx) {
             const int xx = x + dx;
             if (xx < 0 || xx >= width) continue;
-            if (at(yy, xx, c) > s) { peak = false; break; }
+            if (at(yy, xx, c) > s) {
+              peak = false;
+              break;
+            }
           }
         }
         if (!peak) continue;

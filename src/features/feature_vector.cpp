@@ -20,9 +20,10 @@ void ValidateFeatureConfig(const FeatureConfig& c) {
     bool known = false;
     for (int i = kNumPoseValues; i < kNumFeatureColumns; ++i) known |= d == FeatureColumnName(i);
     if (!known)
-      throw core::Error("feature config: cannot drop '" + d +
-                        "' (droppable: n_group, p_speed, v_dist, v_angle, v_speed, e_dist, e_angle, "
-                        "e_loc; use pose=false for the pose)");
+      throw core::Error(
+          "feature config: cannot drop '" + d +
+          "' (droppable: n_group, p_speed, v_dist, v_angle, v_speed, e_dist, e_angle, "
+          "e_loc; use pose=false for the pose)");
   }
 }
 
@@ -38,8 +39,10 @@ void AssembleFt(const PcncRow& row, const FeatureConfig& config, float* out) {
   for (int i = config.pose ? 0 : kNumPoseValues; i < kColELoc; ++i) {
     if (i >= kNumPoseValues && !config.drop.empty() && Dropped(config, i)) continue;
     float v = row.values[i];
-    if (std::isnan(v)) v = config.missing_value;
-    else if (i == kColNGroup) v /= config.n_group_divisor;
+    if (std::isnan(v))
+      v = config.missing_value;
+    else if (i == kColNGroup)
+      v /= config.n_group_divisor;
     out[k++] = v;
   }
   const float loc = row.values[kColELoc];
@@ -65,11 +68,13 @@ PcncRow EncodePcncRow(const PedestrianMeasurement& m, const PcncEncoding& enc) {
   r.values[kColPSpeed] = m.speed_mps / enc.ped_speed_norm_mps;
   // No approaching vehicle: the reference writes 0 for distance, angle and speed.
   const bool has_vehicle = m.vehicle_distance_m.has_value();
-  r.values[kColVDist] = has_vehicle ? std::exp(-*m.vehicle_distance_m / enc.vehicle_dist_scale_m) : 0.f;
+  r.values[kColVDist] =
+      has_vehicle ? std::exp(-*m.vehicle_distance_m / enc.vehicle_dist_scale_m) : 0.f;
   r.values[kColVAngle] = has_vehicle ? (m.v2p_cos ? 1.f - *m.v2p_cos : kNaN) : 0.f;
   r.values[kColVSpeed] = has_vehicle ? m.vehicle_speed_mps / enc.vehicle_speed_norm_mps : 0.f;
   const bool has_cw = m.crosswalk_distance_m.has_value();
-  r.values[kColEDist] = has_cw ? std::exp(-*m.crosswalk_distance_m / enc.crosswalk_dist_scale_m) : 0.f;
+  r.values[kColEDist] =
+      has_cw ? std::exp(-*m.crosswalk_distance_m / enc.crosswalk_dist_scale_m) : 0.f;
   r.values[kColEAngle] = has_cw ? (m.crosswalk_cos ? 1.f - *m.crosswalk_cos : kNaN) : 0.f;
   r.values[kColELoc] = static_cast<float>(m.location_class);
   r.crossing = m.crossing ? 1 : 0;

@@ -19,13 +19,13 @@
 namespace p2cws::features {
 
 struct FeatureConfig {
-  bool with_state = true;      // append `crossing` of the same row (Table III "with state")
-  float missing_value = 0.f;   // a missing cell (NaN) becomes this (reference: nan_to_num)
-  float e_loc_divisor = 50.f;  // ADE20K class index / 50, as the reference code scales it
-  float n_group_divisor = 1.f; // Table II says 10; the reference feeds the raw count
+  bool with_state = true;       // append `crossing` of the same row (Table III "with state")
+  float missing_value = 0.f;    // a missing cell (NaN) becomes this (reference: nan_to_num)
+  float e_loc_divisor = 50.f;   // ADE20K class index / 50, as the reference code scales it
+  float n_group_divisor = 1.f;  // Table II says 10; the reference feeds the raw count
   // Beyond the paper (defaults = the paper's F_t):
-  bool pose = true;              // false: drop the 42 pose values
-  bool location_onehot = false;  // e_loc as one-hot over kLocationClasses + "other"
+  bool pose = true;               // false: drop the 42 pose values
+  bool location_onehot = false;   // e_loc as one-hot over kLocationClasses + "other"
   std::vector<std::string> drop;  // scalar columns left out (names of pcnc_csv.h, not pose)
 };
 
@@ -58,8 +58,8 @@ struct PedestrianMeasurement {
   std::array<float, kNumPoseValues> pose{};  // 14 joints (order in pcnc_csv.h), body frame
   int group_size = 0;                        // other pedestrians within the group circle
   float speed_mps = 0.f;
-  std::optional<float> vehicle_distance_m;   // closest approaching vehicle; none -> 0 / 0 / 0
-  std::optional<float> v2p_cos;              // cos(body direction, vehicle direction)
+  std::optional<float> vehicle_distance_m;  // closest approaching vehicle; none -> 0 / 0 / 0
+  std::optional<float> v2p_cos;             // cos(body direction, vehicle direction)
   float vehicle_speed_mps = 0.f;
   std::optional<float> crosswalk_distance_m;  // closest crosswalk entrance
   std::optional<float> crosswalk_cos;         // cos(body direction, entrance line)

@@ -47,15 +47,15 @@ constexpr int kNumFeatureColumns = 50;
 const std::string& FeatureColumnName(int i);
 
 struct PcncRow {
-  int64_t frame = 0;  // frame number in the 30 fps source video
+  int64_t frame = 0;                               // frame number in the 30 fps source video
   std::array<float, kNumFeatureColumns> values{};  // CSV order; NaN = missing cell
-  int crossing = 0;   // current state: 1 = crossing (in the road / crosswalk region)
+  int crossing = 0;  // current state: 1 = crossing (in the road / crosswalk region)
 };
 
 struct PcncTrack {
-  std::string source;  // file it was read from ("" when built in memory)
-  std::string video;   // `video` column as written (e.g. "41")
-  std::string ped_id;  // `ped_id` column as written
+  std::string source;         // file it was read from ("" when built in memory)
+  std::string video;          // `video` column as written (e.g. "41")
+  std::string ped_id;         // `ped_id` column as written
   std::vector<PcncRow> rows;  // strictly increasing frame
 
   // Frames covered, first to last inclusive (0 for an empty track).

@@ -16,15 +16,16 @@ CrossValResult CrossValidate(const std::vector<features::PcncTrack>& tracks,
   std::set<std::string> videos;
   for (const auto& t : tracks) videos.insert(t.video);
   if (folds < 2 || folds > static_cast<int>(videos.size()))
-    throw core::Error("cross-validation: --folds must be in [2, " +
-                      std::to_string(videos.size()) + "] (number of videos)");
+    throw core::Error("cross-validation: --folds must be in [2, " + std::to_string(videos.size()) +
+                      "] (number of videos)");
   std::map<std::string, int> fold_of;
   int k = 0;
   for (const auto& v : videos) fold_of[v] = k++ % folds;
 
   std::unique_ptr<WindowSet> val_set;
-  if (val) val_set = std::make_unique<WindowSet>(
-      BuildWindowSet(*val, protocol, WindowStride::kReference, features));
+  if (val)
+    val_set = std::make_unique<WindowSet>(
+        BuildWindowSet(*val, protocol, WindowStride::kReference, features));
 
   std::vector<WindowSet> held(folds);
   std::vector<std::vector<float>> probs(folds);
@@ -49,8 +50,9 @@ CrossValResult CrossValidate(const std::vector<features::PcncTrack>& tracks,
     r.fold.insert(r.fold.end(), held[f].size(), f);
   }
   r.windows = ConcatWindowSets(parts);
-  r.pooled = Evaluate(r.windows, r.probs, std::vector<float>(protocol.horizons_s.size(), config.threshold),
-                      features.with_state);
+  r.pooled =
+      Evaluate(r.windows, r.probs, std::vector<float>(protocol.horizons_s.size(), config.threshold),
+               features.with_state);
   return r;
 }
 

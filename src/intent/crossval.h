@@ -13,9 +13,9 @@
 namespace p2cws::intent {
 
 struct CrossValResult {
-  WindowSet windows;          // all held-out windows (reference stride), fold after fold
-  std::vector<float> probs;   // out-of-fold P(crossing), windows.size() * H
-  std::vector<int> fold;      // per window
+  WindowSet windows;         // all held-out windows (reference stride), fold after fold
+  std::vector<float> probs;  // out-of-fold P(crossing), windows.size() * H
+  std::vector<int> fold;     // per window
   std::vector<HorizonMetrics> pooled;
 };
 

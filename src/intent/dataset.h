@@ -16,10 +16,10 @@ struct WindowSet {
   int H = 0;  // horizons
   std::vector<double> horizons_s;
   std::vector<Window> windows;
-  std::vector<float> x;              // windows.size() * T * D, raw F_t (AssembleFt), row-major
-  std::vector<int> labels;           // windows.size() * H
-  std::vector<int> last_state;       // windows.size(): crossing at the last context row
-  std::vector<std::string> group;    // windows.size(): the track's `video` (for grouped CV)
+  std::vector<float> x;            // windows.size() * T * D, raw F_t (AssembleFt), row-major
+  std::vector<int> labels;         // windows.size() * H
+  std::vector<int> last_state;     // windows.size(): crossing at the last context row
+  std::vector<std::string> group;  // windows.size(): the track's `video` (for grouped CV)
 
   int size() const { return static_cast<int>(windows.size()); }
   const float* Row(int w) const { return x.data() + static_cast<size_t>(w) * T * D; }

@@ -2,9 +2,8 @@
 #include <cstring>
 #include <fstream>
 #include <map>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/error.h"
 #include "intent/net_internal.h"
@@ -22,9 +21,12 @@ int DModel(const ModelSpec& s, int D) { return ((D + s.heads - 1) / s.heads) * s
 
 const char* ArchName(Arch a) {
   switch (a) {
-    case Arch::kFfnn: return "ffnn";
-    case Arch::kGru: return "gru";
-    case Arch::kTransformer: return "transformer";
+    case Arch::kFfnn:
+      return "ffnn";
+    case Arch::kGru:
+      return "gru";
+    case Arch::kTransformer:
+      return "transformer";
   }
   return "?";
 }
@@ -47,7 +49,8 @@ IntentNetImpl::IntentNetImpl(const ModelSpec& spec, int D, int T, int H)
     case Arch::kFfnn: {
       int in = D * T;
       for (int i = 0; i + 1 < spec.layers; ++i) {
-        hidden_.emplace_back(register_module("fc" + std::to_string(i), nn::Linear(in, spec.hidden)));
+        hidden_.emplace_back(
+            register_module("fc" + std::to_string(i), nn::Linear(in, spec.hidden)));
         nn::init::xavier_uniform_(hidden_.back()->weight);  // as the reference
         in = spec.hidden;
       }
@@ -56,11 +59,10 @@ IntentNetImpl::IntentNetImpl(const ModelSpec& spec, int D, int T, int H)
       break;
     }
     case Arch::kGru:
-      gru_ = register_module(
-          "gru", nn::GRU(nn::GRUOptions(D, spec.hidden)
-                             .num_layers(spec.layers)
-                             .batch_first(true)
-                             .dropout(spec.layers > 1 ? spec.dropout : 0.0)));
+      gru_ = register_module("gru", nn::GRU(nn::GRUOptions(D, spec.hidden)
+                                                .num_layers(spec.layers)
+                                                .batch_first(true)
+                                                .dropout(spec.layers > 1 ? spec.dropout : 0.0)));
       feat = spec.hidden;
       break;
     case Arch::kTransformer: {
@@ -195,8 +197,7 @@ void ModelInfo::Validate(const std::string& where) const {
     bad("feature_mean", "mean and std must both have input_dim values");
   for (float s : feature_std)
     if (!(s > 0) || !std::isfinite(s)) bad("feature_std", "values must be finite and > 0");
-  if (thresholds.size() != protocol.horizons_s.size())
-    bad("thresholds", "one per horizon needed");
+  if (thresholds.size() != protocol.horizons_s.size()) bad("thresholds", "one per horizon needed");
   for (float t : thresholds)
     if (!(t > 0.f && t < 1.f)) bad("thresholds", "values must be in (0, 1)");
   if (members < 1 || members > 64) bad("members", "must be in [1, 64]");
@@ -268,8 +269,8 @@ nlohmann::json InfoToJson(const ModelInfo& i) {
   j["feature_std"] = i.feature_std;
   j["thresholds"] = i.thresholds;
   j["members"] = i.members;
-  j["training"] = i.training_json.empty() ? nlohmann::json::object()
-                                          : nlohmann::json::parse(i.training_json);
+  j["training"] =
+      i.training_json.empty() ? nlohmann::json::object() : nlohmann::json::parse(i.training_json);
   return j;
 }
 
@@ -340,7 +341,8 @@ struct Reader {
     return v;
   }
   std::string Bytes(uint64_t n, const char* what, uint64_t limit) {
-    if (n > limit) throw core::Error(path + ": " + what + " length " + std::to_string(n) + " is implausible");
+    if (n > limit)
+      throw core::Error(path + ": " + what + " length " + std::to_string(n) + " is implausible");
     std::string s(n, '\0');
     in.read(s.data(), static_cast<std::streamsize>(n));
     if (!in) throw core::Error(path + ": truncated file while reading " + what);
@@ -381,8 +383,9 @@ IntentModel IntentModel::Load(const std::string& path) {
   char magic[sizeof(kMagic)] = {};
   r.in.read(magic, sizeof(magic));
   if (!r.in || std::memcmp(magic, kMagic, sizeof(kMagic)) != 0)
-    throw core::Error(path + ": not a P2CWS intention model (bad magic; expected a file written "
-                             "by `p2cws intent train`)");
+    throw core::Error(path +
+                      ": not a P2CWS intention model (bad magic; expected a file written "
+                      "by `p2cws intent train`)");
   const auto version = r.Pod<uint32_t>("format version");
   if (version != kFormatVersion)
     throw core::Error(path + ": model format version " + std::to_string(version) +
@@ -404,8 +407,10 @@ IntentModel IntentModel::Load(const std::string& path) {
       params["m" + std::to_string(m) + "." + kv.key()] = kv.value();
   const auto count = r.Pod<uint64_t>("tensor count");
   if (count != params.size())
-    throw core::Error(path + ": " + std::to_string(count) + " tensors, the architecture in the "
-                      "header (" + ArchName(info.spec.arch) + ", " + std::to_string(info.members) +
+    throw core::Error(path + ": " + std::to_string(count) +
+                      " tensors, the architecture in the "
+                      "header (" +
+                      ArchName(info.spec.arch) + ", " + std::to_string(info.members) +
                       " member(s)) needs " + std::to_string(params.size()));
   torch::NoGradGuard no_grad;
   for (uint64_t k = 0; k < count; ++k) {
@@ -425,7 +430,8 @@ IntentModel IntentModel::Load(const std::string& path) {
     }
     const int64_t numel = it->second.numel();
     std::vector<float> buf(numel);
-    r.in.read(reinterpret_cast<char*>(buf.data()), static_cast<std::streamsize>(numel * sizeof(float)));
+    r.in.read(reinterpret_cast<char*>(buf.data()),
+              static_cast<std::streamsize>(numel * sizeof(float)));
     if (!r.in) throw core::Error(path + ": truncated file while reading tensor '" + name + "'");
     it->second.copy_(torch::from_blob(buf.data(), it->second.sizes(), torch::kFloat));
     params.erase(it);

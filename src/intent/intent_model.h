@@ -35,8 +35,9 @@ struct ModelSpec {
   Arch arch = Arch::kGru;
   int layers = 2;
   int hidden = 64;
-  int heads = 4;        // transformer only
-  float dropout = 0.f;  // transformer: PE + encoder layers (reference 0.1); FFNN/GRU: between layers
+  int heads = 4;  // transformer only
+  float dropout =
+      0.f;  // transformer: PE + encoder layers (reference 0.1); FFNN/GRU: between layers
 };
 
 struct ModelInfo {
@@ -48,10 +49,10 @@ struct ModelInfo {
   bool predict_change = false;      // heads give P(state flips); needs with_state
   std::vector<float> feature_mean;  // size D or empty: x' = (x - mean) / std before the net
   std::vector<float> feature_std;
-  std::vector<float> thresholds;    // per horizon; see Decide() in metrics.h (with state: flip
-                                    // iff P(change) > t, without: crossing iff P(cross) > t)
-  int members = 1;                  // ensemble size (probabilities averaged)
-  std::string training_json;        // free-form record of how it was trained (JSON object)
+  std::vector<float> thresholds;  // per horizon; see Decide() in metrics.h (with state: flip
+                                  // iff P(change) > t, without: crossing iff P(cross) > t)
+  int members = 1;                // ensemble size (probabilities averaged)
+  std::string training_json;      // free-form record of how it was trained (JSON object)
 
   void Validate(const std::string& where) const;  // throws core::Error naming `where`
 };

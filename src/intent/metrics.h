@@ -15,15 +15,20 @@ namespace p2cws::intent {
 struct Confusion {
   int64_t tp = 0, tn = 0, fp = 0, fn = 0;
   void Add(int label, int pred) {
-    if (label) (pred ? tp : fn)++;
-    else (pred ? fp : tn)++;
+    if (label)
+      (pred ? tp : fn)++;
+    else
+      (pred ? fp : tn)++;
   }
   int64_t Total() const { return tp + tn + fp + fn; }
   int64_t Correct() const { return tp + tn; }
   double Accuracy() const { return Total() ? double(Correct()) / Total() : 0.0; }
   double F1() const { return (2 * tp + fp + fn) ? 2.0 * tp / (2 * tp + fp + fn) : 0.0; }
   Confusion& operator+=(const Confusion& o) {
-    tp += o.tp; tn += o.tn; fp += o.fp; fn += o.fn;
+    tp += o.tp;
+    tn += o.tn;
+    fp += o.fp;
+    fn += o.fn;
     return *this;
   }
 };
@@ -34,8 +39,8 @@ struct HorizonMetrics {
   Confusion copy_state;
   Confusion majority;
   int majority_label = 0;
-  Confusion transitions;      // the model on windows whose label != last observed state
-  double nll = 0;             // mean negative log-likelihood of the model's probabilities
+  Confusion transitions;  // the model on windows whose label != last observed state
+  double nll = 0;         // mean negative log-likelihood of the model's probabilities
   int64_t windows() const { return model.Total(); }
   int64_t transition_windows() const { return transitions.Total(); }
   double transition_accuracy() const { return transitions.Accuracy(); }

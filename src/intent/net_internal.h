@@ -23,7 +23,7 @@ class IntentNetImpl : public torch::nn::Module {
   torch::nn::Dropout dropout_{nullptr};    // FFNN between layers, transformer after the PE
   torch::nn::GRU gru_{nullptr};
   torch::nn::TransformerEncoder encoder_{nullptr};
-  torch::Tensor pe_;                       // [T, d_model] sinusoidal table (buffer)
+  torch::Tensor pe_;  // [T, d_model] sinusoidal table (buffer)
   std::vector<torch::nn::Linear> heads_;
 };
 TORCH_MODULE(IntentNet);

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -13,7 +12,7 @@ namespace p2cws::intent {
 namespace {
 
 // Okabe-Ito palette (BGR).
-const cv::Scalar kPalette[] = {{178, 114, 0},  {0, 94, 213},  {115, 158, 0}, {167, 121, 204},
+const cv::Scalar kPalette[] = {{178, 114, 0},  {0, 94, 213},   {115, 158, 0}, {167, 121, 204},
                                {233, 180, 86}, {66, 228, 240}, {0, 159, 230}, {60, 60, 60}};
 
 void DashedLine(cv::Mat& img, cv::Point a, cv::Point b, const cv::Scalar& c, int thick) {
@@ -45,7 +44,8 @@ void WriteLinePlot(const std::string& path, const PlotSpec& spec,
     x_max = 1;
   }
   auto px = [&](double x, double y) {
-    const double fx = (x - x_min) / (x_max - x_min), fy = (y - spec.y_min) / (spec.y_max - spec.y_min);
+    const double fx = (x - x_min) / (x_max - x_min),
+                 fy = (y - spec.y_min) / (spec.y_max - spec.y_min);
     return cv::Point(left + static_cast<int>(fx * pw), top + ph - static_cast<int>(fy * ph));
   };
   const auto font = cv::FONT_HERSHEY_SIMPLEX;
@@ -55,8 +55,10 @@ void WriteLinePlot(const std::string& path, const PlotSpec& spec,
   char buf[32];
   const double span = spec.y_max - spec.y_min;
   double step = std::pow(10.0, std::floor(std::log10(span)));
-  if (span / step < 2) step /= 5;
-  else if (span / step < 5) step /= 2;
+  if (span / step < 2)
+    step /= 5;
+  else if (span / step < 5)
+    step /= 2;
   for (double y = std::ceil(spec.y_min / step - 1e-9) * step; y <= spec.y_max + 1e-9; y += step) {
     cv::line(img, px(x_min, y), px(x_max, y), grid, 1);
     std::snprintf(buf, sizeof(buf), "%.2f", y);
@@ -86,14 +88,19 @@ void WriteLinePlot(const std::string& path, const PlotSpec& spec,
     for (size_t i = 0; i + 1 < s.x.size(); ++i) {
       if (std::isnan(s.y[i]) || std::isnan(s.y[i + 1])) continue;
       const cv::Point a = px(s.x[i], s.y[i]), b = px(s.x[i + 1], s.y[i + 1]);
-      if (s.dashed) DashedLine(img, a, b, c, thick);
-      else cv::line(img, a, b, c, thick, cv::LINE_AA);
+      if (s.dashed)
+        DashedLine(img, a, b, c, thick);
+      else
+        cv::line(img, a, b, c, thick, cv::LINE_AA);
     }
     for (size_t i = 0; i < s.x.size(); ++i)
-      if (!std::isnan(s.y[i]) && !s.thin) cv::circle(img, px(s.x[i], s.y[i]), 4, c, -1, cv::LINE_AA);
+      if (!std::isnan(s.y[i]) && !s.thin)
+        cv::circle(img, px(s.x[i], s.y[i]), 4, c, -1, cv::LINE_AA);
     const cv::Point l0(left + pw + 15, legend_y), l1(left + pw + 55, legend_y);
-    if (s.dashed) DashedLine(img, l0, l1, c, thick);
-    else cv::line(img, l0, l1, c, thick, cv::LINE_AA);
+    if (s.dashed)
+      DashedLine(img, l0, l1, c, thick);
+    else
+      cv::line(img, l0, l1, c, thick, cv::LINE_AA);
     cv::putText(img, s.label, l1 + cv::Point(8, 5), font, 0.45, ink, 1, cv::LINE_AA);
     legend_y += 22;
   }

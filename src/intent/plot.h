@@ -12,7 +12,7 @@ struct PlotSeries {
   std::vector<double> x, y;  // same length; NaN y values leave a gap
   int color_index = 0;       // into a fixed colour-blind-safe palette
   bool dashed = false;
-  bool thin = false;         // thin grey-ish reference lines (baselines)
+  bool thin = false;  // thin grey-ish reference lines (baselines)
 };
 
 struct PlotSpec {

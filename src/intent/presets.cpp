@@ -8,7 +8,8 @@ namespace {
 Preset Reference() {
   Preset p;
   p.name = "paper";
-  p.description = "the paper's best with-state model: GRU 3x128, c 0.5 s, h 1.5 s, reference scheme";
+  p.description =
+      "the paper's best with-state model: GRU 3x128, c 0.5 s, h 1.5 s, reference scheme";
   p.spec.arch = Arch::kGru;
   p.spec.layers = 3;
   p.spec.hidden = 128;

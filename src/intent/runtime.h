@@ -31,10 +31,10 @@ struct PedestrianHistory {
 
 struct IntentionEstimate {
   int track_id = -1;
-  bool ready = false;            // false: fewer rows than the model's context
-  int64_t frame = 0;             // frame of the newest row used
-  std::vector<float> p_crossing; // per horizon (model's order), P(crossing at t + h)
-  std::vector<uint8_t> crossing; // the model's decision (Decide() with its thresholds)
+  bool ready = false;             // false: fewer rows than the model's context
+  int64_t frame = 0;              // frame of the newest row used
+  std::vector<float> p_crossing;  // per horizon (model's order), P(crossing at t + h)
+  std::vector<uint8_t> crossing;  // the model's decision (Decide() with its thresholds)
 };
 
 class IntentRuntime {

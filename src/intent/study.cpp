@@ -1,5 +1,6 @@
 #include "intent/study.h"
 
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -8,11 +9,9 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <tuple>
-
-#include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 
 #include "core/error.h"
 #include "features/pcnc_csv.h"
@@ -73,7 +72,8 @@ ModelSpec ReferenceSpec(Arch arch, int layers, int hidden) {
 
 class Progress {
  public:
-  Progress(int total, bool enabled) : total_(total), enabled_(enabled), tty_(isatty(2)), t0_(Clock::now()) {}
+  Progress(int total, bool enabled)
+      : total_(total), enabled_(enabled), tty_(isatty(2)), t0_(Clock::now()) {}
   void Step(const std::string& what) {
     ++done_;
     if (!enabled_) return;
@@ -136,7 +136,7 @@ class WindowCache {
 };
 
 struct CellResult {
-  std::vector<double> acc, f1;  // per horizon, mean over seeds
+  std::vector<double> acc, f1;       // per horizon, mean over seeds
   std::vector<HorizonMetrics> last;  // metrics of the last seed (for baselines / windows)
 };
 
@@ -225,8 +225,8 @@ StudySummary RunStudy(const StudyConfig& cfg) {
       const int64_t n_params = CountParameters(spec, 51, tr_so->T, 1);
       csv << ArchName(cell.arch) << ',' << cell.layers << ',' << cell.hidden << ',' << n_params
           << ',' << cell.params << ',' << F4(so.acc[0]) << ',' << F4(so.f1[0]) << ','
-          << F4(sx.acc[0]) << ',' << F4(sx.f1[0]) << ',' << F4(cell.acc_so) << ','
-          << F4(cell.f1_so) << ',' << F4(cell.acc_sx) << ',' << F4(cell.f1_sx) << '\n';
+          << F4(sx.acc[0]) << ',' << F4(sx.f1[0]) << ',' << F4(cell.acc_so) << ',' << F4(cell.f1_so)
+          << ',' << F4(cell.acc_sx) << ',' << F4(cell.f1_sx) << '\n';
       md << "| " << ArchName(cell.arch) << " | " << cell.layers << " | " << cell.hidden << " | "
          << n_params << " / " << cell.params << " | " << F4(so.acc[0]) << " | " << F4(so.f1[0])
          << " | " << F4(sx.acc[0]) << " | " << F4(sx.f1[0]) << " | " << F4(cell.acc_so) << " | "
@@ -242,10 +242,12 @@ StudySummary RunStudy(const StudyConfig& cfg) {
     mdf << "# Table III on PCNC val (c = 0.5 s, h = 1.5 s, " << b.windows() << " windows, "
         << cfg.seeds << " seed(s) per cell)\n\n"
         << "Baselines on the same val windows: copy-state " << F4(b.copy_state.Accuracy())
-        << " (F1 " << F4(b.copy_state.F1()) << "), majority (" << (b.majority_label ? "crossing" : "not crossing")
-        << ") " << F4(b.majority.Accuracy()) << " (F1 " << F4(b.majority.F1()) << "); "
-        << b.transition_windows() << " windows change state between the last context row and the label.\n"
-        << "The paper's columns are on its test split (149 windows), ours on val: compare trends, not digits.\n\n"
+        << " (F1 " << F4(b.copy_state.F1()) << "), majority ("
+        << (b.majority_label ? "crossing" : "not crossing") << ") " << F4(b.majority.Accuracy())
+        << " (F1 " << F4(b.majority.F1()) << "); " << b.transition_windows()
+        << " windows change state between the last context row and the label.\n"
+        << "The paper's columns are on its test split (149 windows), ours on val: compare trends, "
+           "not digits.\n\n"
         << md.str();
     record["table3"] = {{"val_windows", b.windows()},
                         {"copy_state_accuracy", b.copy_state.Accuracy()},
@@ -270,7 +272,8 @@ StudySummary RunStudy(const StudyConfig& cfg) {
           acc[state].assign(cfg.fig9_horizons.size(), {});
           for (double c : cfg.fig9_contexts) {
             std::vector<std::vector<double>> jobs;
-            if (multi) jobs.push_back(cfg.fig9_horizons);
+            if (multi)
+              jobs.push_back(cfg.fig9_horizons);
             else
               for (double h : cfg.fig9_horizons) jobs.push_back({h});
             for (const auto& hs : jobs) {
@@ -279,11 +282,13 @@ StudySummary RunStudy(const StudyConfig& cfg) {
               summary.trainings += cfg.seeds;
               char tag[96];
               std::snprintf(tag, sizeof(tag), "fig9 %s %s %s c%.1f%s", ArchName(arch), mode.c_str(),
-                            state ? "SO" : "SX", c, multi ? "" : (" h" + HorizonKey(hs[0])).c_str());
+                            state ? "SO" : "SX", c,
+                            multi ? "" : (" h" + HorizonKey(hs[0])).c_str());
               for (int s = 0; s < cfg.seeds; ++s) progress.Step(tag);
               for (size_t k = 0; k < hs.size(); ++k) {
-                const size_t hi = std::find(cfg.fig9_horizons.begin(), cfg.fig9_horizons.end(), hs[k]) -
-                                  cfg.fig9_horizons.begin();
+                const size_t hi =
+                    std::find(cfg.fig9_horizons.begin(), cfg.fig9_horizons.end(), hs[k]) -
+                    cfg.fig9_horizons.begin();
                 acc[state][hi].push_back(r.acc[k]);
                 if (state) copy[hi].push_back(r.last[k].copy_state.Accuracy());
                 csv << ArchName(arch) << ',' << layers << ',' << hidden << ',' << mode << ','
@@ -298,8 +303,9 @@ StudySummary RunStudy(const StudyConfig& cfg) {
         std::vector<PlotSeries> series;
         for (bool state : {true, false})
           for (size_t hi = 0; hi < cfg.fig9_horizons.size(); ++hi)
-            series.push_back({mode + "-" + (state ? "SO" : "SX") + "-" + HorizonKey(cfg.fig9_horizons[hi]),
-                              cfg.fig9_contexts, acc[state][hi], static_cast<int>(hi), !state, false});
+            series.push_back(
+                {mode + "-" + (state ? "SO" : "SX") + "-" + HorizonKey(cfg.fig9_horizons[hi]),
+                 cfg.fig9_contexts, acc[state][hi], static_cast<int>(hi), !state, false});
         for (size_t hi = 0; hi < cfg.fig9_horizons.size(); ++hi)
           series.push_back({"copy-state-" + HorizonKey(cfg.fig9_horizons[hi]), cfg.fig9_contexts,
                             copy[hi], static_cast<int>(hi), false, true});
@@ -311,13 +317,15 @@ StudySummary RunStudy(const StudyConfig& cfg) {
         ps.y_label = "accuracy";
         ps.y_min = 0.3;
         ps.y_max = 1.0;
-        const std::string png = (fs::path(cfg.out_dir) /
-                                 ("fig9_" + std::string(ArchName(arch)) + "_" + mode + ".png"))
-                                    .string();
+        const std::string png =
+            (fs::path(cfg.out_dir) / ("fig9_" + std::string(ArchName(arch)) + "_" + mode + ".png"))
+                .string();
         WriteLinePlot(png, ps, series);
-        md << "## " << ArchName(arch) << " " << layers << "x" << hidden << " " << mode << "\n\n| c (s) |";
+        md << "## " << ArchName(arch) << " " << layers << "x" << hidden << " " << mode
+           << "\n\n| c (s) |";
         for (bool state : {true, false})
-          for (double h : cfg.fig9_horizons) md << ' ' << (state ? "SO " : "SX ") << HorizonKey(h) << " |";
+          for (double h : cfg.fig9_horizons)
+            md << ' ' << (state ? "SO " : "SX ") << HorizonKey(h) << " |";
         for (double h : cfg.fig9_horizons) md << " copy " << HorizonKey(h) << " |";
         md << "\n|---|";
         for (size_t k = 0; k < 3 * cfg.fig9_horizons.size(); ++k) md << "---|";
@@ -325,8 +333,10 @@ StudySummary RunStudy(const StudyConfig& cfg) {
         for (size_t ci = 0; ci < cfg.fig9_contexts.size(); ++ci) {
           md << "| " << cfg.fig9_contexts[ci] << " |";
           for (bool state : {true, false})
-            for (size_t hi = 0; hi < cfg.fig9_horizons.size(); ++hi) md << ' ' << F4(acc[state][hi][ci]) << " |";
-          for (size_t hi = 0; hi < cfg.fig9_horizons.size(); ++hi) md << ' ' << F4(copy[hi][ci]) << " |";
+            for (size_t hi = 0; hi < cfg.fig9_horizons.size(); ++hi)
+              md << ' ' << F4(acc[state][hi][ci]) << " |";
+          for (size_t hi = 0; hi < cfg.fig9_horizons.size(); ++hi)
+            md << ' ' << F4(copy[hi][ci]) << " |";
           md << '\n';
         }
         md << '\n';

@@ -20,7 +20,7 @@ namespace p2cws::intent {
 struct StudyConfig {
   std::string data_dir;  // holds train/ and val/
   std::string out_dir;
-  int seeds = 1;         // trainings per cell (seeds 42, 43, ...); the mean is reported
+  int seeds = 1;  // trainings per cell (seeds 42, 43, ...); the mean is reported
   bool table3 = true;
   bool fig9 = true;
   std::vector<double> fig9_contexts{0.5, 1.0, 1.5, 2.0, 2.5, 3.0};

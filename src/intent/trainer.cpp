@@ -1,13 +1,13 @@
 #include "intent/trainer.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <numeric>
 #include <random>
-
-#include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 
 #include "core/error.h"
 #include "intent/net_internal.h"
@@ -31,11 +31,11 @@ class ThreadScope {
 void CheckSet(const WindowSet& s, const ModelInfo& info, const char* what) {
   if (s.D != info.input_dim || s.T != info.context_rows ||
       s.H != static_cast<int>(info.protocol.horizons_s.size()))
-    throw core::Error(std::string(what) + " windows are [T=" + std::to_string(s.T) + ", D=" +
-                      std::to_string(s.D) + ", H=" + std::to_string(s.H) +
-                      "], the model expects [T=" + std::to_string(info.context_rows) + ", D=" +
-                      std::to_string(info.input_dim) + ", H=" +
-                      std::to_string(info.protocol.horizons_s.size()) + "]");
+    throw core::Error(std::string(what) + " windows are [T=" + std::to_string(s.T) +
+                      ", D=" + std::to_string(s.D) + ", H=" + std::to_string(s.H) +
+                      "], the model expects [T=" + std::to_string(info.context_rows) +
+                      ", D=" + std::to_string(info.input_dim) +
+                      ", H=" + std::to_string(info.protocol.horizons_s.size()) + "]");
   if (s.size() == 0) throw core::Error(std::string(what) + ": no windows");
 }
 
@@ -123,9 +123,12 @@ void FlatAdamW::Step() {
 
 const char* SelectByName(SelectBy s) {
   switch (s) {
-    case SelectBy::kValAccuracy: return "val-accuracy";
-    case SelectBy::kValLoss: return "val-loss";
-    case SelectBy::kLastEpoch: return "last";
+    case SelectBy::kValAccuracy:
+      return "val-accuracy";
+    case SelectBy::kValLoss:
+      return "val-loss";
+    case SelectBy::kLastEpoch:
+      return "last";
   }
   return "?";
 }
@@ -175,7 +178,8 @@ IntentModel Train(const WindowSet& train, const WindowSet* val, const ModelSpec&
   info.protocol = protocol;
   info.predict_change = cfg.predict_change;
   info.members = cfg.ensemble;
-  if (!(cfg.threshold > 0.f && cfg.threshold < 1.f)) throw core::Error("train: threshold must be in (0, 1)");
+  if (!(cfg.threshold > 0.f && cfg.threshold < 1.f))
+    throw core::Error("train: threshold must be in (0, 1)");
   info.thresholds.assign(protocol.horizons_s.size(), cfg.threshold);
   info.input_dim = features::FeatureDim(features);
   info.context_rows = protocol.ContextRows();
@@ -298,8 +302,7 @@ IntentModel Train(const WindowSet& train, const WindowSet* val, const ModelSpec&
     net->eval();
     rep.best_epoch.push_back(best_epoch);
   }
-  rep.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   record["best_epoch"] = rep.best_epoch;
   record["seconds"] = rep.seconds;
   model.mutable_info().training_json = record.dump();
@@ -309,11 +312,11 @@ IntentModel Train(const WindowSet& train, const WindowSet* val, const ModelSpec&
 std::vector<float> Predict(const IntentModel& model, const WindowSet& set) {
   const auto& info = model.info();
   if (set.D != info.input_dim || set.T != info.context_rows || set.H != model.NumHorizons())
-    throw core::Error("predict: windows are [T=" + std::to_string(set.T) + ", D=" +
-                      std::to_string(set.D) + ", H=" + std::to_string(set.H) +
-                      "], the model expects [T=" + std::to_string(info.context_rows) + ", D=" +
-                      std::to_string(info.input_dim) + ", H=" +
-                      std::to_string(model.NumHorizons()) + "]");
+    throw core::Error("predict: windows are [T=" + std::to_string(set.T) +
+                      ", D=" + std::to_string(set.D) + ", H=" + std::to_string(set.H) +
+                      "], the model expects [T=" + std::to_string(info.context_rows) +
+                      ", D=" + std::to_string(info.input_dim) +
+                      ", H=" + std::to_string(model.NumHorizons()) + "]");
   std::vector<float> out(static_cast<size_t>(set.size()) * set.H);
   constexpr int kChunk = 4096;
   for (int w0 = 0; w0 < set.size(); w0 += kChunk) {

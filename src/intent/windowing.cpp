@@ -60,10 +60,12 @@ std::vector<Window> MakeTrackWindows(const features::PcncTrack& track, int track
       for (int i = past - T; i < past; ++i) w.rows.push_back(i);
       bool complete = true;
       for (double h : p.horizons_s) {
-        const int64_t target = FloorFrames(static_cast<double>(f0) + p.video_fps * (p.context_s + h));
+        const int64_t target =
+            FloorFrames(static_cast<double>(f0) + p.video_fps * (p.context_s + h));
         const int64_t lo = target - p.margin_frames, hi = target + p.margin_frames;  // [lo, hi)
-        auto it = std::lower_bound(rows.begin(), rows.end(), lo,
-                                   [](const features::PcncRow& r, int64_t f) { return r.frame < f; });
+        auto it =
+            std::lower_bound(rows.begin(), rows.end(), lo,
+                             [](const features::PcncRow& r, int64_t f) { return r.frame < f; });
         int best = -1;
         int64_t best_dist = 0;
         for (; it != rows.end() && it->frame < hi; ++it) {
@@ -101,9 +103,8 @@ std::vector<Window> MakeWindows(const std::vector<features::PcncTrack>& tracks,
   if (all.empty()) {
     std::ostringstream msg;
     msg << "no window: context " << p.context_s << " s (" << p.ContextRows()
-        << " rows) + horizon up to "
-        << *std::max_element(p.horizons_s.begin(), p.horizons_s.end()) << " s needs tracks of "
-        << FramesNeeded(p) << " frames or more";
+        << " rows) + horizon up to " << *std::max_element(p.horizons_s.begin(), p.horizons_s.end())
+        << " s needs tracks of " << FramesNeeded(p) << " frames or more";
     const features::PcncTrack* longest = nullptr;
     for (const auto& t : tracks)
       if (!longest || t.SpanFrames() > longest->SpanFrames()) longest = &t;

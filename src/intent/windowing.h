@@ -23,13 +23,13 @@
 namespace p2cws::intent {
 
 struct WindowProtocol {
-  double context_s = 0.5;              // c, seconds of context
-  std::vector<double> horizons_s{1.5}; // h, seconds ahead (one model head each)
-  double video_fps = 30.0;             // the frame numbers are of a 30 fps video
-  double sample_hz = 15.0;             // T = floor(sample_hz * c) rows per window
-  int margin_frames = 3;               // context boundary slack and label search half-width
+  double context_s = 0.5;               // c, seconds of context
+  std::vector<double> horizons_s{1.5};  // h, seconds ahead (one model head each)
+  double video_fps = 30.0;              // the frame numbers are of a 30 fps video
+  double sample_hz = 15.0;              // T = floor(sample_hz * c) rows per window
+  int margin_frames = 3;                // context boundary slack and label search half-width
 
-  int ContextRows() const;             // T
+  int ContextRows() const;  // T
   // Throws core::Error naming the field when a value is out of range.
   void Validate() const;
 };
@@ -37,11 +37,11 @@ struct WindowProtocol {
 enum class WindowStride { kReference, kDense };
 
 struct Window {
-  int track = -1;                // index into the track list given to MakeWindows
-  std::vector<int> rows;         // T context row indices into that track, temporal order
-  std::vector<int> label_rows;   // one per horizon
-  std::vector<int> labels;       // crossing at label_rows
-  int last_state = 0;            // crossing at rows.back(): the copy-state prediction
+  int track = -1;               // index into the track list given to MakeWindows
+  std::vector<int> rows;        // T context row indices into that track, temporal order
+  std::vector<int> label_rows;  // one per horizon
+  std::vector<int> labels;      // crossing at label_rows
+  int last_state = 0;           // crossing at rows.back(): the copy-state prediction
 };
 
 // Windows of one track (track index `track_index` is recorded in each window).

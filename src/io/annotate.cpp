@@ -1,33 +1,49 @@
 #include "io/annotate.h"
 
 #include <cstdio>
-#include <set>
-
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 namespace p2cws::io {
 
 cv::Scalar ClassColor(core::ObjectClass c) {
   switch (c) {
-    case core::ObjectClass::kPerson: return {60, 200, 60};
-    case core::ObjectClass::kCyclist: return {0, 200, 255};
-    case core::ObjectClass::kCar: return {255, 140, 0};
-    case core::ObjectClass::kBus: return {200, 0, 200};
-    case core::ObjectClass::kTruck: return {0, 0, 230};
+    case core::ObjectClass::kPerson:
+      return {60, 200, 60};
+    case core::ObjectClass::kCyclist:
+      return {0, 200, 255};
+    case core::ObjectClass::kCar:
+      return {255, 140, 0};
+    case core::ObjectClass::kBus:
+      return {200, 0, 200};
+    case core::ObjectClass::kTruck:
+      return {0, 0, 230};
   }
   return {200, 200, 200};
 }
 
 const std::vector<std::pair<int, int>>& PoseEdges() {
   using namespace core;
-  static const std::vector<std::pair<int, int>> edges = {
-      {kLeftShoulder, kRightShoulder}, {kLeftShoulder, kLeftElbow},   {kLeftElbow, kLeftWrist},
-      {kRightShoulder, kRightElbow},   {kRightElbow, kRightWrist},    {kLeftShoulder, kLeftHip},
-      {kRightShoulder, kRightHip},     {kLeftHip, kRightHip},         {kLeftHip, kLeftKnee},
-      {kLeftKnee, kLeftAnkle},         {kRightHip, kRightKnee},       {kRightKnee, kRightAnkle},
-      {kLeftAnkle, kLeftHeel},         {kLeftHeel, kLeftFootIndex},   {kRightAnkle, kRightHeel},
-      {kRightHeel, kRightFootIndex},   {kNose, kLeftEye},             {kNose, kRightEye},
-      {kLeftEye, kLeftEar},            {kRightEye, kRightEar}};
+  static const std::vector<std::pair<int, int>> edges = {{kLeftShoulder, kRightShoulder},
+                                                         {kLeftShoulder, kLeftElbow},
+                                                         {kLeftElbow, kLeftWrist},
+                                                         {kRightShoulder, kRightElbow},
+                                                         {kRightElbow, kRightWrist},
+                                                         {kLeftShoulder, kLeftHip},
+                                                         {kRightShoulder, kRightHip},
+                                                         {kLeftHip, kRightHip},
+                                                         {kLeftHip, kLeftKnee},
+                                                         {kLeftKnee, kLeftAnkle},
+                                                         {kRightHip, kRightKnee},
+                                                         {kRightKnee, kRightAnkle},
+                                                         {kLeftAnkle, kLeftHeel},
+                                                         {kLeftHeel, kLeftFootIndex},
+                                                         {kRightAnkle, kRightHeel},
+                                                         {kRightHeel, kRightFootIndex},
+                                                         {kNose, kLeftEye},
+                                                         {kNose, kRightEye},
+                                                         {kLeftEye, kLeftEar},
+                                                         {kRightEye, kRightEar}};
   return edges;
 }
 

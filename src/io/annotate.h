@@ -1,22 +1,22 @@
 // Annotator — draws a FrameResult onto the frame: boxes coloured by class with score (the
-// detections, or — with tracking — the confirmed tracks with ids and trails), BlazePose skeletons (landmarks with visibility >= min_visibility), a status line.
-// Keeps the last `trail_length` centres per track between calls (call once per frame, in order).
+// detections, or — with tracking — the confirmed tracks with ids and trails), BlazePose skeletons
+// (landmarks with visibility >= min_visibility), a status line. Keeps the last `trail_length`
+// centres per track between calls (call once per frame, in order).
 #pragma once
 
 #include <deque>
 #include <map>
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "core/types.h"
 
 namespace p2cws::io {
 
 struct AnnotatorConfig {
-  int trail_length = 30;         // frames of trail per track
-  float min_visibility = 0.5f;   // landmarks below this are not drawn
-  bool draw_detections = true;   // detector boxes, when the result has no tracks
+  int trail_length = 30;        // frames of trail per track
+  float min_visibility = 0.5f;  // landmarks below this are not drawn
+  bool draw_detections = true;  // detector boxes, when the result has no tracks
 };
 
 class Annotator {

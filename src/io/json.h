@@ -9,7 +9,7 @@ namespace p2cws::io {
 
 nlohmann::json ToJson(const core::BoxTlwhPx& box);  // [x, y, w, h] pixels
 nlohmann::json ToJson(const core::Detection& d);    // {"class","score","box"}
-nlohmann::json ToJson(const core::Track& t);        // {"id","class","state","box","velocity_pxps",...}
+nlohmann::json ToJson(const core::Track& t);  // {"id","class","state","box","velocity_pxps",...}
 // {"score", "box", "landmarks": [{"name","u_px","v_px","z","visibility","presence"}...33],
 //  "world_m": [[x,y,z]...33], "paper_joints_world_m": [[x,y,z]...14]}
 nlohmann::json ToJson(const core::Pose3D& p);

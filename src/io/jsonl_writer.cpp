@@ -19,8 +19,8 @@ json ToJson(const core::BoxTlwhPx& b) {
 }
 
 json ToJson(const core::Detection& d) {
-  return {{"class", core::ObjectClassName(d.cls)}, {"score", R(d.score, 1e-4)},
-          {"box", ToJson(d.box)}};
+  return {
+      {"class", core::ObjectClassName(d.cls)}, {"score", R(d.score, 1e-4)}, {"box", ToJson(d.box)}};
 }
 
 json ToJson(const core::Track& t) {
@@ -69,8 +69,11 @@ json ToJson(const core::FrameResult& r) {
   for (const auto& t : r.tracks) tracks.push_back(ToJson(t));
   json poses = json::array();
   for (const auto& p : r.poses) poses.push_back(ToJson(p));
-  return {{"frame", r.frame_index}, {"t_us", r.t_us}, {"detections", dets},
-          {"tracks", tracks},       {"poses", poses}};
+  return {{"frame", r.frame_index},
+          {"t_us", r.t_us},
+          {"detections", dets},
+          {"tracks", tracks},
+          {"poses", poses}};
 }
 
 JsonlWriter::JsonlWriter(const std::string& path) : path_(path), out_(path) {

@@ -1,12 +1,12 @@
 #include "io/video_source.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
-#include <thread>
-
 #include <opencv2/imgcodecs.hpp>
-#include <spdlog/spdlog.h>
+#include <thread>
 
 #include "core/error.h"
 
@@ -39,7 +39,8 @@ std::unique_ptr<VideoSource> VideoSource::Open(const VideoSourceConfig& config) 
                StartsWith(uri, "http://") || StartsWith(uri, "https://");
   if (!src->live_) {
     std::error_code ec;
-    if (!fs::exists(uri, ec)) throw core::Error("video source '" + uri + "': no such file or folder");
+    if (!fs::exists(uri, ec))
+      throw core::Error("video source '" + uri + "': no such file or folder");
     if (fs::is_directory(uri, ec)) {
       for (const auto& e : fs::directory_iterator(uri)) {
         if (e.is_regular_file() && IsImagePath(e.path().string())) {
@@ -127,7 +128,8 @@ bool VideoSource::Read(core::Frame* frame) {
       // count it is the end, otherwise count and try the next one.
       if (!live_) {
         const double pos = capture_.get(cv::CAP_PROP_POS_FRAMES);
-        if (frame_count_ < 0 || pos >= frame_count_ || ++failures > config_.max_consecutive_failures) {
+        if (frame_count_ < 0 || pos >= frame_count_ ||
+            ++failures > config_.max_consecutive_failures) {
           return false;
         }
         ++stats_.decode_failures;

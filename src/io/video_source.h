@@ -11,10 +11,9 @@
 #pragma once
 
 #include <memory>
+#include <opencv2/videoio.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/videoio.hpp>
 
 #include "core/types.h"
 

@@ -1,10 +1,10 @@
 #include "pose/pose_estimator.h"
 
-#include <cmath>
+#include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
-#include <yaml-cpp/yaml.h>
 
 #include "core/error.h"
 #include "core/paths.h"
@@ -23,12 +23,18 @@ void LoadPoseConfig(const YAML::Node& node, const std::string& where, PoseConfig
     const std::string key = kv.first.as<std::string>();
     const std::string at = where + "." + key;
     try {
-      if (key == "variant") c->variant = kv.second.as<std::string>();
-      else if (key == "model") c->model_path = kv.second.as<std::string>();
-      else if (key == "roi_scale") c->roi_scale = kv.second.as<float>();
-      else if (key == "min_pose_score") c->min_pose_score = kv.second.as<float>();
-      else if (key == "num_threads") c->num_threads = kv.second.as<int>();
-      else throw core::Error(at + ": unknown key");
+      if (key == "variant")
+        c->variant = kv.second.as<std::string>();
+      else if (key == "model")
+        c->model_path = kv.second.as<std::string>();
+      else if (key == "roi_scale")
+        c->roi_scale = kv.second.as<float>();
+      else if (key == "min_pose_score")
+        c->min_pose_score = kv.second.as<float>();
+      else if (key == "num_threads")
+        c->num_threads = kv.second.as<int>();
+      else
+        throw core::Error(at + ": unknown key");
     } catch (const YAML::Exception& e) {
       throw core::Error(at + ": bad value (" + e.msg + ")");
     }
@@ -46,8 +52,8 @@ cv::Mat CropSquare(const cv::Mat& image, const SquareRoi& roi, int size) {
   const double x0 = roi.cx - roi.side / 2, y0 = roi.cy - roi.side / 2;
   cv::Mat crop_to_frame = (cv::Mat_<double>(2, 3) << s, 0, x0, 0, s, y0);
   cv::Mat crop;
-  cv::warpAffine(image, crop, crop_to_frame, {size, size},
-                 cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar());
+  cv::warpAffine(image, crop, crop_to_frame, {size, size}, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_CONSTANT, cv::Scalar());
   return crop;
 }
 
@@ -93,9 +99,12 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Create(const PoseConfig& config) {
   }
   for (size_t i = 0; i < outs.size(); ++i) {
     const size_t n = outs[i].total();
-    if (n == kModelLandmarks * 5) p->idx_ld_ = static_cast<int>(i);
-    else if (n == kModelLandmarks * 3) p->idx_world_ = static_cast<int>(i);
-    else if (n == 1) p->idx_flag_ = static_cast<int>(i);
+    if (n == kModelLandmarks * 5)
+      p->idx_ld_ = static_cast<int>(i);
+    else if (n == kModelLandmarks * 3)
+      p->idx_world_ = static_cast<int>(i);
+    else if (n == 1)
+      p->idx_flag_ = static_cast<int>(i);
   }
   if (p->idx_ld_ < 0 || p->idx_world_ < 0 || p->idx_flag_ < 0) {
     throw core::Error("pose: '" + path +
@@ -105,8 +114,9 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Create(const PoseConfig& config) {
 }
 
 PoseEstimator::RawOutput PoseEstimator::Run(const cv::Mat& crop_bgr) {
-  cv::Mat blob = cv::dnn::blobFromImage(crop_bgr, 1 / 255.0, {config_.input_size, config_.input_size},
-                                        cv::Scalar(), /*swapRB=*/true, /*crop=*/false, CV_32F);
+  cv::Mat blob =
+      cv::dnn::blobFromImage(crop_bgr, 1 / 255.0, {config_.input_size, config_.input_size},
+                             cv::Scalar(), /*swapRB=*/true, /*crop=*/false, CV_32F);
   net_.setInput(blob);
   std::vector<cv::Mat> outs;
   net_.forward(outs, out_names_);
