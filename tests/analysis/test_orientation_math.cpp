@@ -163,6 +163,7 @@ TEST(Score, HandMadeArraysWithAMiss) {
 
 std::vector<cv::Point3d> Directions(const std::vector<double>& paper_deg) {
   std::vector<cv::Point3d> d;
+  d.reserve(paper_deg.size());
   for (double a : paper_deg) d.push_back(DirectionFromPaperAngle(a));
   return d;
 }
@@ -170,6 +171,7 @@ std::vector<cv::Point3d> Directions(const std::vector<double>& paper_deg) {
 TEST(Calibration, RecoversAConstantOffset) {
   const std::vector<double> raw = {0, 40, 95, 170, 200, 260, 300, 350};
   std::vector<double> truth;
+  truth.reserve(raw.size());
   for (double a : raw) truth.push_back(WrapDeg(a + 30));
   CalibrationFitConfig fit;
   const AngleCalibration c = FitCalibration(Directions(raw), truth, fit);
@@ -184,6 +186,7 @@ TEST(Calibration, RecoversAConstantOffset) {
 TEST(Calibration, RecoversAMirroredAxis) {
   const std::vector<double> raw = {0, 40, 95, 170, 200, 260, 300, 350};
   std::vector<double> truth;
+  truth.reserve(raw.size());
   for (double a : raw) truth.push_back(WrapDeg(100 - a));
   const AngleCalibration c = FitCalibration(Directions(raw), truth, {});
   EXPECT_EQ(c.sign, -1);

@@ -27,7 +27,7 @@ std::string TempDir(const std::string& name) {
 
 // A flat grey 64x48 image (binary PPM, which OpenCV reads).
 std::string GreyImage(const std::string& dir) {
-  const std::string image = dir + "/grey.ppm";
+  std::string image = dir + "/grey.ppm";
   std::ofstream ppm(image, std::ios::binary);
   ppm << "P6\n64 48\n255\n" << std::string(64 * 48 * 3, static_cast<char>(128));
   return image;

@@ -46,39 +46,41 @@ inline std::string BinaryPath() {
 
 }  // namespace p2cws::testing
 
-// Implementation of the policy: `missing` is a bool expression, `what` and `hint` streamable.
-#define P2CWS_REQUIRE_OR_SKIP_(missing, what, hint)                                  \
-  do {                                                                               \
-    if (missing) {                                                                   \
-      if (p2cws::testing::DataRequired()) {                                          \
-        GTEST_FAIL() << what << " (required: P2CWS_REQUIRE_DATA=1; " << hint << ")"; \
-      } else {                                                                       \
-        GTEST_SKIP() << what << " (skipped; " << hint                                \
-                     << "; P2CWS_REQUIRE_DATA=1 makes this a failure)";              \
-      }                                                                              \
-    }                                                                                \
+// Implementation of the policy: `missing` is a bool expression, `what` and `hint` strings.
+#define P2CWS_REQUIRE_OR_SKIP_(missing, what, hint)                                      \
+  do {                                                                                   \
+    if (missing) {                                                                       \
+      if (p2cws::testing::DataRequired()) {                                              \
+        GTEST_FAIL() << (what) << " (required: P2CWS_REQUIRE_DATA=1; " << (hint) << ")"; \
+      } else {                                                                           \
+        GTEST_SKIP() << (what) << " (skipped; " << (hint)                                \
+                     << "; P2CWS_REQUIRE_DATA=1 makes this a failure)";                  \
+      }                                                                                  \
+    }                                                                                    \
   } while (0)
 
 // A file or folder from ../shared/data (third-party data, never committed; P2CWS_DATA_DIR).
-#define P2CWS_REQUIRE_SHARED(path)                                         \
-  P2CWS_REQUIRE_OR_SKIP_(!p2cws::core::FileExists(path),                   \
-                         "shared evaluation data not present: " << (path), \
+#define P2CWS_REQUIRE_SHARED(path)                                                   \
+  P2CWS_REQUIRE_OR_SKIP_(!p2cws::core::FileExists(path),                             \
+                         "shared evaluation data not present: " + std::string(path), \
                          "put ../shared/data beside the repository or set P2CWS_DATA_DIR")
 
 // The demo video (Debian opencv-doc, installed by scripts/setup.sh; P2CWS_DEMO_VIDEO).
-#define P2CWS_REQUIRE_VIDEO(path)                                                              \
-  P2CWS_REQUIRE_OR_SKIP_(!p2cws::core::FileExists(path), "demo video not present: " << (path), \
+#define P2CWS_REQUIRE_VIDEO(path)                                        \
+  P2CWS_REQUIRE_OR_SKIP_(!p2cws::core::FileExists(path),                 \
+                         "demo video not present: " + std::string(path), \
                          "scripts/setup.sh installs opencv-doc, or set P2CWS_DEMO_VIDEO")
 
 // A converted model (scripts/setup.sh, which ./test.sh runs, converts them; P2CWS_MODEL_DIR).
-#define P2CWS_REQUIRE_MODEL(path)                                                         \
-  P2CWS_REQUIRE_OR_SKIP_(!p2cws::core::FileExists(path), "model not present: " << (path), \
+#define P2CWS_REQUIRE_MODEL(path)                                   \
+  P2CWS_REQUIRE_OR_SKIP_(!p2cws::core::FileExists(path),            \
+                         "model not present: " + std::string(path), \
                          "run scripts/setup.sh (./test.sh does)")
 
 // The built `p2cws` binary, whose path CTest passes in P2CWS_BIN.
-#define P2CWS_REQUIRE_BINARY()                                                       \
-  P2CWS_REQUIRE_OR_SKIP_(                                                            \
-      p2cws::testing::BinaryPath().empty() ||                                        \
-          !p2cws::core::FileExists(p2cws::testing::BinaryPath()),                    \
-      "p2cws binary not found (P2CWS_BIN='" << p2cws::testing::BinaryPath() << "')", \
+#define P2CWS_REQUIRE_BINARY()                                                     \
+  P2CWS_REQUIRE_OR_SKIP_(                                                          \
+      p2cws::testing::BinaryPath().empty() ||                                      \
+          !p2cws::core::FileExists(p2cws::testing::BinaryPath()),                  \
+      "p2cws binary not found (P2CWS_BIN='" + p2cws::testing::BinaryPath() + "')", \
       "run the test through ctest after building the p2cws target")

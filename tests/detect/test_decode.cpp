@@ -107,8 +107,8 @@ class TinyDarknet : public ::testing::Test {
     // Biases per anchor: tx, ty, tw, th, objectness, class.
     const float obj[3] = {3.f, -5.f, 0.f};
     std::vector<float> bias;
-    for (int a = 0; a < 3; ++a) {
-      for (float v : {0.f, 0.f, 0.f, 0.f, obj[a], 10.f}) bias.push_back(v);
+    for (float o : obj) {
+      for (float v : {0.f, 0.f, 0.f, 0.f, o, 10.f}) bias.push_back(v);
     }
     w.write(reinterpret_cast<const char*>(bias.data()), bias.size() * sizeof(float));
     std::vector<float> weights(18 * 3, 0.f);

@@ -226,8 +226,8 @@ TEST(IntentModel, IncompatibleModelFilesAreClearErrors) {
     std::ifstream in(good, std::ios::binary);
     bytes.assign(std::istreambuf_iterator<char>(in), {});
   }
-  auto write_variant = [&](const std::string& name, std::string b) {
-    const std::string p = TempPath(name);
+  auto write_variant = [&](const std::string& name, const std::string& b) {
+    std::string p = TempPath(name);
     std::ofstream(p, std::ios::binary) << b;
     return p;
   };
