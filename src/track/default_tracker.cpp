@@ -83,9 +83,9 @@ void DefaultTracker::MatchPass(const std::vector<int>& dets, const std::vector<i
     ++s.hit_streak;
     s.score = d.score;
     s.Vote(d);
-    if (s.state == TrackState::kLost) {
-      s.state = TrackState::kConfirmed;
-    } else if (s.state == TrackState::kTentative && s.hit_streak >= config_.min_hits) {
+    // A lost track is confirmed again at once; a tentative one after min_hits matches.
+    if (s.state == TrackState::kLost ||
+        (s.state == TrackState::kTentative && s.hit_streak >= config_.min_hits)) {
       s.state = TrackState::kConfirmed;
     }
     det_used_[free_dets[a]] = 1;

@@ -115,6 +115,7 @@ std::vector<core::Track> SortTracker::Update(const std::vector<core::Detection>&
 
   // 2. Associate.
   std::vector<const core::Detection*> dets;
+  dets.reserve(valid.size());
   for (const auto& d : valid) dets.push_back(&d);
   std::vector<core::BoxTlwhPx> boxes;
   for (const auto& s : slots_) boxes.push_back(s.kf.Box());
