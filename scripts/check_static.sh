@@ -9,8 +9,9 @@
 #
 # Why CI checks everything rather than "changed files": CI starts from a fresh clone with no
 # record of which commit last passed, so "changed" has no reliable base there; a merge can
-# also break a file nobody touched (a header it includes). Checking all sources takes about
-# two minutes on 2 cores (docs/TESTING.md) and keeps "zero findings on main" literally true.
+# also break a file nobody touched (a header it includes). Checking all sources costs about
+# 14 CPU-minutes, ~7 min on 2 idle cores (docs/TESTING.md), and keeps "zero findings on main"
+# literally true.
 #
 # clang-tidy reads the compile commands of a configure-only tree (build-tidy/, a few seconds,
 # never built), so the check needs neither ./test.sh's build nor a particular order in CI.
