@@ -35,10 +35,12 @@ cd "$BUILD"
 # detect_leaks: LeakSanitizer too. halt_on_error / -fno-sanitize-recover: the first finding
 # fails the test. The environment's own model/video/data overrides are dropped so the paths
 # above hold; P2CWS_DATA_DIR (../shared/data) is kept.
-# OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0: given a file it cannot decode, OpenCV's VideoCapture
-# probes for gPhoto2 (DSLR) cameras, and libgphoto2/libusb leak ~20 KB doing so (found by this
-# run: BadInput.UnreadableVideoIsAClearError). Not project code; that backend is switched off.
-env -u P2CWS_REQUIRE_DATA -u P2CWS_MODEL_DIR -u P2CWS_DEMO_VIDEO OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0 \
+# OpenCV's gPhoto2 and GStreamer video back-ends are switched off here: given a file it cannot
+# decode, VideoCapture tries them, and libgphoto2/libusb (~20 KB) and GStreamer's glib (16 KB,
+# not every run) leak (found by this run: BadInput.UnreadableVideoIsAClearError). Not project
+# code; files are then read by the FFmpeg back-end.
+env -u P2CWS_REQUIRE_DATA -u P2CWS_MODEL_DIR -u P2CWS_DEMO_VIDEO \
+  OPENCV_VIDEOIO_PRIORITY_GPHOTO2=0 OPENCV_VIDEOIO_PRIORITY_GSTREAMER=0 \
   ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:detect_stack_use_after_return=1:strict_string_checks=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --output-on-failure -j"${P2CWS_TEST_JOBS:-2}" --timeout 600
