@@ -1,5 +1,7 @@
 // Models, training, the model file and runtime inference. Tiny models and few epochs: the whole
 // file runs in well under a minute on 2 cores.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -7,8 +9,7 @@
 #include <random>
 #include <string>
 
-#include <gtest/gtest.h>
-
+#include "common/test_paths.h"
 #include "core/error.h"
 #include "core/paths.h"
 #include "features/pcnc_csv.h"
@@ -84,8 +85,8 @@ ModelSpec Spec(Arch a, int layers, int hidden) {
 }
 
 std::string TempPath(const std::string& name) {
-  return (fs::temp_directory_path() /
-          ("p2cws_intent_" + std::to_string(::getpid()) + "_" + name)).string();
+  return (fs::temp_directory_path() / ("p2cws_intent_" + std::to_string(::getpid()) + "_" + name))
+      .string();
 }
 
 TEST(IntentModel, ParameterCountsReproduceTableIII) {
@@ -108,7 +109,8 @@ TEST(IntentModel, FlatAdamWMatchesTorchAdamW) {
 class LearnsTrend : public ::testing::TestWithParam<Arch> {};
 
 TEST_P(LearnsTrend, FromSyntheticWindows) {
-  const auto train = BuildWindowSet(TrendTracks(40, 1), Protocol(), WindowStride::kDense, NoState());
+  const auto train =
+      BuildWindowSet(TrendTracks(40, 1), Protocol(), WindowStride::kDense, NoState());
   const auto test = BuildWindowSet(TrendTracks(20, 2), Protocol(), WindowStride::kDense, NoState());
   const ModelSpec spec = Spec(GetParam(), 2, 16);
   const IntentModel m = Train(train, nullptr, spec, NoState(), Protocol(), FastConfig());
@@ -176,7 +178,7 @@ TEST(IntentModel, FeatureOptionsAndThresholdsSurviveTheModelFile) {
 TEST(IntentModel, RuntimeBatchesPedestriansLikeOfflinePrediction) {
   const auto tracks = TrendTracks(6, 9);
   const auto set = BuildWindowSet(tracks, Protocol(), WindowStride::kReference, NoState());
-  const IntentModel m = Train(set, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), FastConfig());
+  IntentModel m = Train(set, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), FastConfig());
   const auto offline = Predict(m, set);
   // Every window of the set as one pedestrian whose history ends at the window's last row.
   std::vector<PedestrianHistory> peds;
@@ -185,9 +187,8 @@ TEST(IntentModel, RuntimeBatchesPedestriansLikeOfflinePrediction) {
     peds.push_back({w, tracks[win.track].rows.data(), win.rows.back() + 1});
   }
   peds.push_back({999, tracks[0].rows.data(), 3});  // too short: not ready
-  auto rt = IntentRuntime::FromModel(Train(set, nullptr, Spec(Arch::kGru, 1, 8), NoState(),
-                                           Protocol(), FastConfig()),
-                                     1);
+  // The runtime wraps the very model whose offline predictions it must reproduce.
+  auto rt = IntentRuntime::FromModel(std::move(m), 1);
   std::vector<IntentionEstimate> out;
   rt->Process(peds, &out);
   ASSERT_EQ(out.size(), peds.size());
@@ -225,8 +226,8 @@ TEST(IntentModel, IncompatibleModelFilesAreClearErrors) {
     std::ifstream in(good, std::ios::binary);
     bytes.assign(std::istreambuf_iterator<char>(in), {});
   }
-  auto write_variant = [&](const std::string& name, std::string b) {
-    const std::string p = TempPath(name);
+  auto write_variant = [&](const std::string& name, const std::string& b) {
+    std::string p = TempPath(name);
     std::ofstream(p, std::ios::binary) << b;
     return p;
   };
@@ -241,8 +242,8 @@ TEST(IntentModel, IncompatibleModelFilesAreClearErrors) {
   version[8] = 7;
   expect_error(write_variant("version.p2int", version), "format version 7");
   expect_error(write_variant("short.p2int", bytes.substr(0, bytes.size() - 10)), "truncated");
-  for (const char* n : {"text.p2int", "good.p2int", "shape.p2int", "arch.p2int", "version.p2int",
-                        "short.p2int"})
+  for (const char* n :
+       {"text.p2int", "good.p2int", "shape.p2int", "arch.p2int", "version.p2int", "short.p2int"})
     fs::remove(TempPath(n));
 }
 
@@ -250,11 +251,13 @@ TEST(IntentModel, RejectsInconsistentRequests) {
   const auto set = BuildWindowSet(TrendTracks(4, 3), Protocol(), WindowStride::kDense, NoState());
   TrainConfig cfg = FastConfig();
   cfg.predict_change = true;  // change heads without the state input
-  EXPECT_THROW(Train(set, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), cfg), core::Error);
+  EXPECT_THROW(Train(set, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), cfg),
+               core::Error);
   // Windows built with state given to a no-state model.
   const auto with_state = BuildWindowSet(TrendTracks(4, 3), Protocol(), WindowStride::kDense, {});
-  EXPECT_THROW(Train(with_state, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), FastConfig()),
-               core::Error);
+  EXPECT_THROW(
+      Train(with_state, nullptr, Spec(Arch::kGru, 1, 8), NoState(), Protocol(), FastConfig()),
+      core::Error);
   EXPECT_THROW(ParseArch("lstm"), core::Error);
   EXPECT_THROW(GetPreset("nope"), core::Error);
   for (const auto& name : PresetNames()) EXPECT_NO_THROW(GetPreset(name));
@@ -263,21 +266,24 @@ TEST(IntentModel, RejectsInconsistentRequests) {
 TEST(CrossValidation, EveryWindowIsPredictedOutOfFold) {
   const auto tracks = TrendTracks(12, 11);
   TrainConfig cfg = FastConfig();
-  const auto r = CrossValidate(tracks, nullptr, 3, Spec(Arch::kFfnn, 2, 8), NoState(), Protocol(), cfg);
+  const auto r =
+      CrossValidate(tracks, nullptr, 3, Spec(Arch::kFfnn, 2, 8), NoState(), Protocol(), cfg);
   const auto all = BuildWindowSet(tracks, Protocol(), WindowStride::kReference, NoState());
   EXPECT_EQ(r.windows.size(), all.size());
   ASSERT_EQ(r.pooled.size(), 2u);
   EXPECT_EQ(r.pooled[0].windows(), all.size());
   EXPECT_GE(r.pooled[0].model.Accuracy(), 0.9);
-  EXPECT_THROW(CrossValidate(tracks, nullptr, 13, Spec(Arch::kFfnn, 2, 8), NoState(), Protocol(), cfg),
-               core::Error);
+  EXPECT_THROW(
+      CrossValidate(tracks, nullptr, 13, Spec(Arch::kFfnn, 2, 8), NoState(), Protocol(), cfg),
+      core::Error);
 }
 
 // The two presets on the released data: trained on train (val is not used to pick anything),
 // scored on the 70 val windows of c = 0.5 s, h = 1.5 s. Reported in docs/INTENTION.md.
 TEST(Presets, ReproduceTheReportedValidationNumbers) {
   const std::string dir = core::DataDir() + "/pcnc";
-  if (!core::FileExists(dir + "/train")) GTEST_SKIP() << "PCNC data not found at " << dir;
+  P2CWS_REQUIRE_SHARED(dir + "/train");
+  P2CWS_REQUIRE_SHARED(dir + "/val");
   const auto train_tracks = features::ReadPcncDir(dir + "/train");
   const auto val_tracks = features::ReadPcncDir(dir + "/val");
   for (const char* name : {"best-state", "best-nostate"}) {
@@ -287,11 +293,24 @@ TEST(Presets, ReproduceTheReportedValidationNumbers) {
     const IntentModel m = Train(train, &val, p.spec, p.features, p.protocol, p.train);
     const auto ms = Evaluate(val, Predict(m, val), m.info().thresholds, p.features.with_state);
     ASSERT_EQ(ms[0].windows(), 70);
-    EXPECT_EQ(ms[0].copy_state.Correct(), 67);
+    EXPECT_EQ(ms[0].copy_state.Correct(), 67);  // the protocol's count (test_windowing.cpp)
+    EXPECT_EQ(ms[0].majority.Correct(), 44);
+    const Confusion& model = ms[0].model;
+    const Confusion& copy = ms[0].copy_state;
     if (p.features.with_state) {
-      EXPECT_GE(ms[0].model.Correct(), 65) << name;  // 66 when recorded: one false flip
+      // Against copy-state computed on the same windows: a change-head model keeps the state
+      // unless sure, so it may lose at most one window to a false flip (val has 3 state
+      // changes, none predictable: docs/INTENTION.md), and never more.
+      EXPECT_GE(model.Correct(), copy.Correct() - 1) << name;
+      EXPECT_LE(model.fp + model.fn, copy.fp + copy.fn + 1) << name;
+      EXPECT_GE(model.tp, copy.tp) << name;  // a crossing pedestrian is never un-flagged
+      EXPECT_GE(model.F1(), copy.F1() - 0.02) << name;
     } else {
-      EXPECT_GE(ms[0].model.Correct(), 54) << name;  // 56 when recorded; majority is 44
+      // No state to copy: against the best constant predictor on the same windows (majority,
+      // 44 of 70 = 0.63). The preset reaches 0.80; a model that learnt nothing scores about
+      // majority, one that learnt the wrong sign of a feature far below it.
+      EXPECT_GE(model.Correct(), ms[0].majority.Correct() + 10) << name;
+      EXPECT_GT(model.F1(), 0.6) << name;  // majority's F1 is 0: it never predicts crossing
     }
   }
 }
