@@ -28,11 +28,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
-
-#include "nn/model.h"
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "nn/model.h"
 
 namespace {
 

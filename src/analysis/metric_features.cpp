@@ -100,14 +100,17 @@ void MetricExtractor::Process(const MetricFrame& f, std::vector<MetricResult>* o
     m->has_vel = Velocity(h, &m->vel);
     if (m->has_vel && ground) {
       // Image velocity of the box centre over the same samples, from the homography inverse.
-      const cv::Point2d a = site_.ground->ToPx(m->pos - m->vel * 0.1), b = site_.ground->ToPx(m->pos);
+      const cv::Point2d a = site_.ground->ToPx(m->pos - m->vel * 0.1),
+                        b = site_.ground->ToPx(m->pos);
       m->vel_px = (b - a) * 10.0;
     } else if (m->has_vel) {
       m->vel_px = m->vel;
     }
   };
-  for (size_t k = 0; k < nv; ++k) update(vehicles_, f.vehicles[k].track_id, f.vehicles[k].box, &veh[k]);
-  for (size_t i = 0; i < np; ++i) update(peds_, f.pedestrians[i].track_id, f.pedestrians[i].box, &ped[i]);
+  for (size_t k = 0; k < nv; ++k)
+    update(vehicles_, f.vehicles[k].track_id, f.vehicles[k].box, &veh[k]);
+  for (size_t i = 0; i < np; ++i)
+    update(peds_, f.pedestrians[i].track_id, f.pedestrians[i].box, &ped[i]);
 
   // A direction given in image pixels at an image point, as a direction in the position frame.
   auto image_dir_to_frame = [&](const cv::Point2d& at_px, const cv::Point2d& dir_px) {
@@ -133,10 +136,10 @@ void MetricExtractor::Process(const MetricFrame& f, std::vector<MetricResult>* o
     int group = 0;
     for (size_t j = 0; j < np; ++j) {
       if (j == i) continue;
-      const double d = ground ? core::Norm(ped[i].pos - ped[j].pos)
-                              : KnowledgeBaseDistanceM(Centre(p.box), h, H_ped,
-                                                       Centre(f.pedestrians[j].box),
-                                                       f.pedestrians[j].box.h, H_ped);
+      const double d =
+          ground ? core::Norm(ped[i].pos - ped[j].pos)
+                 : KnowledgeBaseDistanceM(Centre(p.box), h, H_ped, Centre(f.pedestrians[j].box),
+                                          f.pedestrians[j].box.h, H_ped);
       if (d < 0.5 * site_.norm.group_diameter_m) ++group;
     }
     r.m.group_size = group;
@@ -191,8 +194,8 @@ void MetricExtractor::Process(const MetricFrame& f, std::vector<MetricResult>* o
           best = d;
           r.m.crosswalk_distance_m = static_cast<float>(d);
           r.m.crosswalk_cos.reset();
-          const cv::Point2d line = ground ? site_.ground->ToM(e.p1_px) - site_.ground->ToM(e.p2_px)
-                                          : e.p1_px - e.p2_px;
+          const cv::Point2d line =
+              ground ? site_.ground->ToM(e.p1_px) - site_.ground->ToM(e.p2_px) : e.p1_px - e.p2_px;
           if (body) {
             if (auto c = Cos(*body, line)) r.m.crosswalk_cos = static_cast<float>(*c);
           }
@@ -204,7 +207,8 @@ void MetricExtractor::Process(const MetricFrame& f, std::vector<MetricResult>* o
       const auto& rt = p.pose->image[core::kRightFootIndex];
       r.m.location_class = ToeLocation(site_, {{lt.u_px, lt.v_px}, {rt.u_px, rt.v_px}});
     } else {
-      r.m.location_class = ToeLocation(site_, {{p.box.x, p.box.Bottom()}, {p.box.Right(), p.box.Bottom()}});
+      r.m.location_class =
+          ToeLocation(site_, {{p.box.x, p.box.Bottom()}, {p.box.Right(), p.box.Bottom()}});
     }
     r.in_road = site_.InRoadPx(foot);
     r.m.crossing = r.in_road ? 1 : 0;

@@ -22,11 +22,10 @@
 #pragma once
 
 #include <deque>
+#include <opencv2/core/types.hpp>
 #include <optional>
 #include <unordered_map>
 #include <vector>
-
-#include <opencv2/core/types.hpp>
 
 #include "core/feature_values.h"
 #include "core/types.h"
@@ -35,8 +34,8 @@
 namespace p2cws::analysis {
 
 struct MetricConfig {
-  double min_speed_dt_s = 0.5;     // eq. (6): dt >= 0.5 s for a stable speed
-  double history_s = 2.0;          // motion history kept per track
+  double min_speed_dt_s = 0.5;         // eq. (6): dt >= 0.5 s for a stable speed
+  double history_s = 2.0;              // motion history kept per track
   double min_vehicle_speed_mps = 0.5;  // below this a vehicle is standing: not approaching
 };
 
@@ -62,7 +61,7 @@ struct MetricResult {
   std::optional<cv::Point2d> ground_m;  // foot point on the ground plane (with a homography)
   cv::Point2d velocity;                 // m/s on the ground (px/s without a homography)
   bool in_road = false;
-  int vehicle_id = -1;                  // the closest approaching vehicle, -1 when none
+  int vehicle_id = -1;  // the closest approaching vehicle, -1 when none
 };
 
 // The foot point of a box (bottom centre), image pixels.

@@ -26,11 +26,10 @@
 
 #include <array>
 #include <cstdint>
+#include <opencv2/core/types.hpp>
 #include <optional>
 #include <unordered_map>
 #include <vector>
-
-#include <opencv2/core/types.hpp>
 
 #include "core/feature_values.h"
 #include "core/types.h"
@@ -49,7 +48,7 @@ struct PcncMotionState {
   int64_t frame = 0;
 };
 struct PcncMotion {
-  cv::Point2d d;  // pixels since the previous row (0 on the first row)
+  cv::Point2d d;     // pixels since the previous row (0 on the first row)
   double speed = 0;  // normalised: m/s / N
 };
 // One motion step (the first row when `prev` is invalid). `fps` is the video's frame rate,
@@ -84,8 +83,7 @@ struct PcncFrame {
 
 // The eight scalar features of one pedestrian (PCNC encoding) and its motion vector.
 struct PcncScalars {
-  double n_group = 0, p_speed = 0, v_dist = 0, v_angle = 0, v_speed = 0, e_dist = 0,
-         e_angle = 0;
+  double n_group = 0, p_speed = 0, v_dist = 0, v_angle = 0, v_speed = 0, e_dist = 0, e_angle = 0;
   int e_loc = -1;
   cv::Point2d motion_px;  // d_ped of this row
   int vehicle_id = -1;    // the nearest vehicle's track id, -1 when none

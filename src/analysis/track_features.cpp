@@ -49,7 +49,8 @@ TrackOrientation OrientationTracker::Update(int id, int64_t t_us, std::optional<
     // Opposite directions blended half-way cancel out: take the new one.
     c->u = len > 1e-9 ? n * (1 / len) : *u;
   };
-  std::optional<cv::Point2d> body = body_deg ? std::optional<cv::Point2d>(Unit(*body_deg)) : std::nullopt;
+  std::optional<cv::Point2d> body =
+      body_deg ? std::optional<cv::Point2d>(Unit(*body_deg)) : std::nullopt;
   const bool moving = box_h > 0 && std::hypot(vx, vy) / box_h > config_.min_motion_heights_per_s;
   if (moving && config_.motion_weight > 0) {
     if (auto m = MotionPaperAngleDeg(vx, vy)) {

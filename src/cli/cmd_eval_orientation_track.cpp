@@ -19,7 +19,8 @@ CommandRegistrar reg("eval orientation-track", [](CLI::App& app) {
   cmd->add_option("--list", o->list_csv, "Labelled people: video#frame,x,y,w,h,orientation_deg")
       ->required();
   cmd->add_option("--site", o->site, "Site file of the video")->required();
-  cmd->add_option("--pose-variant", o->pose_variant, "BlazePose lite | full | heavy")->capture_default_str();
+  cmd->add_option("--pose-variant", o->pose_variant, "BlazePose lite | full | heavy")
+      ->capture_default_str();
   cmd->add_option("--min-iou", o->min_iou, "Label box to track box overlap")->capture_default_str();
   cmd->add_flag("--json", *json, "Print one JSON object");
   cmd->callback([o, json] {

@@ -21,7 +21,8 @@ void ExtractMain(const ExtractArgs& a) {
     throw core::Error("extract: give either --pedestrians PED.txt (track files) or --video V");
   service::ExtractReport rep;
   if (!a.pedestrians.empty()) {
-    if (!(a.fps > 0)) throw core::Error("extract: --fps is required with --pedestrians (the video's frame rate)");
+    if (!(a.fps > 0))
+      throw core::Error("extract: --fps is required with --pedestrians (the video's frame rate)");
     service::ExtractTracksOptions o;
     o.pedestrians = a.pedestrians;
     o.vehicles = a.vehicles;
@@ -32,7 +33,8 @@ void ExtractMain(const ExtractArgs& a) {
     o.video_id = a.video_id;
     rep = service::ExtractFromTracks(o);
   } else {
-    if (!a.vehicles.empty()) throw core::Error("extract: --vehicles goes with --pedestrians, not --video");
+    if (!a.vehicles.empty())
+      throw core::Error("extract: --vehicles goes with --pedestrians, not --video");
     service::ExtractVideoOptions o;
     o.video = a.video;
     o.site = a.site;
@@ -60,12 +62,14 @@ CommandRegistrar reg("extract", [](CLI::App& app) {
       "extract",
       "Write PCNC-format feature rows (docs/FEATURES.md) for a site's own footage, to label and "
       "train on:\n  p2cws extract --pedestrians PED.txt [--vehicles VEH.txt] --site S.yaml --fps F "
-      "--out OUT.csv [--features pcnc|metric]\n  p2cws extract --video V --site S.yaml --out OUT.csv");
+      "--out OUT.csv [--features pcnc|metric]\n  p2cws extract --video V --site S.yaml --out "
+      "OUT.csv");
   cmd->add_option("--pedestrians", a->pedestrians,
                   "MOTChallenge track file of pedestrians (frame,id,left,top,width,height,...; "
                   "frame 1-based)");
   cmd->add_option("--vehicles", a->vehicles, "MOTChallenge track file of vehicles (optional)");
-  cmd->add_option("--video", a->video, "Or: a video to run the pipeline on (fills the pose columns)");
+  cmd->add_option("--video", a->video,
+                  "Or: a video to run the pipeline on (fills the pose columns)");
   cmd->add_option("--site", a->site, "Site file (docs/SITE.md)")->required();
   cmd->add_option("--config", a->config, "With --video: run config over the site's sections");
   cmd->add_option("--fps", a->fps, "Frame rate of the video the track files come from");
@@ -73,7 +77,8 @@ CommandRegistrar reg("extract", [](CLI::App& app) {
   cmd->add_option("--features", a->mode,
                   "pcnc (default: the PCNC reference's arithmetic, for PCNC-trained models) | "
                   "metric (the paper's equations in metres)");
-  cmd->add_option("--video-id", a->video_id, "Value of the `video` column (default: the input's file stem)");
+  cmd->add_option("--video-id", a->video_id,
+                  "Value of the `video` column (default: the input's file stem)");
   cmd->add_option("--max-frames", a->max_frames, "With --video: stop after N frames");
   cmd->callback([a] { ExtractMain(*a); });
 });

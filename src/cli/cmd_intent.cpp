@@ -5,16 +5,16 @@
 
 #ifdef P2CWS_HAVE_TORCH
 
+#include <spdlog/spdlog.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
+#include <sstream>
 
 #include "core/error.h"
 #include "core/paths.h"
@@ -54,7 +54,7 @@ std::vector<double> ParseHorizons(const std::string& text) {
 // given on the command line overrides it.
 struct TrainFlags {
   std::string drop, preset, arch = "gru", horizons = "1.5", stride = "reference", mode = "pcnc",
-                      select = "val-accuracy", target = "state";
+                            select = "val-accuracy", target = "state";
   int layers = 2, hidden = 64, heads = 4, epochs = 10, batch = 4, lr_step = 5, ensemble = 1,
       threads = 1;
   double context = 0.5, lr = 1e-4, weight_decay = 1e-4, gamma = 0.1, clip = 0.1;
@@ -64,35 +64,70 @@ struct TrainFlags {
   std::map<std::string, CLI::Option*> opt;
 
   void Add(CLI::App* cmd) {
-    opt["preset"] = cmd->add_option("--preset", preset, "Named recipe (best-state, best-nostate, paper); flags override it");
-    opt["arch"] = cmd->add_option("--arch", arch, "ffnn | gru | transformer")->capture_default_str();
-    opt["layers"] = cmd->add_option("--layers", layers, "Layers (Table III: 2-4)")->capture_default_str();
-    opt["hidden"] = cmd->add_option("--hidden", hidden, "Hidden units / transformer d_ff (32, 64, 128)")->capture_default_str();
-    opt["heads"] = cmd->add_option("--heads", heads, "Transformer attention heads")->capture_default_str();
-    opt["dropout"] = cmd->add_option("--dropout", dropout, "Dropout (transformer default 0.1, else 0)");
-    opt["context"] = cmd->add_option("--context", context, "Context length c in seconds")->capture_default_str();
-    opt["horizons"] = cmd->add_option("--horizons", horizons, "Horizons in seconds, comma separated (one head each)")->capture_default_str();
-    opt["feature-mode"] = cmd->add_option("--feature-mode", mode, "Which extractor made the CSV rows: pcnc (the released PCNC data) | metric (`p2cws extract --features metric`); recorded in the model, checked at run time")->capture_default_str();
-    opt["no-state"] = cmd->add_flag("--no-state", no_state, "Without the current-state input (50-d F_t)");
-    opt["no-pose"] = cmd->add_flag("--no-pose", no_pose, "Drop the 42 pose values from F_t (beyond the paper)");
-    opt["location-onehot"] = cmd->add_flag("--location-onehot", loc_onehot, "e_loc one-hot (road, sidewalk, person, car, none, other)");
-    opt["drop"] = cmd->add_option("--drop", drop, "Scalar columns to leave out, comma separated (e.g. v_angle,n_group)");
+    opt["preset"] = cmd->add_option(
+        "--preset", preset, "Named recipe (best-state, best-nostate, paper); flags override it");
+    opt["arch"] =
+        cmd->add_option("--arch", arch, "ffnn | gru | transformer")->capture_default_str();
+    opt["layers"] =
+        cmd->add_option("--layers", layers, "Layers (Table III: 2-4)")->capture_default_str();
+    opt["hidden"] =
+        cmd->add_option("--hidden", hidden, "Hidden units / transformer d_ff (32, 64, 128)")
+            ->capture_default_str();
+    opt["heads"] =
+        cmd->add_option("--heads", heads, "Transformer attention heads")->capture_default_str();
+    opt["dropout"] =
+        cmd->add_option("--dropout", dropout, "Dropout (transformer default 0.1, else 0)");
+    opt["context"] =
+        cmd->add_option("--context", context, "Context length c in seconds")->capture_default_str();
+    opt["horizons"] = cmd->add_option("--horizons", horizons,
+                                      "Horizons in seconds, comma separated (one head each)")
+                          ->capture_default_str();
+    opt["feature-mode"] =
+        cmd->add_option(
+               "--feature-mode", mode,
+               "Which extractor made the CSV rows: pcnc (the released PCNC data) | metric (`p2cws "
+               "extract --features metric`); recorded in the model, checked at run time")
+            ->capture_default_str();
+    opt["no-state"] =
+        cmd->add_flag("--no-state", no_state, "Without the current-state input (50-d F_t)");
+    opt["no-pose"] =
+        cmd->add_flag("--no-pose", no_pose, "Drop the 42 pose values from F_t (beyond the paper)");
+    opt["location-onehot"] =
+        cmd->add_flag("--location-onehot", loc_onehot,
+                      "e_loc one-hot (road, sidewalk, person, car, none, other)");
+    opt["drop"] = cmd->add_option(
+        "--drop", drop, "Scalar columns to leave out, comma separated (e.g. v_angle,n_group)");
     opt["epochs"] = cmd->add_option("--epochs", epochs, "Epochs")->capture_default_str();
     opt["batch"] = cmd->add_option("--batch", batch, "Batch size")->capture_default_str();
     opt["lr"] = cmd->add_option("--lr", lr, "AdamW learning rate")->capture_default_str();
-    opt["weight-decay"] = cmd->add_option("--weight-decay", weight_decay, "AdamW weight decay")->capture_default_str();
-    opt["lr-step"] = cmd->add_option("--lr-step", lr_step, "StepLR step in epochs")->capture_default_str();
+    opt["weight-decay"] = cmd->add_option("--weight-decay", weight_decay, "AdamW weight decay")
+                              ->capture_default_str();
+    opt["lr-step"] =
+        cmd->add_option("--lr-step", lr_step, "StepLR step in epochs")->capture_default_str();
     opt["lr-gamma"] = cmd->add_option("--lr-gamma", gamma, "StepLR factor")->capture_default_str();
-    opt["clip"] = cmd->add_option("--clip", clip, "Gradient-norm clipping (0: off)")->capture_default_str();
+    opt["clip"] =
+        cmd->add_option("--clip", clip, "Gradient-norm clipping (0: off)")->capture_default_str();
     opt["seed"] = cmd->add_option("--seed", seed, "Seed")->capture_default_str();
-    opt["stride"] = cmd->add_option("--stride", stride, "Training windows: reference | dense")->capture_default_str();
-    opt["select"] = cmd->add_option("--select", select, "Epoch kept: val-accuracy | val-loss | last")->capture_default_str();
-    opt["target"] = cmd->add_option("--target", target, "Heads predict: state | change (needs state)")->capture_default_str();
-    opt["standardize"] = cmd->add_flag("--standardize", standardize, "z-score F_t with train statistics");
-    opt["transition-weight"] = cmd->add_option("--transition-weight", transition_weight, "Loss weight of windows that change state")->capture_default_str();
-    opt["threshold"] = cmd->add_option("--threshold", threshold, "Decision threshold; with state: flip iff P(change) > t")->capture_default_str();
-    opt["ensemble"] = cmd->add_option("--ensemble", ensemble, "Members (seeds seed, seed+1, ...)")->capture_default_str();
-    opt["threads"] = cmd->add_option("--threads", threads, "LibTorch threads for training")->capture_default_str();
+    opt["stride"] = cmd->add_option("--stride", stride, "Training windows: reference | dense")
+                        ->capture_default_str();
+    opt["select"] =
+        cmd->add_option("--select", select, "Epoch kept: val-accuracy | val-loss | last")
+            ->capture_default_str();
+    opt["target"] =
+        cmd->add_option("--target", target, "Heads predict: state | change (needs state)")
+            ->capture_default_str();
+    opt["standardize"] =
+        cmd->add_flag("--standardize", standardize, "z-score F_t with train statistics");
+    opt["transition-weight"] = cmd->add_option("--transition-weight", transition_weight,
+                                               "Loss weight of windows that change state")
+                                   ->capture_default_str();
+    opt["threshold"] = cmd->add_option("--threshold", threshold,
+                                       "Decision threshold; with state: flip iff P(change) > t")
+                           ->capture_default_str();
+    opt["ensemble"] = cmd->add_option("--ensemble", ensemble, "Members (seeds seed, seed+1, ...)")
+                          ->capture_default_str();
+    opt["threads"] = cmd->add_option("--threads", threads, "LibTorch threads for training")
+                         ->capture_default_str();
     opt["verbose"] = cmd->add_flag("--verbose", verbose, "Log every epoch");
   }
   bool Given(const std::string& name) const { return opt.at(name)->count() > 0; }
@@ -105,8 +140,10 @@ struct TrainFlags {
     if (Given("layers") || !Given("preset")) p.spec.layers = layers;
     if (Given("hidden") || !Given("preset")) p.spec.hidden = hidden;
     if (Given("heads") || !Given("preset")) p.spec.heads = heads;
-    if (Given("dropout")) p.spec.dropout = dropout;
-    else if (!Given("preset")) p.spec.dropout = p.spec.arch == in::Arch::kTransformer ? 0.1f : 0.f;
+    if (Given("dropout"))
+      p.spec.dropout = dropout;
+    else if (!Given("preset"))
+      p.spec.dropout = p.spec.arch == in::Arch::kTransformer ? 0.1f : 0.f;
     if (Given("context") || !Given("preset")) p.protocol.context_s = context;
     if (Given("horizons") || !Given("preset")) p.protocol.horizons_s = ParseHorizons(horizons);
     if (Given("feature-mode")) p.features.mode = mode;
@@ -154,8 +191,8 @@ struct TrainFlags {
 std::string Describe(const in::ModelInfo& i) {
   std::ostringstream s;
   s << in::ArchName(i.spec.arch) << ' ' << i.spec.layers << 'x' << i.spec.hidden
-    << (i.features.with_state ? ", with state" : ", without state") << ", c " << i.protocol.context_s
-    << " s (T " << i.context_rows << "), horizons";
+    << (i.features.with_state ? ", with state" : ", without state") << ", c "
+    << i.protocol.context_s << " s (T " << i.context_rows << "), horizons";
   for (double h : i.protocol.horizons_s) s << ' ' << in::HorizonKey(h);
   if (i.predict_change) s << ", change heads";
   if (i.members > 1) s << ", ensemble of " << i.members;
@@ -173,7 +210,8 @@ nlohmann::json MetricsJson(const std::vector<in::HorizonMetrics>& ms) {
         {"majority_accuracy", m.majority.Accuracy()},
         {"transition_windows", m.transition_windows()},
         {"transition_accuracy", m.transition_accuracy()},
-        {"confusion", {{"tp", m.model.tp}, {"tn", m.model.tn}, {"fp", m.model.fp}, {"fn", m.model.fn}}},
+        {"confusion",
+         {{"tp", m.model.tp}, {"tn", m.model.tn}, {"fp", m.model.fp}, {"fn", m.model.fn}}},
         {"copy_state_f1", m.copy_state.F1()},
         {"majority_f1", m.majority.F1()},
         {"majority_label", m.majority_label},
@@ -184,19 +222,21 @@ nlohmann::json MetricsJson(const std::vector<in::HorizonMetrics>& ms) {
 
 void PrintMetrics(const std::vector<in::HorizonMetrics>& ms, std::ostream& o) {
   char line[400];
-  std::snprintf(line, sizeof(line), "%-7s %7s | %8s %6s %5s %5s %5s %5s | %10s %6s | %8s | %11s %8s\n",
-                "horizon", "windows", "accuracy", "F1", "TP", "TN", "FP", "FN", "copy-state", "F1",
-                "majority", "transitions", "accuracy");
+  std::snprintf(line, sizeof(line),
+                "%-7s %7s | %8s %6s %5s %5s %5s %5s | %10s %6s | %8s | %11s %8s\n", "horizon",
+                "windows", "accuracy", "F1", "TP", "TN", "FP", "FN", "copy-state", "F1", "majority",
+                "transitions", "accuracy");
   o << line;
   for (const auto& m : ms) {
-    std::snprintf(line, sizeof(line),
-                  "%-7s %7lld | %8.4f %6.4f %5lld %5lld %5lld %5lld | %10.4f %6.4f | %8.4f | %11lld %8.4f\n",
-                  (in::HorizonKey(m.horizon_s) + " s").c_str(), static_cast<long long>(m.windows()),
-                  m.model.Accuracy(), m.model.F1(), static_cast<long long>(m.model.tp),
-                  static_cast<long long>(m.model.tn), static_cast<long long>(m.model.fp),
-                  static_cast<long long>(m.model.fn), m.copy_state.Accuracy(), m.copy_state.F1(),
-                  m.majority.Accuracy(), static_cast<long long>(m.transition_windows()),
-                  m.transition_accuracy());
+    std::snprintf(
+        line, sizeof(line),
+        "%-7s %7lld | %8.4f %6.4f %5lld %5lld %5lld %5lld | %10.4f %6.4f | %8.4f | %11lld %8.4f\n",
+        (in::HorizonKey(m.horizon_s) + " s").c_str(), static_cast<long long>(m.windows()),
+        m.model.Accuracy(), m.model.F1(), static_cast<long long>(m.model.tp),
+        static_cast<long long>(m.model.tn), static_cast<long long>(m.model.fp),
+        static_cast<long long>(m.model.fn), m.copy_state.Accuracy(), m.copy_state.F1(),
+        m.majority.Accuracy(), static_cast<long long>(m.transition_windows()),
+        m.transition_accuracy());
     o << line;
   }
 }
@@ -213,19 +253,23 @@ CommandRegistrar reg("intent", [](CLI::App& app) {
 
   // ---- train
   {
-    auto* cmd = intent->add_subcommand("train", "Train a model on DIR/train, early-stop on DIR/val");
+    auto* cmd =
+        intent->add_subcommand("train", "Train a model on DIR/train, early-stop on DIR/val");
     auto flags = std::make_shared<TrainFlags>();
     auto data = std::make_shared<std::string>(core::DataDir() + "/pcnc");
     auto out = std::make_shared<std::string>();
-    cmd->add_option("--data", *data, "Folder with train/ and val/ CSV folders")->capture_default_str();
+    cmd->add_option("--data", *data, "Folder with train/ and val/ CSV folders")
+        ->capture_default_str();
     cmd->add_option("--out", *out, "Model file to write")->required();
     flags->Add(cmd);
     cmd->callback([flags, data, out] {
       const in::Preset recipe = flags->Resolve();
       const auto train_tracks = features::ReadPcncDir(*data + "/train");
       const auto val_tracks = features::ReadPcncDir(*data + "/val");
-      const auto train = in::BuildWindowSet(train_tracks, recipe.protocol, recipe.train.stride, recipe.features);
-      const auto val = in::BuildWindowSet(val_tracks, recipe.protocol, in::WindowStride::kReference, recipe.features);
+      const auto train =
+          in::BuildWindowSet(train_tracks, recipe.protocol, recipe.train.stride, recipe.features);
+      const auto val = in::BuildWindowSet(val_tracks, recipe.protocol, in::WindowStride::kReference,
+                                          recipe.features);
       in::TrainReport report;
       in::IntentModel model = in::Train(train, &val, recipe.spec, recipe.features, recipe.protocol,
                                         recipe.train, &report);
@@ -243,7 +287,8 @@ CommandRegistrar reg("intent", [](CLI::App& app) {
       for (int e : report.best_epoch) std::cout << ' ' << e;
       std::cout << "\nval (" << *data << "/val):\n";
       PrintMetrics(in::Evaluate(val, in::Predict(model, val), model.info().thresholds,
-                                model.info().features.with_state), std::cout);
+                                model.info().features.with_state),
+                   std::cout);
     });
   }
 
@@ -261,11 +306,11 @@ CommandRegistrar reg("intent", [](CLI::App& app) {
     cmd->callback([model_path, data, json, dump] {
       const in::IntentModel model = in::IntentModel::Load(*model_path);
       const auto tracks = ReadTracks(*data);
-      const auto set = in::BuildWindowSet(tracks, model.info().protocol, in::WindowStride::kReference,
-                                          model.info().features);
+      const auto set = in::BuildWindowSet(tracks, model.info().protocol,
+                                          in::WindowStride::kReference, model.info().features);
       const auto probs = in::Predict(model, set);
-      const auto ms = in::Evaluate(set, probs, model.info().thresholds,
-                                   model.info().features.with_state);
+      const auto ms =
+          in::Evaluate(set, probs, model.info().thresholds, model.info().features.with_state);
       if (!dump->empty()) {
         std::ofstream o(*dump);
         if (!o) throw core::Error(*dump + ": cannot open for writing");
@@ -277,8 +322,9 @@ CommandRegistrar reg("intent", [](CLI::App& app) {
         for (int w = 0; w < set.size(); ++w) {
           const auto& win = set.windows[w];
           const auto& t = tracks[win.track];
-          o << t.source << ',' << t.video << ',' << t.ped_id << ',' << t.rows[win.rows.front()].frame
-            << ',' << t.rows[win.rows.back()].frame << ',' << set.last_state[w];
+          o << t.source << ',' << t.video << ',' << t.ped_id << ','
+            << t.rows[win.rows.front()].frame << ',' << t.rows[win.rows.back()].frame << ','
+            << set.last_state[w];
           for (int h = 0; h < set.H; ++h) {
             const float p = probs[static_cast<size_t>(w) * set.H + h];
             o << ',' << t.rows[win.label_rows[h]].frame << ',' << set.Label(w, h) << ',' << p << ','
@@ -337,7 +383,8 @@ CommandRegistrar reg("intent", [](CLI::App& app) {
     auto folds = std::make_shared<int>(8);
     auto json = std::make_shared<bool>(false);
     auto dump = std::make_shared<std::string>();
-    cmd->add_option("--data", *data, "Folder with train/ (and val/ for --select val-*)")->capture_default_str();
+    cmd->add_option("--data", *data, "Folder with train/ (and val/ for --select val-*)")
+        ->capture_default_str();
     cmd->add_option("--folds", *folds, "Folds (videos dealt round-robin)")->capture_default_str();
     cmd->add_option("--dump", *dump, "Write every out-of-fold window (labels, state, P) as CSV");
     cmd->add_flag("--json", *json, "Print one JSON object");
@@ -359,10 +406,11 @@ CommandRegistrar reg("intent", [](CLI::App& app) {
         o << '\n';
         for (int w = 0; w < r.windows.size(); ++w) {
           const auto& win = r.windows.windows[w];
-          o << r.fold[w] << ',' << r.windows.group[w] << ',' << win.track << ','
-            << win.rows.back() << ',' << r.windows.last_state[w];
+          o << r.fold[w] << ',' << r.windows.group[w] << ',' << win.track << ',' << win.rows.back()
+            << ',' << r.windows.last_state[w];
           for (int h = 0; h < r.windows.H; ++h) o << ',' << r.windows.Label(w, h);
-          for (int h = 0; h < r.windows.H; ++h) o << ',' << r.probs[static_cast<size_t>(w) * r.windows.H + h];
+          for (int h = 0; h < r.windows.H; ++h)
+            o << ',' << r.probs[static_cast<size_t>(w) * r.windows.H + h];
           o << '\n';
         }
       }

@@ -25,27 +25,31 @@ void RunMain(const service::RunOptions& a) {
                 st["ms_per_frame"].get<double>(), st["calls"].get<long long>(),
                 st["ms_per_call"].get<double>(), st["failures"].get<long long>());
   }
-  std::printf("  person detections %lld, poses %lld, confirmed tracks %lld, undecodable frames "
-              "skipped %lld\n",
-              s["person_detections"].get<long long>(), s["poses"].get<long long>(),
-              s["confirmed_tracks"].get<long long>(), s["decode_failures"].get<long long>());
+  std::printf(
+      "  person detections %lld, poses %lld, confirmed tracks %lld, undecodable frames "
+      "skipped %lld\n",
+      s["person_detections"].get<long long>(), s["poses"].get<long long>(),
+      s["confirmed_tracks"].get<long long>(), s["decode_failures"].get<long long>());
   if (!s["site"].get<std::string>().empty()) {
-    std::printf("  features (%s): %lld pedestrian rows over %lld tracks; P(crossing) %s: %lld "
-                "rows over %lld tracks\n",
-                s["feature_mode"].get<std::string>().c_str(), s["pedestrian_rows"].get<long long>(),
-                s["pedestrian_tracks"].get<long long>(), s["intent"].get<bool>() ? "on" : "off",
-                s["p_cross_rows"].get<long long>(), s["p_cross_tracks"].get<long long>());
+    std::printf(
+        "  features (%s): %lld pedestrian rows over %lld tracks; P(crossing) %s: %lld "
+        "rows over %lld tracks\n",
+        s["feature_mode"].get<std::string>().c_str(), s["pedestrian_rows"].get<long long>(),
+        s["pedestrian_tracks"].get<long long>(), s["intent"].get<bool>() ? "on" : "off",
+        s["p_cross_rows"].get<long long>(), s["p_cross_tracks"].get<long long>());
   }
   if (s["warnings"].is_object()) {
     const auto& w = s["warnings"];
-    std::printf("  warnings: %lld conflicts (max level: %lld advisory, %lld warning, %lld imminent)\n",
-                w["conflicts"].get<long long>(), w["conflicts_by_max_level"]["advisory"].get<long long>(),
-                w["conflicts_by_max_level"]["warning"].get<long long>(),
-                w["conflicts_by_max_level"]["imminent"].get<long long>());
+    std::printf(
+        "  warnings: %lld conflicts (max level: %lld advisory, %lld warning, %lld imminent)\n",
+        w["conflicts"].get<long long>(), w["conflicts_by_max_level"]["advisory"].get<long long>(),
+        w["conflicts_by_max_level"]["warning"].get<long long>(),
+        w["conflicts_by_max_level"]["imminent"].get<long long>());
   }
   std::printf("outputs:\n");
   for (const auto& [k, v] : s["outputs"].items())
-    std::printf("  %s\n", v.get<std::string>().empty() ? "(no video: --no-video)" : v.get<std::string>().c_str());
+    std::printf("  %s\n", v.get<std::string>().empty() ? "(no video: --no-video)"
+                                                       : v.get<std::string>().c_str());
 }
 
 CommandRegistrar reg("run", [](CLI::App& app) {
@@ -76,7 +80,8 @@ CommandRegistrar reg("run", [](CLI::App& app) {
                   "the site's reference_position)");
   cmd->add_option("--max-frames", a->max_frames, "Stop after N frames");
   cmd->add_option("--pose-variant", a->pose_variant, "BlazePose lite | full | heavy");
-  cmd->add_option("--threads", a->threads, "Inference threads, set once for the run (0: OpenCV's default)");
+  cmd->add_option("--threads", a->threads,
+                  "Inference threads, set once for the run (0: OpenCV's default)");
   cmd->add_flag("--no-video", a->no_video, "Do not write the annotated video");
   cmd->add_flag("--no-pose", a->no_pose, "Skip 3D pose estimation");
   cmd->add_flag("--no-track", a->no_track, "Skip tracking (poses then follow raw detections)");

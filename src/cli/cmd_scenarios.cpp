@@ -30,8 +30,10 @@ CommandRegistrar reg("scenarios", [](CLI::App& app) {
                   "tshark decodes it), scenarios played one after the other");
   cmd->add_option("--origin", *origin,
                   "WGS84 lat lon [alt] of the scenarios' metre origin (default 48.137154 "
-                  "11.576124 520)")->expected(2, 3);
-  cmd->add_option("--station-id", v2x->station_id, "The RSU's ITS station id")->capture_default_str();
+                  "11.576124 520)")
+      ->expected(2, 3);
+  cmd->add_option("--station-id", v2x->station_id, "The RSU's ITS station id")
+      ->capture_default_str();
   cmd->callback([dir, json, v2x, origin] {
     if (!origin->empty()) {
       v2x->origin = {(*origin)[0], (*origin)[1], origin->size() > 2 ? (*origin)[2] : 0.0};

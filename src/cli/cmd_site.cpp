@@ -36,7 +36,8 @@ CommandRegistrar reg("site", [](CLI::App& app) {
                 j["roads"].size(), j["lanes"].size());
     if (j.contains("ground_plane")) {
       std::printf("  ground plane: %d point pairs, reprojection error RMS %.3f m, max %.3f m\n",
-                  j["ground_plane"]["points"].get<int>(), j["ground_plane"]["rms_error_m"].get<double>(),
+                  j["ground_plane"]["points"].get<int>(),
+                  j["ground_plane"]["rms_error_m"].get<double>(),
                   j["ground_plane"]["max_error_m"].get<double>());
     } else {
       std::printf("  no ground plane: distances by eq. (5) (Table I heights); no warnings\n");

@@ -43,10 +43,10 @@ inline FeatureValues NanFeatureValues() {
 struct PedestrianMeasurement {
   int64_t frame = 0;
   std::array<float, kNumPoseFeatureValues> pose{};  // 14 joints, PCNC's body frame
-  int group_size = 0;                                // other pedestrians within the group circle
+  int group_size = 0;                               // other pedestrians within the group circle
   float speed_mps = 0.f;
-  std::optional<float> vehicle_distance_m;   // closest approaching vehicle; none -> 0 / 0 / 0
-  std::optional<float> v2p_cos;              // cos(body direction, vehicle direction)
+  std::optional<float> vehicle_distance_m;  // closest approaching vehicle; none -> 0 / 0 / 0
+  std::optional<float> v2p_cos;             // cos(body direction, vehicle direction)
   float vehicle_speed_mps = 0.f;
   std::optional<float> crosswalk_distance_m;  // closest crosswalk entrance
   std::optional<float> crosswalk_cos;         // cos(body direction, entrance line)

@@ -12,8 +12,8 @@ namespace {
 // tolerance relative to the coordinates so that pixel and metre inputs behave alike.
 int Orient(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& c) {
   const double v = Cross(b - a, c - a);
-  const double scale = std::max({std::abs(b.x - a.x), std::abs(b.y - a.y), std::abs(c.x - a.x),
-                                 std::abs(c.y - a.y), 1e-300});
+  const double scale = std::max(
+      {std::abs(b.x - a.x), std::abs(b.y - a.y), std::abs(c.x - a.x), std::abs(c.y - a.y), 1e-300});
   if (std::abs(v) <= 1e-12 * scale * scale) return 0;
   return v > 0 ? 1 : -1;
 }

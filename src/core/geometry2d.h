@@ -7,10 +7,9 @@
 // (except where they return a vector) and thread-safe.
 #pragma once
 
+#include <opencv2/core/types.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core/types.hpp>
 
 namespace p2cws::core {
 

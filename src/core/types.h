@@ -5,11 +5,10 @@
 
 #include <array>
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "core/feature_values.h"
 #include "core/warning.h"
@@ -50,7 +49,7 @@ struct Frame {
 struct Detection {
   BoxTlwhPx box;
   ObjectClass cls = ObjectClass::kPerson;
-  float score = 0;          // detector confidence in [0,1]
+  float score = 0;           // detector confidence in [0,1]
   int source_class_id = -1;  // the detector's own label (e.g. COCO id), for diagnostics
 };
 
@@ -62,22 +61,50 @@ struct Track {
   int id = -1;
   ObjectClass cls = ObjectClass::kPerson;
   TrackState state = TrackState::kTentative;
-  BoxTlwhPx box;            // current estimate (filtered) in pixels
+  BoxTlwhPx box;                   // current estimate (filtered) in pixels
   float vx_pxps = 0, vy_pxps = 0;  // centre velocity, pixels per second
-  float score = 0;          // score of the last associated detection
-  int hits = 0;             // total associated detections
-  int age_frames = 0;       // frames since creation
+  float score = 0;                 // score of the last associated detection
+  int hits = 0;                    // total associated detections
+  int age_frames = 0;              // frames since creation
   int frames_since_update = 0;
 };
 
 // BlazePose GHUM 3D landmark topology: 33 body landmarks (MediaPipe order).
 constexpr int kNumPoseLandmarks = 33;
 enum PoseLandmark : int {
-  kNose = 0, kLeftEyeInner, kLeftEye, kLeftEyeOuter, kRightEyeInner, kRightEye, kRightEyeOuter,
-  kLeftEar, kRightEar, kMouthLeft, kMouthRight, kLeftShoulder, kRightShoulder, kLeftElbow,
-  kRightElbow, kLeftWrist, kRightWrist, kLeftPinky, kRightPinky, kLeftIndex, kRightIndex,
-  kLeftThumb, kRightThumb, kLeftHip, kRightHip, kLeftKnee, kRightKnee, kLeftAnkle, kRightAnkle,
-  kLeftHeel, kRightHeel, kLeftFootIndex, kRightFootIndex
+  kNose = 0,
+  kLeftEyeInner,
+  kLeftEye,
+  kLeftEyeOuter,
+  kRightEyeInner,
+  kRightEye,
+  kRightEyeOuter,
+  kLeftEar,
+  kRightEar,
+  kMouthLeft,
+  kMouthRight,
+  kLeftShoulder,
+  kRightShoulder,
+  kLeftElbow,
+  kRightElbow,
+  kLeftWrist,
+  kRightWrist,
+  kLeftPinky,
+  kRightPinky,
+  kLeftIndex,
+  kRightIndex,
+  kLeftThumb,
+  kRightThumb,
+  kLeftHip,
+  kRightHip,
+  kLeftKnee,
+  kRightKnee,
+  kLeftAnkle,
+  kRightAnkle,
+  kLeftHeel,
+  kRightHeel,
+  kLeftFootIndex,
+  kRightFootIndex
 };
 const char* PoseLandmarkName(int i);
 
@@ -100,10 +127,10 @@ struct WorldLandmark {
 };
 
 struct Pose3D {
-  int track_id = -1;       // -1 when not associated with a track
+  int track_id = -1;         // -1 when not associated with a track
   int detection_index = -1;  // index into FrameResult::detections when made from a detection
-  BoxTlwhPx person_box;    // the box the crop was made from
-  float pose_score = 0;    // the model's person-presence flag, [0,1]
+  BoxTlwhPx person_box;      // the box the crop was made from
+  float pose_score = 0;      // the model's person-presence flag, [0,1]
   std::array<Landmark, kNumPoseLandmarks> image;
   std::array<WorldLandmark, kNumPoseLandmarks> world;
 };
@@ -111,20 +138,20 @@ struct Pose3D {
 // What the scene, feature and intention stages know of one pedestrian track in one frame.
 struct PedestrianResult {
   int track_id = -1;
-  int64_t t_us = 0;           // the frame's time (the observation these values describe)
-  BoxTlwhPx box;              // the track's box
-  int pose_index = -1;        // into FrameResult::poses when this frame has a pose for it
-  bool pose_held = false;     // the pose columns are the track's last valid pose (no pose now)
-  bool has_pose = false;      // the track has had a valid pose (pose columns are meaningful)
-  FeatureValues features{};   // F_t, PCNC encoding (core/feature_values.h)
-  bool in_road = false;       // foot point inside a road or crosswalk polygon (the state)
+  int64_t t_us = 0;          // the frame's time (the observation these values describe)
+  BoxTlwhPx box;             // the track's box
+  int pose_index = -1;       // into FrameResult::poses when this frame has a pose for it
+  bool pose_held = false;    // the pose columns are the track's last valid pose (no pose now)
+  bool has_pose = false;     // the track has had a valid pose (pose columns are meaningful)
+  FeatureValues features{};  // F_t, PCNC encoding (core/feature_values.h)
+  bool in_road = false;      // foot point inside a road or crosswalk polygon (the state)
   std::optional<cv::Point2d> ground_m;  // foot point on the ground plane (site homography)
-  cv::Point2d velocity_mps;   // ground-plane velocity (0 without a homography / history)
+  cv::Point2d velocity_mps;             // ground-plane velocity (0 without a homography / history)
   std::optional<double> body_deg, head_deg;  // track-smoothed orientation, paper convention
   std::optional<double> body_deg_frame, head_deg_frame;  // from this frame's pose alone
-  cv::Point2d velocity_pxps;  // the track's image velocity (box centre), pixels per second
-  std::vector<float> p_cross;  // P(crossing) per horizon (FrameResult::horizons_s), smoothed;
-                               // empty until the track covers the model's context
+  cv::Point2d velocity_pxps;       // the track's image velocity (box centre), pixels per second
+  std::vector<float> p_cross;      // P(crossing) per horizon (FrameResult::horizons_s), smoothed;
+                                   // empty until the track covers the model's context
   std::vector<float> p_cross_raw;  // the same, before smoothing
   std::vector<uint8_t> crossing;   // per horizon, the decision with hysteresis
 };
@@ -133,10 +160,10 @@ struct PedestrianResult {
 // vehicle track (foot point through the homography) or an OBU report (which replaces a camera
 // track within the fusion radius).
 struct GroundVehicle {
-  int64_t id = -1;        // camera: the track id; OBU: an id of its own (>= kObuIdBase)
-  std::string label;      // OBU: the station id as sent; camera: ""
+  int64_t id = -1;    // camera: the track id; OBU: an id of its own (>= kObuIdBase)
+  std::string label;  // OBU: the station id as sent; camera: ""
   bool from_obu = false;
-  int64_t t_us = 0;       // observation time
+  int64_t t_us = 0;  // observation time
   cv::Point2d position_m;
   double speed_mps = 0, heading_deg = 0;  // OBU only (camera: the engine estimates them)
   double length_m = 4.5, width_m = 1.8;

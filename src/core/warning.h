@@ -4,10 +4,9 @@
 #pragma once
 
 #include <cstdint>
+#include <opencv2/core/types.hpp>
 #include <optional>
 #include <string>
-
-#include <opencv2/core/types.hpp>
 
 namespace p2cws::core {
 

@@ -1,14 +1,14 @@
 #include "detect/detector.h"
 
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
-#include <spdlog/spdlog.h>
-#include <yaml-cpp/yaml.h>
 
 #include "core/error.h"
 #include "core/paths.h"
@@ -19,23 +19,33 @@ namespace p2cws::detect {
 // --- Labels -----------------------------------------------------------------------------------
 
 const std::vector<std::string>& CocoLabels() {
-  static const std::vector<std::string> labels = {
-      "person",        "bicycle",      "car",           "motorcycle",    "airplane",
-      "bus",           "train",        "truck",         "boat",          "traffic light",
-      "fire hydrant",  "stop sign",    "parking meter", "bench",         "bird",
-      "cat",           "dog",          "horse",         "sheep",         "cow",
-      "elephant",      "bear",         "zebra",         "giraffe",       "backpack",
-      "umbrella",      "handbag",      "tie",           "suitcase",      "frisbee",
-      "skis",          "snowboard",    "sports ball",   "kite",          "baseball bat",
-      "baseball glove", "skateboard",  "surfboard",     "tennis racket", "bottle",
-      "wine glass",    "cup",          "fork",          "knife",         "spoon",
-      "bowl",          "banana",       "apple",         "sandwich",      "orange",
-      "broccoli",      "carrot",       "hot dog",       "pizza",         "donut",
-      "cake",          "chair",        "couch",         "potted plant",  "bed",
-      "dining table",  "toilet",       "tv",            "laptop",        "mouse",
-      "remote",        "keyboard",     "cell phone",    "microwave",     "oven",
-      "toaster",       "sink",         "refrigerator",  "book",          "clock",
-      "vase",          "scissors",     "teddy bear",    "hair drier",    "toothbrush"};
+  static const std::vector<std::string> labels = {"person",        "bicycle",      "car",
+                                                  "motorcycle",    "airplane",     "bus",
+                                                  "train",         "truck",        "boat",
+                                                  "traffic light", "fire hydrant", "stop sign",
+                                                  "parking meter", "bench",        "bird",
+                                                  "cat",           "dog",          "horse",
+                                                  "sheep",         "cow",          "elephant",
+                                                  "bear",          "zebra",        "giraffe",
+                                                  "backpack",      "umbrella",     "handbag",
+                                                  "tie",           "suitcase",     "frisbee",
+                                                  "skis",          "snowboard",    "sports ball",
+                                                  "kite",          "baseball bat", "baseball glove",
+                                                  "skateboard",    "surfboard",    "tennis racket",
+                                                  "bottle",        "wine glass",   "cup",
+                                                  "fork",          "knife",        "spoon",
+                                                  "bowl",          "banana",       "apple",
+                                                  "sandwich",      "orange",       "broccoli",
+                                                  "carrot",        "hot dog",      "pizza",
+                                                  "donut",         "cake",         "chair",
+                                                  "couch",         "potted plant", "bed",
+                                                  "dining table",  "toilet",       "tv",
+                                                  "laptop",        "mouse",        "remote",
+                                                  "keyboard",      "cell phone",   "microwave",
+                                                  "oven",          "toaster",      "sink",
+                                                  "refrigerator",  "book",         "clock",
+                                                  "vase",          "scissors",     "teddy bear",
+                                                  "hair drier",    "toothbrush"};
   return labels;
 }
 
@@ -43,7 +53,8 @@ std::optional<core::ObjectClass> MapLabel(const std::string& label) {
   using core::ObjectClass;
   if (label == "person" || label == "pedestrian") return ObjectClass::kPerson;
   // A two-wheeler with its rider: the paper's "cyclist" (Table I, 1.5 m).
-  if (label == "bicycle" || label == "motorcycle" || label == "cyclist") return ObjectClass::kCyclist;
+  if (label == "bicycle" || label == "motorcycle" || label == "cyclist")
+    return ObjectClass::kCyclist;
   if (label == "car") return ObjectClass::kCar;
   if (label == "bus") return ObjectClass::kBus;
   if (label == "truck") return ObjectClass::kTruck;
@@ -60,22 +71,38 @@ void LoadDetectorConfig(const YAML::Node& node, const std::string& where, Detect
     const YAML::Node& v = kv.second;
     const std::string at = where + "." + key;
     try {
-      if (key == "kind") c->kind = v.as<std::string>();
-      else if (key == "model") c->model_path = v.as<std::string>();
-      else if (key == "weights") c->weights_path = v.as<std::string>();
-      else if (key == "input_size") c->input_width = c->input_height = v.as<int>();
-      else if (key == "input_width") c->input_width = v.as<int>();
-      else if (key == "input_height") c->input_height = v.as<int>();
-      else if (key == "score_threshold") c->score_threshold = v.as<float>();
-      else if (key == "nms_iou_threshold") c->nms_iou_threshold = v.as<float>();
-      else if (key == "max_detections") c->max_detections = v.as<int>();
-      else if (key == "peak_kernel") c->peak_kernel = v.as<int>();
-      else if (key == "yolo_layout") c->yolo_layout = v.as<std::string>();
-      else if (key == "labels") c->labels = v.as<std::vector<std::string>>();
-      else if (key == "num_threads") c->num_threads = v.as<int>();
-      else if (key == "backend") c->backend = v.as<std::string>();
-      else if (key == "resize") c->resize = v.as<std::string>();
-      else throw core::Error(at + ": unknown key");
+      if (key == "kind")
+        c->kind = v.as<std::string>();
+      else if (key == "model")
+        c->model_path = v.as<std::string>();
+      else if (key == "weights")
+        c->weights_path = v.as<std::string>();
+      else if (key == "input_size")
+        c->input_width = c->input_height = v.as<int>();
+      else if (key == "input_width")
+        c->input_width = v.as<int>();
+      else if (key == "input_height")
+        c->input_height = v.as<int>();
+      else if (key == "score_threshold")
+        c->score_threshold = v.as<float>();
+      else if (key == "nms_iou_threshold")
+        c->nms_iou_threshold = v.as<float>();
+      else if (key == "max_detections")
+        c->max_detections = v.as<int>();
+      else if (key == "peak_kernel")
+        c->peak_kernel = v.as<int>();
+      else if (key == "yolo_layout")
+        c->yolo_layout = v.as<std::string>();
+      else if (key == "labels")
+        c->labels = v.as<std::vector<std::string>>();
+      else if (key == "num_threads")
+        c->num_threads = v.as<int>();
+      else if (key == "backend")
+        c->backend = v.as<std::string>();
+      else if (key == "resize")
+        c->resize = v.as<std::string>();
+      else
+        throw core::Error(at + ": unknown key");
     } catch (const YAML::Exception& e) {
       throw core::Error(at + ": bad value (" + e.msg + ")");
     }
@@ -133,8 +160,8 @@ cv::dnn::Net LoadNet(const std::string& what, const std::function<cv::dnn::Net()
   try {
     net = load();
   } catch (const cv::Exception& e) {
-    throw core::Error("detector: cannot load " + what + " (corrupt or unsupported model): " +
-                      e.msg);
+    throw core::Error("detector: cannot load " + what +
+                      " (corrupt or unsupported model): " + e.msg);
   }
   if (net.empty()) throw core::Error("detector: " + what + " loaded as an empty network");
   net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
@@ -203,8 +230,8 @@ class CenterNetDetector : public Detector {
       }
     }
     if (heat_.index < 0) {
-      throw core::Error("detector: unexpected CenterNet output shapes from '" +
-                        config_.model_path + "' (want [1,H,W," + std::to_string(classes) +
+      throw core::Error("detector: unexpected CenterNet output shapes from '" + config_.model_path +
+                        "' (want [1,H,W," + std::to_string(classes) +
                         "] and [1,H,W,4], NHWC or NCHW)");
     }
   }
@@ -242,8 +269,8 @@ class CenterNetDetector : public Detector {
     const float* heat = Hwc(heat_, &heat_hwc_);
     const float* wh = Hwc(wh_, &wh_hwc_);
     const float stride = static_cast<float>(iw) / heat_.w;
-    auto raw = DecodeCenterNet(heat, wh, heat_.h, heat_.w, heat_.c, stride,
-                               config_.score_threshold, config_.peak_kernel, sx, sy,
+    auto raw = DecodeCenterNet(heat, wh, heat_.h, heat_.w, heat_.c, stride, config_.score_threshold,
+                               config_.peak_kernel, sx, sy,
                                /*max_candidates=*/4 * config_.max_detections);
     if (ox != 0 || oy != 0) {
       for (auto& r : raw) {
@@ -294,7 +321,7 @@ class CenterNetDetector : public Detector {
   std::vector<std::string> labels_;
   std::unique_ptr<nn::Model> model_;
   OutputView heat_, wh_;
-  cv::Mat resized_, canvas_;                // reused preprocessing buffers
+  cv::Mat resized_, canvas_;              // reused preprocessing buffers
   std::vector<float> heat_hwc_, wh_hwc_;  // only for NCHW outputs
 };
 
@@ -330,9 +357,9 @@ class YoloDetector : public Detector {
     std::vector<RawDetection> raw;
     if (config_.kind == "yolo-darknet") {
       // Darknet: RGB in [0,1], stretched (as darknet and OpenCV's sample do).
-      cv::Mat blob = cv::dnn::blobFromImage(image, 1 / 255.0,
-                                            {config_.input_width, config_.input_height},
-                                            cv::Scalar(), true, false, CV_32F);
+      cv::Mat blob =
+          cv::dnn::blobFromImage(image, 1 / 255.0, {config_.input_width, config_.input_height},
+                                 cv::Scalar(), true, false, CV_32F);
       net_.setInput(blob);
       std::vector<cv::Mat> outs;
       net_.forward(outs, out_names_);
@@ -392,11 +419,14 @@ class YoloDetector : public Detector {
     const int nc = static_cast<int>(labels_.size());
     std::string layout = config_.yolo_layout;
     if (layout == "auto") {
-      if (b == 5 + nc) layout = "v5";
-      else if (a == 4 + nc) layout = "v8";
-      else throw core::Error("detector: cannot tell YOLO layout from output [1," +
-                             std::to_string(a) + "," + std::to_string(b) + "] with " +
-                             std::to_string(nc) + " labels; set yolo_layout");
+      if (b == 5 + nc)
+        layout = "v5";
+      else if (a == 4 + nc)
+        layout = "v8";
+      else
+        throw core::Error("detector: cannot tell YOLO layout from output [1," + std::to_string(a) +
+                          "," + std::to_string(b) + "] with " + std::to_string(nc) +
+                          " labels; set yolo_layout");
     }
     const float* p = out.ptr<float>();
     const bool v8 = layout == "v8";
@@ -407,7 +437,9 @@ class YoloDetector : public Detector {
       throw core::Error("detector: YOLO output has " + std::to_string(fields - first_cls) +
                         " classes but " + std::to_string(nc) + " labels are configured");
     }
-    auto at = [&](int i, int f) { return v8 ? p[static_cast<size_t>(f) * n + i] : p[static_cast<size_t>(i) * fields + f]; };
+    auto at = [&](int i, int f) {
+      return v8 ? p[static_cast<size_t>(f) * n + i] : p[static_cast<size_t>(i) * fields + f];
+    };
     for (int i = 0; i < n; ++i) {
       const float obj = v8 ? 1.f : at(i, 4);
       int best = -1;
@@ -456,7 +488,10 @@ std::vector<RawDetection> DecodeCenterNet(const float* heat, const float* wh, in
           for (int dx = -r; dx <= r; ++dx) {
             const int xx = x + dx;
             if (xx < 0 || xx >= width) continue;
-            if (at(yy, xx, c) > s) { peak = false; break; }
+            if (at(yy, xx, c) > s) {
+              peak = false;
+              break;
+            }
           }
         }
         if (!peak) continue;

@@ -25,10 +25,9 @@
 #pragma once
 
 #include <memory>
+#include <opencv2/core.hpp>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "core/types.h"
 
@@ -39,20 +38,20 @@ class Node;
 namespace p2cws::detect {
 
 struct DetectorConfig {
-  std::string kind = "centernet";   // centernet | yolo-darknet | yolo-onnx
-  std::string model_path;           // .onnx, or the Darknet .cfg; empty: <model dir>/centernet.onnx
-  std::string weights_path;         // Darknet .weights (yolo-darknet only)
-  int input_width = 512;            // network input, pixels (CenterNet native: 512x512)
+  std::string kind = "centernet";  // centernet | yolo-darknet | yolo-onnx
+  std::string model_path;          // .onnx, or the Darknet .cfg; empty: <model dir>/centernet.onnx
+  std::string weights_path;        // Darknet .weights (yolo-darknet only)
+  int input_width = 512;           // network input, pixels (CenterNet native: 512x512)
   int input_height = 512;
-  float score_threshold = 0.3f;     // minimum class confidence, [0,1] (the pipeline uses 0.2)
-  float nms_iou_threshold = 0.5f;   // per-class non-maximum suppression, IoU
-  int max_detections = 100;         // per frame, after NMS
-  int peak_kernel = 3;              // CenterNet heatmap peak window (odd, cells)
-  std::string yolo_layout = "auto"; // yolo-onnx: auto | v5 | v8
-  std::vector<std::string> labels;  // model label names; empty: COCO-80
-  int num_threads = 0;              // inference threads; 0 = backend default (xnnpack: 1)
-  std::string backend = "auto";     // centernet: auto | xnnpack | opencv (YOLO: opencv only)
-  std::string resize = "stretch";   // centernet: stretch | letterbox
+  float score_threshold = 0.3f;      // minimum class confidence, [0,1] (the pipeline uses 0.2)
+  float nms_iou_threshold = 0.5f;    // per-class non-maximum suppression, IoU
+  int max_detections = 100;          // per frame, after NMS
+  int peak_kernel = 3;               // CenterNet heatmap peak window (odd, cells)
+  std::string yolo_layout = "auto";  // yolo-onnx: auto | v5 | v8
+  std::vector<std::string> labels;   // model label names; empty: COCO-80
+  int num_threads = 0;               // inference threads; 0 = backend default (xnnpack: 1)
+  std::string backend = "auto";      // centernet: auto | xnnpack | opencv (YOLO: opencv only)
+  std::string resize = "stretch";    // centernet: stretch | letterbox
 };
 
 // Loads `node` (a YAML map) over `config`; unknown keys and bad values throw core::Error naming

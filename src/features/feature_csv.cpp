@@ -32,8 +32,10 @@ void FeatureCsvWriter::Write(const std::string& video, const std::string& ped_id
     out_ << ',';
     if (i < kNumPoseValues && !pose_present) continue;
     if (std::isnan(v[i])) continue;
-    if (i == kColNGroup || i == kColELoc) out_ << static_cast<int64_t>(v[i]);
-    else out_ << ShortestDouble(v[i]);
+    if (i == kColNGroup || i == kColELoc)
+      out_ << static_cast<int64_t>(v[i]);
+    else
+      out_ << ShortestDouble(v[i]);
   }
   if (options_.crossing == FeatureCsvOptions::Crossing::kEmpty) out_ << ',';
   if (options_.crossing == FeatureCsvOptions::Crossing::kValues) out_ << ',' << (crossing ? 1 : 0);

@@ -22,9 +22,10 @@ void ValidateFeatureConfig(const FeatureConfig& c) {
     bool known = false;
     for (int i = kNumPoseValues; i < kNumFeatureColumns; ++i) known |= d == FeatureColumnName(i);
     if (!known)
-      throw core::Error("feature config: cannot drop '" + d +
-                        "' (droppable: n_group, p_speed, v_dist, v_angle, v_speed, e_dist, e_angle, "
-                        "e_loc; use pose=false for the pose)");
+      throw core::Error(
+          "feature config: cannot drop '" + d +
+          "' (droppable: n_group, p_speed, v_dist, v_angle, v_speed, e_dist, e_angle, "
+          "e_loc; use pose=false for the pose)");
   }
 }
 
@@ -40,8 +41,10 @@ void AssembleFt(const PcncRow& row, const FeatureConfig& config, float* out) {
   for (int i = config.pose ? 0 : kNumPoseValues; i < kColELoc; ++i) {
     if (i >= kNumPoseValues && !config.drop.empty() && Dropped(config, i)) continue;
     float v = row.values[i];
-    if (std::isnan(v)) v = config.missing_value;
-    else if (i == kColNGroup) v /= config.n_group_divisor;
+    if (std::isnan(v))
+      v = config.missing_value;
+    else if (i == kColNGroup)
+      v /= config.n_group_divisor;
     out[k++] = v;
   }
   const float loc = row.values[kColELoc];
@@ -66,12 +69,18 @@ core::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m, const Pc
   v[kColPSpeed] = static_cast<double>(m.speed_mps) / enc.ped_speed_norm_mps;
   // No approaching vehicle: the reference writes 0 for distance, angle and speed.
   const bool has_vehicle = m.vehicle_distance_m.has_value();
-  v[kColVDist] = has_vehicle ? std::exp(-static_cast<double>(*m.vehicle_distance_m) / enc.vehicle_dist_scale_m) : 0.0;
+  v[kColVDist] =
+      has_vehicle ? std::exp(-static_cast<double>(*m.vehicle_distance_m) / enc.vehicle_dist_scale_m)
+                  : 0.0;
   v[kColVAngle] = has_vehicle ? (m.v2p_cos ? 1.0 - static_cast<double>(*m.v2p_cos) : kNaN) : 0.0;
-  v[kColVSpeed] = has_vehicle ? static_cast<double>(m.vehicle_speed_mps) / enc.vehicle_speed_norm_mps : 0.0;
+  v[kColVSpeed] =
+      has_vehicle ? static_cast<double>(m.vehicle_speed_mps) / enc.vehicle_speed_norm_mps : 0.0;
   const bool has_cw = m.crosswalk_distance_m.has_value();
-  v[kColEDist] = has_cw ? std::exp(-static_cast<double>(*m.crosswalk_distance_m) / enc.crosswalk_dist_scale_m) : 0.0;
-  v[kColEAngle] = has_cw ? (m.crosswalk_cos ? 1.0 - static_cast<double>(*m.crosswalk_cos) : kNaN) : 0.0;
+  v[kColEDist] =
+      has_cw ? std::exp(-static_cast<double>(*m.crosswalk_distance_m) / enc.crosswalk_dist_scale_m)
+             : 0.0;
+  v[kColEAngle] =
+      has_cw ? (m.crosswalk_cos ? 1.0 - static_cast<double>(*m.crosswalk_cos) : kNaN) : 0.0;
   v[kColELoc] = static_cast<double>(m.location_class);
   return v;
 }

@@ -24,13 +24,13 @@ struct FeatureConfig {
   // arithmetic; the released PCNC CSVs) or "metric" (the paper's equations in metres). A model
   // records it; the run-time pipeline refuses to feed it rows of the other mode.
   std::string mode = "pcnc";
-  bool with_state = true;      // append `crossing` of the same row (Table III "with state")
-  float missing_value = 0.f;   // a missing cell (NaN) becomes this (reference: nan_to_num)
-  float e_loc_divisor = 50.f;  // ADE20K class index / 50, as the reference code scales it
-  float n_group_divisor = 1.f; // Table II says 10; the reference feeds the raw count
+  bool with_state = true;       // append `crossing` of the same row (Table III "with state")
+  float missing_value = 0.f;    // a missing cell (NaN) becomes this (reference: nan_to_num)
+  float e_loc_divisor = 50.f;   // ADE20K class index / 50, as the reference code scales it
+  float n_group_divisor = 1.f;  // Table II says 10; the reference feeds the raw count
   // Beyond the paper (defaults = the paper's F_t):
-  bool pose = true;              // false: drop the 42 pose values
-  bool location_onehot = false;  // e_loc as one-hot over kLocationClasses + "other"
+  bool pose = true;               // false: drop the 42 pose values
+  bool location_onehot = false;   // e_loc as one-hot over kLocationClasses + "other"
   std::vector<std::string> drop;  // scalar columns left out (names of pcnc_csv.h, not pose)
 };
 
@@ -64,7 +64,8 @@ using PedestrianMeasurement = core::PedestrianMeasurement;
 // Encodes one measurement as a CSV row (missing angles stay NaN, as in the released data).
 PcncRow EncodePcncRow(const PedestrianMeasurement& m, const PcncEncoding& enc = {});
 // The same encoding in double precision (what `p2cws extract` writes).
-core::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m, const PcncEncoding& enc = {});
+core::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m,
+                                        const PcncEncoding& enc = {});
 // A row of model input values from double-precision feature values (float, NaN kept).
 PcncRow ToPcncRow(int64_t frame, const core::FeatureValues& v, int crossing);
 

@@ -14,7 +14,6 @@
 namespace p2cws::features {
 namespace {
 
-
 std::vector<std::string_view> SplitFields(std::string_view line) {
   std::vector<std::string_view> out;
   size_t start = 0;
@@ -31,13 +30,12 @@ std::vector<std::string_view> SplitFields(std::string_view line) {
 
 std::string_view Trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+    s.remove_suffix(1);
   return s;
 }
 
-bool IsMissing(std::string_view s) {
-  return s.empty() || s == "nan" || s == "NaN" || s == "NAN";
-}
+bool IsMissing(std::string_view s) { return s.empty() || s == "nan" || s == "NaN" || s == "NAN"; }
 
 [[noreturn]] void Fail(const std::string& path, int line, const std::string& column,
                        const std::string& what) {
@@ -48,14 +46,16 @@ float ParseFloat(std::string_view s, const std::string& path, int line, const st
   if (IsMissing(s)) return std::numeric_limits<float>::quiet_NaN();
   float v = 0;
   auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec == std::errc::result_out_of_range) Fail(path, line, col, "'" + std::string(s) + "' out of range");
+  if (ec == std::errc::result_out_of_range)
+    Fail(path, line, col, "'" + std::string(s) + "' out of range");
   if (ec != std::errc() || ptr != s.data() + s.size())
     Fail(path, line, col, "'" + std::string(s) + "' is not a number");
   if (!std::isfinite(v)) Fail(path, line, col, "'" + std::string(s) + "' is not finite");
   return v;
 }
 
-int64_t ParseInteger(std::string_view s, const std::string& path, int line, const std::string& col) {
+int64_t ParseInteger(std::string_view s, const std::string& path, int line,
+                     const std::string& col) {
   if (IsMissing(s)) Fail(path, line, col, "empty, but this column may not be missing");
   int64_t v = 0;
   auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
@@ -90,8 +90,8 @@ std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
   std::vector<std::string> missing;
   const int c_video = find_col("video"), c_ped = find_col("ped_id"), c_frame = find_col("frame");
   const int c_cross = find_col("crossing");
-  for (auto [c, name] : {std::pair{c_video, "video"}, {c_ped, "ped_id"}, {c_frame, "frame"},
-                         {c_cross, "crossing"}})
+  for (auto [c, name] :
+       {std::pair{c_video, "video"}, {c_ped, "ped_id"}, {c_frame, "frame"}, {c_cross, "crossing"}})
     if (c < 0) missing.push_back(name);
   std::array<int, kNumFeatureColumns> c_feat{};
   for (int i = 0; i < kNumFeatureColumns; ++i) {
@@ -123,9 +123,10 @@ std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
     if (tracks.empty() || tracks.back().video != video || tracks.back().ped_id != ped) {
       for (const auto& t : tracks)
         if (t.video == video && t.ped_id == ped)
-          Fail(path, line_no, "ped_id", "track (video " + video + ", ped_id " + ped +
-                                            ") resumes after other rows; rows of a track must be "
-                                            "contiguous");
+          Fail(path, line_no, "ped_id",
+               "track (video " + video + ", ped_id " + ped +
+                   ") resumes after other rows; rows of a track must be "
+                   "contiguous");
       tracks.push_back(PcncTrack{path, video, ped, {}});
     }
     PcncRow row;

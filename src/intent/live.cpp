@@ -21,10 +21,12 @@ std::unique_ptr<LiveIntent> LiveIntent::FromRuntime(std::unique_ptr<IntentRuntim
   if (!config.feature_mode.empty() && config.feature_mode != info.features.mode) {
     throw core::Error("intent model '" + config.model_path + "' was trained on `" +
                       info.features.mode + "` features, but the run asks for `" +
-                      config.feature_mode + "` (features.mode in the site file): retrain the "
+                      config.feature_mode +
+                      "` (features.mode in the site file): retrain the "
                       "model on rows of that mode or change the mode");
   }
-  if (!(info.RowRateHz() > 0)) throw core::Error("intent model '" + config.model_path + "': row rate must be > 0");
+  if (!(info.RowRateHz() > 0))
+    throw core::Error("intent model '" + config.model_path + "': row rate must be > 0");
   if (!(config.off_threshold <= config.on_threshold))
     throw core::Error("intent: off_threshold must be <= on_threshold");
   return std::unique_ptr<LiveIntent>(new LiveIntent(std::move(runtime), config));
@@ -35,7 +37,8 @@ LiveIntent::LiveIntent(std::unique_ptr<IntentRuntime> runtime, const LiveIntentC
 
 void LiveIntent::Forget(int track_id) { tracks_.erase(track_id); }
 
-bool LiveIntent::WindowRows(int track_id, int64_t t_us, std::vector<features::PcncRow>* rows) const {
+bool LiveIntent::WindowRows(int track_id, int64_t t_us,
+                            std::vector<features::PcncRow>* rows) const {
   const auto it = tracks_.find(track_id);
   if (it == tracks_.end() || it->second.obs.empty()) return false;
   const auto& obs = it->second.obs;
@@ -63,8 +66,10 @@ bool LiveIntent::WindowRows(int track_id, int64_t t_us, std::vector<features::Pc
       double v = va;
       if (b && w > 0 && !Held(c)) {
         const double vb = b->v[c];
-        if (std::isfinite(va) && std::isfinite(vb)) v = va + w * (vb - va);
-        else if (!std::isfinite(va)) v = w >= 0.5 ? vb : va;  // the nearer one
+        if (std::isfinite(va) && std::isfinite(vb))
+          v = va + w * (vb - va);
+        else if (!std::isfinite(va))
+          v = w >= 0.5 ? vb : va;  // the nearer one
       }
       r.values[c] = static_cast<float>(v);
     }
@@ -117,11 +122,14 @@ void LiveIntent::Process(int64_t t_us, const std::vector<LivePedestrian>& peds,
       tr.smoothed = true;
     } else {
       const double dt_s = (t_us - tr.last_t_us) * 1e-6;
-      const double a = config_.smoothing_tau_s > 0 ? 1.0 - std::exp(-dt_s / config_.smoothing_tau_s) : 1.0;
+      const double a =
+          config_.smoothing_tau_s > 0 ? 1.0 - std::exp(-dt_s / config_.smoothing_tau_s) : 1.0;
       for (int h = 0; h < H; ++h) {
         tr.p_s[h] += static_cast<float>(a * (e.p_raw[h] - tr.p_s[h]));
-        if (tr.p_s[h] >= config_.on_threshold) tr.decision[h] = 1;
-        else if (tr.p_s[h] <= config_.off_threshold) tr.decision[h] = 0;
+        if (tr.p_s[h] >= config_.on_threshold)
+          tr.decision[h] = 1;
+        else if (tr.p_s[h] <= config_.off_threshold)
+          tr.decision[h] = 0;
       }
     }
     tr.last_t_us = t_us;

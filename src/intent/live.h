@@ -39,7 +39,7 @@ struct LiveIntentConfig {
   double smoothing_tau_s = 0.3;  // EMA time constant of P(crossing); 0 = no smoothing
   double on_threshold = 0.6;     // decision hysteresis
   double off_threshold = 0.4;
-  double max_gap_s = 0.5;        // a longer gap in a track's rows restarts its history
+  double max_gap_s = 0.5;  // a longer gap in a track's rows restarts its history
 };
 
 struct LivePedestrian {
@@ -63,7 +63,8 @@ class LiveIntent {
                                                  const LiveIntentConfig& config);
 
   // One call per frame, times increasing; out[i] for peds[i].
-  void Process(int64_t t_us, const std::vector<LivePedestrian>& peds, std::vector<LiveEstimate>* out);
+  void Process(int64_t t_us, const std::vector<LivePedestrian>& peds,
+               std::vector<LiveEstimate>* out);
   void Forget(int track_id);
 
   const ModelInfo& info() const { return runtime_->info(); }

@@ -77,7 +77,8 @@ void Annotator::DrawOverlay(cv::Mat* image) const {
     cv::polylines(*image, std::vector<std::vector<cv::Point>>{pts}, true, a.color, 1, cv::LINE_AA);
   }
   for (const auto& e : overlay_.entrances) {
-    const cv::Point p1(cvRound(e.p1_px.x), cvRound(e.p1_px.y)), p2(cvRound(e.p2_px.x), cvRound(e.p2_px.y));
+    const cv::Point p1(cvRound(e.p1_px.x), cvRound(e.p1_px.y)),
+        p2(cvRound(e.p2_px.x), cvRound(e.p2_px.y));
     cv::line(*image, p1, p2, {255, 255, 255}, 3, cv::LINE_AA);
     cv::circle(*image, p1, 4, {0, 0, 255}, cv::FILLED, cv::LINE_AA);
     if (!e.label.empty()) Label(image, e.label, p2, {255, 255, 255});
@@ -111,8 +112,8 @@ void Annotator::DrawPedestrians(const core::FrameResult& r, cv::Mat* image) cons
       std::snprintf(buf, sizeof(buf), "P %.2f", pc);
       cv::putText(*image, buf, {x - 2, y1 + 12}, cv::FONT_HERSHEY_SIMPLEX, 0.38, {0, 0, 0}, 3,
                   cv::LINE_AA);
-      cv::putText(*image, buf, {x - 2, y1 + 12}, cv::FONT_HERSHEY_SIMPLEX, 0.38,
-                  {255, 255, 255}, 1, cv::LINE_AA);
+      cv::putText(*image, buf, {x - 2, y1 + 12}, cv::FONT_HERSHEY_SIMPLEX, 0.38, {255, 255, 255}, 1,
+                  cv::LINE_AA);
     }
   }
 }
@@ -145,8 +146,9 @@ void Annotator::DrawWarnings(const core::FrameResult& r, cv::Mat* image) const {
     const cv::Point2d cp = to_px_(w.conflict_point_m);
     cv::line(*image, pp, vp, c, w.level == core::Level::kAdvisory ? 1 : 3, cv::LINE_AA);
     cv::drawMarker(*image, cp, c, cv::MARKER_TILTED_CROSS, 14, 2, cv::LINE_AA);
-    std::snprintf(buf, sizeof(buf), "#%llu %s %.1fs", static_cast<unsigned long long>(w.conflict_id),
-                  core::LevelName(w.level), w.time_to_conflict_s);
+    std::snprintf(buf, sizeof(buf), "#%llu %s %.1fs",
+                  static_cast<unsigned long long>(w.conflict_id), core::LevelName(w.level),
+                  w.time_to_conflict_s);
     Label(image, buf, {cvRound(0.5 * (pp.x + vp.x)), cvRound(0.5 * (pp.y + vp.y))}, c);
   }
 }

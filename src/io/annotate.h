@@ -11,9 +11,8 @@
 #include <deque>
 #include <functional>
 #include <map>
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "core/geometry2d.h"
 #include "core/types.h"
@@ -36,9 +35,9 @@ struct SiteOverlay {
 };
 
 struct AnnotatorConfig {
-  int trail_length = 30;         // frames of trail per track
-  float min_visibility = 0.5f;   // landmarks below this are not drawn
-  bool draw_detections = true;   // detector boxes, when the result has no tracks
+  int trail_length = 30;        // frames of trail per track
+  float min_visibility = 0.5f;  // landmarks below this are not drawn
+  bool draw_detections = true;  // detector boxes, when the result has no tracks
 };
 
 class Annotator {

@@ -19,8 +19,8 @@ json ToJson(const core::BoxTlwhPx& b) {
 }
 
 json ToJson(const core::Detection& d) {
-  return {{"class", core::ObjectClassName(d.cls)}, {"score", R(d.score, 1e-4)},
-          {"box", ToJson(d.box)}};
+  return {
+      {"class", core::ObjectClassName(d.cls)}, {"score", R(d.score, 1e-4)}, {"box", ToJson(d.box)}};
 }
 
 json ToJson(const core::Track& t) {
@@ -76,16 +76,11 @@ json ToJson(const core::PedestrianResult& p) {
   if (p.has_pose)
     for (int i = 0; i < core::kNumPoseFeatureValues; ++i)
       pose.push_back(std::isnan(p.features[i]) ? 0.0 : p.features[i]);
-  json out = {{"track_id", p.track_id},
-              {"t_us", p.t_us},
-              {"box", ToJson(p.box)},
-              {"features", f},
-              {"undefined", undefined},
-              {"pose_features", pose},
-              {"pose_held", p.pose_held},
-              {"in_road", p.in_road},
-              {"p_cross", p.p_cross},
-              {"p_cross_raw", p.p_cross_raw},
+  json out = {{"track_id", p.track_id},   {"t_us", p.t_us},
+              {"box", ToJson(p.box)},     {"features", f},
+              {"undefined", undefined},   {"pose_features", pose},
+              {"pose_held", p.pose_held}, {"in_road", p.in_road},
+              {"p_cross", p.p_cross},     {"p_cross_raw", p.p_cross_raw},
               {"crossing", p.crossing}};
   out["body_deg"] = p.body_deg ? json(*p.body_deg) : json(nullptr);
   out["head_deg"] = p.head_deg ? json(*p.head_deg) : json(nullptr);
@@ -102,8 +97,11 @@ json ToJson(const core::FrameResult& r) {
   for (const auto& t : r.tracks) tracks.push_back(ToJson(t));
   json poses = json::array();
   for (const auto& p : r.poses) poses.push_back(ToJson(p));
-  json out = {{"frame", r.frame_index}, {"t_us", r.t_us}, {"detections", dets},
-              {"tracks", tracks},       {"poses", poses}};
+  json out = {{"frame", r.frame_index},
+              {"t_us", r.t_us},
+              {"detections", dets},
+              {"tracks", tracks},
+              {"poses", poses}};
   if (!r.pedestrians.empty() || !r.horizons_s.empty()) {
     json peds = json::array();
     for (const auto& p : r.pedestrians) peds.push_back(ToJson(p));

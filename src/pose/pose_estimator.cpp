@@ -1,9 +1,9 @@
 #include "pose/pose_estimator.h"
 
-#include <cmath>
-
-#include <opencv2/imgproc.hpp>
 #include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 #include "core/paths.h"
@@ -23,13 +23,20 @@ void LoadPoseConfig(const YAML::Node& node, const std::string& where, PoseConfig
     const std::string key = kv.first.as<std::string>();
     const std::string at = where + "." + key;
     try {
-      if (key == "variant") c->variant = kv.second.as<std::string>();
-      else if (key == "model") c->model_path = kv.second.as<std::string>();
-      else if (key == "roi_scale") c->roi_scale = kv.second.as<float>();
-      else if (key == "min_pose_score") c->min_pose_score = kv.second.as<float>();
-      else if (key == "num_threads") c->num_threads = kv.second.as<int>();
-      else if (key == "backend") c->backend = kv.second.as<std::string>();
-      else throw core::Error(at + ": unknown key");
+      if (key == "variant")
+        c->variant = kv.second.as<std::string>();
+      else if (key == "model")
+        c->model_path = kv.second.as<std::string>();
+      else if (key == "roi_scale")
+        c->roi_scale = kv.second.as<float>();
+      else if (key == "min_pose_score")
+        c->min_pose_score = kv.second.as<float>();
+      else if (key == "num_threads")
+        c->num_threads = kv.second.as<int>();
+      else if (key == "backend")
+        c->backend = kv.second.as<std::string>();
+      else
+        throw core::Error(at + ": unknown key");
     } catch (const YAML::Exception& e) {
       throw core::Error(at + ": bad value (" + e.msg + ")");
     }
@@ -47,8 +54,8 @@ void CropSquare(const cv::Mat& image, const SquareRoi& roi, int size, cv::Mat* o
   const double x0 = roi.cx - roi.side / 2, y0 = roi.cy - roi.side / 2;
   const double m[6] = {s, 0, x0, 0, s, y0};
   const cv::Mat crop_to_frame(2, 3, CV_64F, const_cast<double*>(m));
-  cv::warpAffine(image, *out, crop_to_frame, {size, size},
-                 cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar());
+  cv::warpAffine(image, *out, crop_to_frame, {size, size}, cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_CONSTANT, cv::Scalar());
 }
 
 cv::Mat CropSquare(const cv::Mat& image, const SquareRoi& roi, int size) {
@@ -96,9 +103,12 @@ std::unique_ptr<PoseEstimator> PoseEstimator::Create(const PoseConfig& config) {
   // Identify the outputs by their size, then check all three are there.
   for (int i = 0; i < m.NumOutputs(); ++i) {
     const size_t n = m.OutputCount(i);
-    if (n == kModelLandmarks * 5) p->idx_ld_ = i;
-    else if (n == kModelLandmarks * 3) p->idx_world_ = i;
-    else if (n == 1) p->idx_flag_ = i;
+    if (n == kModelLandmarks * 5)
+      p->idx_ld_ = i;
+    else if (n == kModelLandmarks * 3)
+      p->idx_world_ = i;
+    else if (n == 1)
+      p->idx_flag_ = i;
   }
   if (p->idx_ld_ < 0 || p->idx_world_ < 0 || p->idx_flag_ < 0) {
     throw core::Error("pose: '" + path +

@@ -19,11 +19,10 @@
 #pragma once
 
 #include <memory>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "core/types.h"
 
@@ -74,8 +73,8 @@ class PoseEstimator {
   // Runs the network on an already-cropped size x size BGR image; landmarks stay in crop pixels
   // (used by tests against the TF.js reference and by Estimate()).
   struct RawOutput {
-    cv::Mat ld_3d;     // 39 x 5: x, y, z (crop pixels), visibility logit, presence logit
-    cv::Mat world_3d;  // 39 x 3 metres
+    cv::Mat ld_3d;        // 39 x 5: x, y, z (crop pixels), visibility logit, presence logit
+    cv::Mat world_3d;     // 39 x 3 metres
     float pose_flag = 0;  // [0,1]
   };
   RawOutput Run(const cv::Mat& crop_bgr);

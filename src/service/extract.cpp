@@ -26,7 +26,8 @@ struct Row {
   core::FeatureValues values;
   bool pose;
 };
-void WriteSorted(std::vector<Row>* rows, const std::string& video, features::FeatureCsvWriter* csv) {
+void WriteSorted(std::vector<Row>* rows, const std::string& video,
+                 features::FeatureCsvWriter* csv) {
   std::stable_sort(rows->begin(), rows->end(), [](const Row& a, const Row& b) {
     return a.id != b.id ? a.id < b.id : a.frame < b.frame;
   });
@@ -107,7 +108,8 @@ ExtractReport ExtractFromTracks(const ExtractTracksOptions& o) {
     ++rep.frames;
   }
   WriteSorted(&rows, video, &csv);
-  if (peds.stats.skipped > 0) rep.skipped = o.pedestrians + ": " + track::DescribeReadStats(peds.stats);
+  if (peds.stats.skipped > 0)
+    rep.skipped = o.pedestrians + ": " + track::DescribeReadStats(peds.stats);
   if (vehicles.stats.skipped > 0)
     rep.skipped += (rep.skipped.empty() ? "" : "; ") + o.vehicles + ": " +
                    track::DescribeReadStats(vehicles.stats);

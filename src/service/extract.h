@@ -28,7 +28,7 @@ struct ExtractTracksOptions {
   double fps = 0;           // the video's frame rate (> 0)
   std::string out;          // CSV
   std::string mode = "pcnc";
-  std::string video_id;     // `video` column; empty: the pedestrians file's stem
+  std::string video_id;  // `video` column; empty: the pedestrians file's stem
 };
 
 struct ExtractVideoOptions {
@@ -36,7 +36,7 @@ struct ExtractVideoOptions {
   std::string site;
   std::string config;  // optional run config over the site file's sections
   std::string out;
-  std::string mode;    // empty: the site's features.mode (pcnc by default)
+  std::string mode;  // empty: the site's features.mode (pcnc by default)
   std::string video_id;
   int64_t max_frames = -1;
 };

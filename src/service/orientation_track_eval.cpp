@@ -34,13 +34,14 @@ nlohmann::json TrackOrientationEval::ToJson() const {
   return {{"people", people}, {"matched", matched}, {"rows", rs}};
 }
 
-TrackOrientationEval EvaluateTrackOrientation(const TrackOrientationEvalOptions& o,
-                                              const std::function<void(int64_t, int64_t)>& progress) {
+TrackOrientationEval EvaluateTrackOrientation(
+    const TrackOrientationEvalOptions& o, const std::function<void(int64_t, int64_t)>& progress) {
   const auto samples = analysis::LoadOrientationList(o.list_csv);
   std::string video;
   int last_frame = -1;
   for (const auto& s : samples) {
-    if (s.frame < 0) throw core::Error(s.where + ": per-track evaluation needs video frames (video#frame)");
+    if (s.frame < 0)
+      throw core::Error(s.where + ": per-track evaluation needs video frames (video#frame)");
     if (!video.empty() && s.image_path != video)
       throw core::Error(s.where + ": every labelled person must come from one video");
     video = s.image_path;
@@ -61,7 +62,7 @@ TrackOrientationEval EvaluateTrackOrientation(const TrackOrientationEvalOptions&
   cfg.source_fps = source->Fps();
   auto pipeline = Pipeline::Create(cfg);
 
-  std::map<int, std::vector<Obs>> history;     // track id -> observations so far
+  std::map<int, std::vector<Obs>> history;  // track id -> observations so far
   std::vector<int> match_track(samples.size(), -1);
   std::vector<size_t> match_len(samples.size(), 0);  // observations of the track up to the label
   std::vector<std::optional<double>> frame_est(samples.size());
@@ -93,7 +94,8 @@ TrackOrientationEval EvaluateTrackOrientation(const TrackOrientationEvalOptions&
   TrackOrientationEval ev;
   ev.people = static_cast<int>(samples.size());
   for (int t : match_track) ev.matched += t >= 0;
-  ev.rows.push_back({"frame (eqs. 3-4 on the frame's pose)", analysis::ScoreOrientation(frame_est, truth)});
+  ev.rows.push_back(
+      {"frame (eqs. 3-4 on the frame's pose)", analysis::ScoreOrientation(frame_est, truth)});
   auto variants = o.variants;
   if (variants.empty()) {
     for (double tau : {0.2, 0.4, 1.0}) {
@@ -119,7 +121,8 @@ TrackOrientationEval EvaluateTrackOrientation(const TrackOrientationEvalOptions&
       const auto& h = history[match_track[i]];
       analysis::TrackOrientation out;
       for (size_t k = 0; k < match_len[i]; ++k) {
-        const std::optional<double> pose_angle = c.motion_weight >= 1.0 ? std::nullopt : h[k].body_deg;
+        const std::optional<double> pose_angle =
+            c.motion_weight >= 1.0 ? std::nullopt : h[k].body_deg;
         out = tracker.Update(0, h[k].t_us, pose_angle, std::nullopt, h[k].v_pxps.x, h[k].v_pxps.y,
                              h[k].h_px);
       }

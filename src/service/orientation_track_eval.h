@@ -9,10 +9,9 @@
 // Same metrics as Table IV (analysis/orientation_eval.h): Acc 22.5, Acc 45, MAE, misses.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "analysis/orientation_eval.h"
 #include "analysis/track_features.h"
@@ -24,7 +23,8 @@ struct TrackOrientationEvalOptions {
   std::string site;      // site file of that video
   std::string pose_variant = "full";
   double min_iou = 0.5;
-  std::vector<std::pair<std::string, analysis::OrientationTrackConfig>> variants;  // empty: defaults
+  std::vector<std::pair<std::string, analysis::OrientationTrackConfig>>
+      variants;  // empty: defaults
 };
 
 struct TrackOrientationEvalRow {

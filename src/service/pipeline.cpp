@@ -1,14 +1,14 @@
 #include "service/pipeline.h"
 
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numeric>
-#include <set>
-
 #include <opencv2/core/utility.hpp>
-#include <spdlog/spdlog.h>
-#include <yaml-cpp/yaml.h>
+#include <set>
 
 #include "analysis/orientation.h"
 #include "core/error.h"
@@ -51,15 +51,22 @@ void ForKeys(const YAML::Node& node, const std::string& where, F f) {
 
 void LoadSchedule(const YAML::Node& node, const std::string& where, ScheduleConfig* s) {
   ForKeys(node, where, [&](const std::string& key, const YAML::Node& v, const std::string&) {
-    if (key == "detect_every_n_frames") s->detect_every_n_frames = v.as<int>();
-    else if (key == "pose") s->pose = v.as<bool>();
-    else if (key == "pose_min_box_height_px") s->pose_min_box_height_px = v.as<float>();
-    else if (key == "max_poses_per_frame") s->max_poses_per_frame = v.as<int>();
-    else if (key == "pose_rate_hz") s->pose_rate_hz = v.as<double>();
-    else return false;
+    if (key == "detect_every_n_frames")
+      s->detect_every_n_frames = v.as<int>();
+    else if (key == "pose")
+      s->pose = v.as<bool>();
+    else if (key == "pose_min_box_height_px")
+      s->pose_min_box_height_px = v.as<float>();
+    else if (key == "max_poses_per_frame")
+      s->max_poses_per_frame = v.as<int>();
+    else if (key == "pose_rate_hz")
+      s->pose_rate_hz = v.as<double>();
+    else
+      return false;
     return true;
   });
-  if (s->detect_every_n_frames < 1) throw core::Error(where + ".detect_every_n_frames: must be >= 1");
+  if (s->detect_every_n_frames < 1)
+    throw core::Error(where + ".detect_every_n_frames: must be >= 1");
   if (s->max_poses_per_frame < 0) throw core::Error(where + ".max_poses_per_frame: must be >= 0");
   if (!(s->pose_rate_hz >= 0 && s->pose_rate_hz <= 1000)) {
     throw core::Error(where + ".pose_rate_hz: must be in [0, 1000] Hz");
@@ -104,8 +111,10 @@ void LoadScene(const YAML::Node& node, const std::string& where, SceneConfig* s)
 
 void LoadIntent(const YAML::Node& node, const std::string& where, IntentStageConfig* c) {
   ForKeys(node, where, [&](const std::string& key, const YAML::Node& v, const std::string& at) {
-    if (key == "enabled") c->enabled = v.as<bool>();
-    else if (key == "model") c->model_path = v.as<std::string>();
+    if (key == "enabled")
+      c->enabled = v.as<bool>();
+    else if (key == "model")
+      c->model_path = v.as<std::string>();
     else if (key == "threads") {
       c->threads = v.as<int>();
       if (c->threads < 1 || c->threads > 64) throw core::Error(at + ": must be in [1, 64]");
@@ -113,9 +122,12 @@ void LoadIntent(const YAML::Node& node, const std::string& where, IntentStageCon
       c->smoothing_tau_s = v.as<double>();
       if (!(c->smoothing_tau_s >= 0 && c->smoothing_tau_s <= 10))
         throw core::Error(at + ": must be in [0, 10] s");
-    } else if (key == "on_threshold") c->on_threshold = v.as<double>();
-    else if (key == "off_threshold") c->off_threshold = v.as<double>();
-    else return false;
+    } else if (key == "on_threshold")
+      c->on_threshold = v.as<double>();
+    else if (key == "off_threshold")
+      c->off_threshold = v.as<double>();
+    else
+      return false;
     return true;
   });
   if (!(c->off_threshold >= 0 && c->off_threshold <= c->on_threshold && c->on_threshold <= 1))
@@ -135,12 +147,18 @@ void LoadWarn(const YAML::Node& node, const std::string& where, WarnStageConfig*
         *v = kv.second.as<double>();
         if (!(*v > 0 && *v < 100)) throw core::Error(at + ": must be in (0, 100)");
       };
-      if (key == "enabled") c->enabled = kv.second.as<bool>();
-      else if (key == "pedestrian_sigma_m") positive(&c->pedestrian_sigma_m);
-      else if (key == "vehicle_sigma_m") positive(&c->vehicle_sigma_m);
-      else if (key == "obu_sigma_m") positive(&c->obu_sigma_m);
-      else if (key == "fuse_radius_m") positive(&c->fuse_radius_m);
-      else engine[kv.first] = kv.second;
+      if (key == "enabled")
+        c->enabled = kv.second.as<bool>();
+      else if (key == "pedestrian_sigma_m")
+        positive(&c->pedestrian_sigma_m);
+      else if (key == "vehicle_sigma_m")
+        positive(&c->vehicle_sigma_m);
+      else if (key == "obu_sigma_m")
+        positive(&c->obu_sigma_m);
+      else if (key == "fuse_radius_m")
+        positive(&c->fuse_radius_m);
+      else
+        engine[kv.first] = kv.second;
     } catch (const YAML::Exception& e) {
       throw core::Error(at + ": bad value (" + e.msg + ")");
     }
@@ -162,19 +180,34 @@ YAML::Node ReadYaml(const std::string& path, const char* what) {
 
 // Applies the pipeline sections of `root` to `c`; site keys are accepted when `site_keys_ok`.
 void ApplySections(const YAML::Node& root, const std::string& path, PipelineConfig* c) {
-  static const std::set<std::string> kSiteKeys = {
-      "name",          "image_size_px", "default_ade20k", "reference_position", "object_heights_m",
-      "normalisers",   "ground_plane",  "crosswalks",     "regions",            "roads",
-      "lanes",         "site",          "description"};
+  static const std::set<std::string> kSiteKeys = {"name",
+                                                  "image_size_px",
+                                                  "default_ade20k",
+                                                  "reference_position",
+                                                  "object_heights_m",
+                                                  "normalisers",
+                                                  "ground_plane",
+                                                  "crosswalks",
+                                                  "regions",
+                                                  "roads",
+                                                  "lanes",
+                                                  "site",
+                                                  "description"};
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
     const std::string where = path + ": " + key;
-    if (key == "detector") detect::LoadDetectorConfig(kv.second, where, &c->detector);
-    else if (key == "pose") pose::LoadPoseConfig(kv.second, where, &c->pose);
-    else if (key == "schedule") LoadSchedule(kv.second, where, &c->schedule);
-    else if (key == "features") LoadScene(kv.second, where, &c->scene);
-    else if (key == "intent") LoadIntent(kv.second, where, &c->intent);
-    else if (key == "warnings") LoadWarn(kv.second, where, &c->warn);
+    if (key == "detector")
+      detect::LoadDetectorConfig(kv.second, where, &c->detector);
+    else if (key == "pose")
+      pose::LoadPoseConfig(kv.second, where, &c->pose);
+    else if (key == "schedule")
+      LoadSchedule(kv.second, where, &c->schedule);
+    else if (key == "features")
+      LoadScene(kv.second, where, &c->scene);
+    else if (key == "intent")
+      LoadIntent(kv.second, where, &c->intent);
+    else if (key == "warnings")
+      LoadWarn(kv.second, where, &c->warn);
     else if (key == "tracker") {
       YAML::Emitter e;
       e << kv.second;
@@ -251,9 +284,10 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
   if (config.schedule.pose) p->pose_ = pose::PoseEstimator::Create(pc);
 #ifdef P2CWS_HAVE_TRACK
   if (config.tracking) {
-    const std::string where = (config.config_path.empty() ? "config" : config.config_path) + ": tracker";
-    YAML::Node node = YAML::Load(config.tracker_yaml.empty() ? kDefaultTrackerYaml
-                                                             : config.tracker_yaml);
+    const std::string where =
+        (config.config_path.empty() ? "config" : config.config_path) + ": tracker";
+    YAML::Node node =
+        YAML::Load(config.tracker_yaml.empty() ? kDefaultTrackerYaml : config.tracker_yaml);
     track::MultiClassTrackerConfig tc = track::LoadMultiClassTrackerConfig(node, where);
     const bool rate_set = node.IsMap() && node["frame_rate_hz"];
     if (!rate_set && config.source_fps > 0) {
@@ -267,7 +301,8 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
 #endif
   if (config.site) {
     if (!config.tracking)
-      throw core::Error("the scene stage (a site) needs tracking: remove `tracking: false` / --no-track");
+      throw core::Error(
+          "the scene stage (a site) needs tracking: remove `tracking: false` / --no-track");
     std::string mode = config.scene.mode;
 #ifdef P2CWS_HAVE_INTENT
     if (config.intent.enabled) {
@@ -276,8 +311,10 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
       if (!core::FileExists(model)) {
         if (!config.intent.model_path.empty())
           throw core::Error("intent.model '" + model + "': no such file");
-        spdlog::warn("intention stage off: no default model {} (scripts/setup.sh trains it from "
-                     "../shared/data/pcnc when that data is present)", model);
+        spdlog::warn(
+            "intention stage off: no default model {} (scripts/setup.sh trains it from "
+            "../shared/data/pcnc when that data is present)",
+            model);
       } else {
         intent::LiveIntentConfig lc;
         lc.model_path = model;
@@ -296,7 +333,8 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
     p->feature_mode_ = mode.empty() ? "pcnc" : mode;
     if (p->feature_mode_ == "pcnc") {
       if (!(config.source_fps > 0))
-        throw core::Error("the pcnc feature mode needs the source's frame rate (speeds are per frame)");
+        throw core::Error(
+            "the pcnc feature mode needs the source's frame rate (speeds are per frame)");
       p->pcnc_ = std::make_unique<analysis::PcncExtractor>(*config.site);
     } else {
       p->metric_ = std::make_unique<analysis::MetricExtractor>(*config.site, config.scene.metric);
@@ -304,8 +342,10 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
     p->orientation_ = analysis::OrientationTracker(config.scene.orientation);
     if (config.warn.enabled) {
       if (!config.site->ground) {
-        spdlog::warn("warning stage off: the site {} has no ground_plane (the engine works in "
-                     "metres)", config.site->path);
+        spdlog::warn(
+            "warning stage off: the site {} has no ground_plane (the engine works in "
+            "metres)",
+            config.site->path);
       } else {
         warn::SiteGeometry g;
         for (const auto& c : config.site->crosswalks)
@@ -446,8 +486,10 @@ void Pipeline::SceneStep(const core::Frame& frame, core::FrameResult* r) {
     std::vector<const core::Track*> peds, vehicles;
     for (const auto& t : r->tracks) {
       if (!SceneTrack(t)) continue;
-      if (t.cls == core::ObjectClass::kPerson) peds.push_back(&t);
-      else if (core::IsVehicle(t.cls)) vehicles.push_back(&t);
+      if (t.cls == core::ObjectClass::kPerson)
+        peds.push_back(&t);
+      else if (core::IsVehicle(t.cls))
+        vehicles.push_back(&t);
     }
     r->pedestrians.resize(peds.size());
     for (size_t i = 0; i < peds.size(); ++i) {
@@ -489,8 +531,8 @@ void Pipeline::SceneStep(const core::Frame& frame, core::FrameResult* r) {
         if (mem.has_pose) {
           // The heels where the last pose put them in the box (the rate limit skips frames).
           for (const auto& h : mem.heels_rel)
-            pp.heels_px.push_back({peds[i]->box.x + h.x * peds[i]->box.w,
-                                   peds[i]->box.y + h.y * peds[i]->box.h});
+            pp.heels_px.push_back(
+                {peds[i]->box.x + h.x * peds[i]->box.w, peds[i]->box.y + h.y * peds[i]->box.h});
         }
         f.pedestrians.push_back(std::move(pp));
       }
@@ -533,9 +575,8 @@ void Pipeline::SceneStep(const core::Frame& frame, core::FrameResult* r) {
         p.head_deg_frame = po.head_deg;
       }
       p.velocity_pxps = {peds[i]->vx_pxps, peds[i]->vy_pxps};
-      const auto o = orientation_.Update(p.track_id, frame.t_us, p.body_deg_frame,
-                                         p.head_deg_frame, peds[i]->vx_pxps, peds[i]->vy_pxps,
-                                         peds[i]->box.h);
+      const auto o = orientation_.Update(p.track_id, frame.t_us, p.body_deg_frame, p.head_deg_frame,
+                                         peds[i]->vx_pxps, peds[i]->vy_pxps, peds[i]->box.h);
       p.body_deg = o.body_deg;
       p.head_deg = o.head_deg;
     }
@@ -603,7 +644,8 @@ void Pipeline::WarnStep(core::FrameResult* r) {
     // OBU vehicles alive at this frame's time; they replace camera tracks within fuse_radius_m.
     if (reports_) {
       for (const io::VehicleReport& v : reports_->Vehicles(r->t_us * 1e-6)) {
-        auto [it, added] = obu_ids_.try_emplace(v.id, core::kObuIdBase + static_cast<int64_t>(obu_ids_.size()));
+        auto [it, added] =
+            obu_ids_.try_emplace(v.id, core::kObuIdBase + static_cast<int64_t>(obu_ids_.size()));
         core::GroundVehicle g;
         g.id = it->second;
         g.label = v.id;
@@ -663,7 +705,8 @@ void Pipeline::WarnStep(core::FrameResult* r) {
     for (auto* list : {&r->warnings, &r->active_warnings})
       for (auto& e : *list) {
         const auto it = labels.find(e.vehicle_id);
-        if (it != labels.end()) e.vehicle_label = it->second;
+        if (it != labels.end())
+          e.vehicle_label = it->second;
         else
           for (const auto& [name, id] : obu_ids_)
             if (id == e.vehicle_id) e.vehicle_label = name;  // a vehicle gone since (cancel)

@@ -106,9 +106,9 @@ struct PipelineConfig {
   detect::DetectorConfig detector;
   pose::PoseConfig pose;
   ScheduleConfig schedule;
-  bool tracking = true;       // link tracks when the tracking stage is available
-  std::string tracker_yaml;   // the raw `tracker:` section, parsed by the tracking stage
-  std::string config_path;    // for error messages
+  bool tracking = true;      // link tracks when the tracking stage is available
+  std::string tracker_yaml;  // the raw `tracker:` section, parsed by the tracking stage
+  std::string config_path;   // for error messages
   // Frame rate of the source, frames/s; the tracker's frame_rate_hz defaults to it when the
   // `tracker:` section does not set one (0: leave the tracker's own default). The `pcnc`
   // feature mode needs it (its speeds are per video frame).
@@ -143,19 +143,20 @@ const char* StageName(int s);
 
 struct PipelineStats {
   int64_t frames = 0;
-  std::array<double, kNumStages> total_ms{};   // summed wall time per stage
-  std::array<int64_t, kNumStages> calls{};     // frames (detect, track, scene, intent) or crops (pose)
+  std::array<double, kNumStages> total_ms{};  // summed wall time per stage
+  std::array<int64_t, kNumStages> calls{};  // frames (detect, track, scene, intent) or crops (pose)
   std::array<int64_t, kNumStages> failures{};  // frames / crops on which the stage threw
   int64_t poses_skipped_budget = 0;
   int64_t poses_skipped_rate = 0;  // tracked pedestrians whose last pose is newer than the rate
-  int64_t detector_frames_predicted = 0;  // frames where the tracker predicted (schedule or failure)
-  int64_t pedestrian_rows = 0;            // pedestrian feature rows computed
-  int64_t pedestrians_pose_held = 0;      // rows whose pose columns were held from an earlier pose
-  int64_t intent_estimates = 0;           // P(crossing) values produced (pedestrian x frame)
-  int64_t tracks_freed = 0;               // per-track states released
-  int64_t warn_ticks = 0;                 // frames the warning engine decided on
-  int64_t obu_vehicles = 0;               // OBU vehicle observations given to the engine
-  int64_t obu_fused = 0;                  // ... of which replaced a camera vehicle track
+  int64_t detector_frames_predicted =
+      0;                              // frames where the tracker predicted (schedule or failure)
+  int64_t pedestrian_rows = 0;        // pedestrian feature rows computed
+  int64_t pedestrians_pose_held = 0;  // rows whose pose columns were held from an earlier pose
+  int64_t intent_estimates = 0;       // P(crossing) values produced (pedestrian x frame)
+  int64_t tracks_freed = 0;           // per-track states released
+  int64_t warn_ticks = 0;             // frames the warning engine decided on
+  int64_t obu_vehicles = 0;           // OBU vehicle observations given to the engine
+  int64_t obu_fused = 0;              // ... of which replaced a camera vehicle track
 };
 
 class Pipeline {
@@ -181,8 +182,8 @@ class Pipeline {
   struct TrackMemory {
     int64_t last_seen_us = 0;
     bool has_pose = false;
-    core::FeatureValues pose_values{};             // last valid pose columns
-    std::array<cv::Point2d, 2> heels_rel{};        // heels relative to the box (x / w, y / h)
+    core::FeatureValues pose_values{};       // last valid pose columns
+    std::array<cv::Point2d, 2> heels_rel{};  // heels relative to the box (x / w, y / h)
   };
   bool DetectStep(const core::Frame& frame, core::FrameResult* r);
   void TrackStep(const core::Frame& frame, bool detected, core::FrameResult* r);
@@ -207,9 +208,9 @@ class Pipeline {
   std::map<std::string, int64_t> obu_ids_;  // OBU station id -> engine id
   std::string feature_mode_;
   PipelineStats stats_;
-  int64_t frame_counter_ = 0;                       // frames given to Process()
-  std::map<int, int64_t> last_pose_t_us_;           // track id -> time of its last pose
-  std::unordered_map<int, TrackMemory> memory_;     // per pedestrian track
+  int64_t frame_counter_ = 0;                    // frames given to Process()
+  std::map<int, int64_t> last_pose_t_us_;        // track id -> time of its last pose
+  std::unordered_map<int, TrackMemory> memory_;  // per pedestrian track
 };
 
 }  // namespace p2cws::service

@@ -1,15 +1,15 @@
 #include "service/run.h"
 
+#include <spdlog/spdlog.h>
+
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <set>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
-#include <spdlog/spdlog.h>
+#include <set>
 
 #include "core/error.h"
 #include "core/paths.h"
@@ -17,10 +17,10 @@
 #include "io/json.h"
 #include "io/jsonl_writer.h"
 #include "io/vehicle_report.h"
-#include "warn/event_json.h"
 #include "io/video_source.h"
 #include "service/pipeline.h"
 #include "service/v2x_out.h"
+#include "warn/event_json.h"
 
 namespace p2cws::service {
 
@@ -61,9 +61,8 @@ io::SiteOverlay MakeSiteOverlay(const site::Site& site) {
 nlohmann::json CheckSite(const std::string& site_path, const std::string& image,
                          const std::string& out) {
   const site::Site s = site::LoadSite(site_path);
-  nlohmann::json j = {{"site", site_path},
-                      {"name", s.name},
-                      {"image_size_px", {s.width_px, s.height_px}}};
+  nlohmann::json j = {
+      {"site", site_path}, {"name", s.name}, {"image_size_px", {s.width_px, s.height_px}}};
   nlohmann::json cws = nlohmann::json::array(), regions = nlohmann::json::array(),
                  roads = nlohmann::json::array(), lanes = nlohmann::json::array();
   int entrances = 0;
@@ -123,14 +122,17 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   int64_t report_lines_rejected = 0;
   if (!a.vehicle_reports.empty()) {
     if (!pipeline->WarningsActive())
-      throw core::Error("--vehicle-reports: the warning stage is off (it needs a site with a "
-                        "ground_plane)");
+      throw core::Error(
+          "--vehicle-reports: the warning stage is off (it needs a site with a "
+          "ground_plane)");
     io::VehicleReportConfig rc;
     rc.reference = cfg.site->reference;
     io::VehicleReportLog log = io::ReadVehicleReportFile(a.vehicle_reports, rc);
     for (size_t i = 0; i < log.errors.size(); ++i) {
-      if (i < 10) spdlog::warn("{}", log.errors[i]);
-      else if (i == 10) spdlog::warn("... and {} more bad lines", log.errors.size() - 10);
+      if (i < 10)
+        spdlog::warn("{}", log.errors[i]);
+      else if (i == 10)
+        spdlog::warn("... and {} more bad lines", log.errors.size() - 10);
     }
     report_lines_rejected = static_cast<int64_t>(log.errors.size());
     spdlog::info("vehicle reports {}: {} reports, {} lines rejected", a.vehicle_reports,
@@ -158,15 +160,17 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   std::unique_ptr<V2xPublisher> v2x_out;
   if (!a.pcap.empty()) {
     if (!pipeline->WarningsActive() || !cfg.site->reference)
-      throw core::Error("--pcap: V2X messages need a site with a ground_plane and a "
-                        "reference_position (docs/SITE.md)");
+      throw core::Error(
+          "--pcap: V2X messages need a site with a ground_plane and a "
+          "reference_position (docs/SITE.md)");
     V2xOutOptions vo;
     vo.pcap = a.pcap;
     vo.origin = *cfg.site->reference;
     v2x_out = std::make_unique<V2xPublisher>(vo);
   }
   std::unique_ptr<io::JsonlWriter> events;
-  if (pipeline->WarningsActive()) events = std::make_unique<io::JsonlWriter>(a.out + "/events.jsonl");
+  if (pipeline->WarningsActive())
+    events = std::make_unique<io::JsonlWriter>(a.out + "/events.jsonl");
   io::Annotator annotator;
   if (cfg.site) annotator.SetOverlay(MakeSiteOverlay(*cfg.site));
   if (cfg.site && cfg.site->ground) {
@@ -176,12 +180,14 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   std::map<std::string, int64_t> event_counts;
   std::map<uint64_t, core::Level> conflict_max_level;
 
-  spdlog::info("input {} ({}x{}, {:.1f} fps, {} frames), detector {}, pose {}, site {}, features "
-               "{}, intention {}",
-               input, source->Width(), source->Height(), source->Fps(), source->FrameCount(),
-               cfg.detector.kind, cfg.schedule.pose ? cfg.pose.variant : "off",
-               cfg.site ? cfg.site->path : "none", pipeline->FeatureMode().empty() ? "off" : pipeline->FeatureMode(),
-               pipeline->IntentActive() ? "on" : "off");
+  spdlog::info(
+      "input {} ({}x{}, {:.1f} fps, {} frames), detector {}, pose {}, site {}, features "
+      "{}, intention {}",
+      input, source->Width(), source->Height(), source->Fps(), source->FrameCount(),
+      cfg.detector.kind, cfg.schedule.pose ? cfg.pose.variant : "off",
+      cfg.site ? cfg.site->path : "none",
+      pipeline->FeatureMode().empty() ? "off" : pipeline->FeatureMode(),
+      pipeline->IntentActive() ? "on" : "off");
   int64_t total = source->FrameCount();
   if (a.max_frames >= 0 && (total < 0 || a.max_frames < total)) total = a.max_frames;
   const auto t0 = std::chrono::steady_clock::now();
@@ -212,13 +218,14 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
         ped_tracks_p.insert(p.track_id);
       }
       if (csv)
-        csv->Write(video_id.empty() ? "video" : video_id, std::to_string(p.track_id),
-                   r.frame_index, p.features, p.has_pose, p.in_road ? 1 : 0, p.t_us);
+        csv->Write(video_id.empty() ? "video" : video_id, std::to_string(p.track_id), r.frame_index,
+                   p.features, p.has_pose, p.in_road ? 1 : 0, p.t_us);
     }
     jsonl.Write(io::ToJson(r));
     if (video.isOpened()) {
       char status[160];
-      std::snprintf(status, sizeof(status), "frame %lld  %zu detections  %zu tracks  %zu poses  %zu pedestrians",
+      std::snprintf(status, sizeof(status),
+                    "frame %lld  %zu detections  %zu tracks  %zu poses  %zu pedestrians",
                     static_cast<long long>(frame.index), r.detections.size(), r.tracks.size(),
                     r.poses.size(), r.pedestrians.size());
       cv::Mat canvas = frame.image_bgr.clone();
@@ -232,7 +239,8 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   }
   video.release();
   if (csv) csv->Close();
-  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto& st = pipeline->Stats();
   const auto& ss = source->Stats();
   nlohmann::json stages = nlohmann::json::object();
@@ -254,7 +262,8 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   if (pipeline->WarningsActive()) {
     nlohmann::json by_level = {{"advisory", 0}, {"warning", 0}, {"imminent", 0}};
     for (const auto& [id, level] : conflict_max_level)
-      if (level != core::Level::kNone) by_level[core::LevelName(level)] = by_level[core::LevelName(level)].get<int>() + 1;
+      if (level != core::Level::kNone)
+        by_level[core::LevelName(level)] = by_level[core::LevelName(level)].get<int>() + 1;
     warnings = {{"conflicts", conflict_max_level.size()},
                 {"conflicts_by_max_level", by_level},
                 {"events", event_counts},
@@ -264,7 +273,8 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
       const auto rs = reports->Stats();
       nlohmann::json rej = nlohmann::json::object();
       for (int k = 0; k < io::kNumReportRejects; ++k)
-        if (rs.rejected[k] > 0) rej[io::ReportRejectName(static_cast<io::ReportReject>(k))] = rs.rejected[k];
+        if (rs.rejected[k] > 0)
+          rej[io::ReportRejectName(static_cast<io::ReportReject>(k))] = rs.rejected[k];
       warnings["vehicle_reports"] = {{"file_lines_rejected", report_lines_rejected},
                                      {"accepted", rs.accepted},
                                      {"rejected", rej}};

@@ -11,9 +11,8 @@
 
 #include <cstdint>
 #include <functional>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "io/annotate.h"
 #include "site/site.h"
@@ -21,10 +20,10 @@
 namespace p2cws::service {
 
 struct RunOptions {
-  std::string input;   // empty: the demo video
+  std::string input;  // empty: the demo video
   std::string out = "out/run";
-  std::string site;    // site file (with optional pipeline sections)
-  std::string config;  // run config whose sections override the site file's
+  std::string site;          // site file (with optional pipeline sections)
+  std::string config;        // run config whose sections override the site file's
   std::string intent_model;  // overrides intent.model
   bool no_intent = false;
   // Recorded OBU vehicle reports (JSON Lines, io/vehicle_report.h), replayed in video time:

@@ -13,9 +13,12 @@ namespace p2cws::service {
 namespace {
 v2x::HazardLevel ToHazard(core::Level l) {
   switch (l) {
-    case core::Level::kImminent: return v2x::HazardLevel::kImminent;
-    case core::Level::kWarning: return v2x::HazardLevel::kWarning;
-    default: return v2x::HazardLevel::kAdvisory;
+    case core::Level::kImminent:
+      return v2x::HazardLevel::kImminent;
+    case core::Level::kWarning:
+      return v2x::HazardLevel::kWarning;
+    default:
+      return v2x::HazardLevel::kAdvisory;
   }
 }
 double CompassDeg(const cv::Point2d& v) {
@@ -26,8 +29,10 @@ double CompassDeg(const cv::Point2d& v) {
 }  // namespace
 
 V2xPublisher::V2xPublisher(const V2xOutOptions& o) : options_(o) {
-  if (o.pcap.empty() && o.udp_host.empty()) throw core::Error("v2x: give a pcap file or a UDP host");
-  if (!core::ValidGeoPosition(o.origin)) throw core::Error("v2x: the site origin is not a valid WGS84 position");
+  if (o.pcap.empty() && o.udp_host.empty())
+    throw core::Error("v2x: give a pcap file or a UDP host");
+  if (!core::ValidGeoPosition(o.origin))
+    throw core::Error("v2x: the site origin is not a valid WGS84 position");
   v2x::V2xConfig c;
   c.station_id = o.station_id;
   c.reference.site_origin = o.origin;
@@ -111,32 +116,32 @@ nlohmann::json ScenariosToV2x(const std::string& dir, const V2xOutOptions& optio
       continue;
     }
     int64_t last_us = 0;
-    warn::RunScenario(sc, {}, [&](const warn::TickInput& tick,
-                                  const std::vector<core::WarningEvent>& events) {
-      std::vector<core::PedestrianResult> peds;
-      for (const auto& p : tick.pedestrians) {
-        core::PedestrianResult r;
-        r.track_id = static_cast<int>(p.id);
-        r.t_us = p.t_us + offset_us;
-        r.ground_m = p.position_m;
-        peds.push_back(r);
-      }
-      std::vector<core::GroundVehicle> vehicles;
-      for (const auto& v : tick.vehicles) {
-        core::GroundVehicle g;
-        g.id = v.id;
-        g.t_us = v.t_us + offset_us;
-        g.position_m = v.position_m;
-        vehicles.push_back(g);
-      }
-      std::vector<core::WarningEvent> shifted = events;
-      for (auto& e : shifted) {
-        e.t_us += offset_us;
-        e.conflict_t_us += offset_us;
-      }
-      pub.Tick(tick.t_us + offset_us, shifted, peds, vehicles, id_offset);
-      last_us = tick.t_us;
-    });
+    warn::RunScenario(
+        sc, {}, [&](const warn::TickInput& tick, const std::vector<core::WarningEvent>& events) {
+          std::vector<core::PedestrianResult> peds;
+          for (const auto& p : tick.pedestrians) {
+            core::PedestrianResult r;
+            r.track_id = static_cast<int>(p.id);
+            r.t_us = p.t_us + offset_us;
+            r.ground_m = p.position_m;
+            peds.push_back(r);
+          }
+          std::vector<core::GroundVehicle> vehicles;
+          for (const auto& v : tick.vehicles) {
+            core::GroundVehicle g;
+            g.id = v.id;
+            g.t_us = v.t_us + offset_us;
+            g.position_m = v.position_m;
+            vehicles.push_back(g);
+          }
+          std::vector<core::WarningEvent> shifted = events;
+          for (auto& e : shifted) {
+            e.t_us += offset_us;
+            e.conflict_t_us += offset_us;
+          }
+          pub.Tick(tick.t_us + offset_us, shifted, peds, vehicles, id_offset);
+          last_us = tick.t_us;
+        });
     played.push_back({{"file", fs::path(f).filename().string()}, {"start_s", offset_us * 1e-6}});
     offset_us += last_us + 10000000;
     id_offset += 1000000;

@@ -11,11 +11,10 @@
 
 #include <cstdint>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "core/geo.h"
 #include "core/types.h"
@@ -28,11 +27,11 @@ class V2xOutput;
 namespace p2cws::service {
 
 struct V2xOutOptions {
-  std::string pcap;               // write the datagrams here ("" = no pcap)
-  std::string udp_host;           // and/or send them ("" = no UDP)
+  std::string pcap;      // write the datagrams here ("" = no pcap)
+  std::string udp_host;  // and/or send them ("" = no UDP)
   uint16_t udp_port = 0;
-  uint32_t station_id = 1;        // the RSU's ITS station id
-  core::GeoPosition origin;       // WGS84 of the site's metre origin
+  uint32_t station_id = 1;   // the RSU's ITS station id
+  core::GeoPosition origin;  // WGS84 of the site's metre origin
   // UTC of t_us = 0. Default 2026-01-01T00:00:00Z: offline runs get realistic, reproducible
   // message times.
   int64_t utc_start_us = 1767225600000000;

@@ -1,11 +1,11 @@
 #include "site/site.h"
 
-#include <cmath>
-#include <set>
+#include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
-#include <yaml-cpp/yaml.h>
+#include <set>
 
 #include "core/error.h"
 
@@ -65,8 +65,9 @@ std::vector<cv::Point2d> Points(const std::string& path, const YAML::Node& n,
   for (size_t i = 0; i < n.size(); ++i)
     pts.push_back(Point(path, n[i], key + "[" + std::to_string(i) + "]"));
   if (pts.size() < min_points)
-    Fail(path, n, key, "needs at least " + std::to_string(min_points) + " points, has " +
-                           std::to_string(pts.size()));
+    Fail(path, n, key,
+         "needs at least " + std::to_string(min_points) + " points, has " +
+             std::to_string(pts.size()));
   return pts;
 }
 
@@ -100,7 +101,8 @@ void CheckKeys(const std::string& path, const YAML::Node& map, const std::string
     if (!known.count(k)) {
       std::string list;
       for (const auto& s : known) list += (list.empty() ? "" : ", ") + s;
-      Fail(path, kv.first, where.empty() ? k : where + "." + k, "unknown key (known: " + list + ")");
+      Fail(path, kv.first, where.empty() ? k : where + "." + k,
+           "unknown key (known: " + list + ")");
     }
   }
 }
@@ -157,11 +159,16 @@ cv::Point2d GroundPlane::ToPx(const cv::Point2d& m) const {
 
 double ObjectHeights::For(core::ObjectClass c) const {
   switch (c) {
-    case core::ObjectClass::kPerson: return person_m;
-    case core::ObjectClass::kCyclist: return cyclist_m;
-    case core::ObjectClass::kCar: return car_m;
-    case core::ObjectClass::kBus: return bus_m;
-    case core::ObjectClass::kTruck: return truck_m;
+    case core::ObjectClass::kPerson:
+      return person_m;
+    case core::ObjectClass::kCyclist:
+      return cyclist_m;
+    case core::ObjectClass::kCar:
+      return car_m;
+    case core::ObjectClass::kBus:
+      return bus_m;
+    case core::ObjectClass::kTruck:
+      return truck_m;
   }
   return person_m;
 }
@@ -184,9 +191,9 @@ bool Site::InRoadPx(const cv::Point2d& p) const {
 }
 
 const std::vector<std::string>& OtherSectionKeys() {
-  static const std::vector<std::string> keys = {
-      "detector", "pose", "schedule", "tracker", "tracking", "features", "intent", "warnings",
-      "description"};
+  static const std::vector<std::string> keys = {"detector", "pose",     "schedule",
+                                                "tracker",  "tracking", "features",
+                                                "intent",   "warnings", "description"};
   return keys;
 }
 
@@ -224,8 +231,8 @@ GroundPlane FitGroundPlane(const std::vector<GroundPlane::Pair>& points, const s
           if (k != a) three.push_back((*set)[k]);
         if (collinear3(three[0], three[1], three[2]))
           throw core::Error(where + ": with 4 pairs no three may be collinear, but the " +
-                            std::string(frame) + " points other than points[" +
-                            std::to_string(a) + "] are on one line");
+                            std::string(frame) + " points other than points[" + std::to_string(a) +
+                            "] are on one line");
       }
     }
   }
@@ -247,7 +254,8 @@ GroundPlane FitGroundPlane(const std::vector<GroundPlane::Pair>& points, const s
     const cv::Vec3d v = g.px_to_m * cv::Vec3d(p.px.x, p.px.y, 1.0);
     const cv::Vec3d v0 = g.px_to_m * cv::Vec3d(points[0].px.x, points[0].px.y, 1.0);
     if (v[2] * v0[2] <= 0)
-      throw core::Error(where + ": the fitted homography puts the horizon between the points "
+      throw core::Error(where +
+                        ": the fitted homography puts the horizon between the points "
                         "(check the pairing of px and m)");
   }
   return g;
@@ -307,7 +315,8 @@ Site ParseSite(const YAML::Node& root, const std::string& path) {
                        "reference_position.lon_deg");
     if (n["alt_m"]) g.alt_m = Number(path, n["alt_m"], "reference_position.alt_m");
     if (!core::ValidGeoPosition(g))
-      Fail(path, n, "reference_position", "latitude must be in [-90, 90], longitude in [-180, 180]");
+      Fail(path, n, "reference_position",
+           "latitude must be in [-90, 90], longitude in [-180, 180]");
     s.reference = g;
   }
   if (const YAML::Node n = root["object_heights_m"]) {
@@ -361,7 +370,8 @@ Site ParseSite(const YAML::Node& root, const std::string& path) {
       cw.id = Text(path, Required(path, n, k, "id"), k + ".id");
       unique_id(n["id"], k + ".id", cw.id);
       ParseEntrances(s, path, Required(path, n, k, "entrance_px"), k + ".entrance_px", &cw);
-      if (n["polygon_px"]) cw.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
+      if (n["polygon_px"])
+        cw.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
       if (n["polygon_m"]) {
         cw.polygon_m = PolygonKey(s, path, n["polygon_m"], k + ".polygon_m", false);
       } else if (s.ground && !cw.polygon_px.empty()) {
@@ -376,8 +386,10 @@ Site ParseSite(const YAML::Node& root, const std::string& path) {
       Region r;
       r.label = Text(path, Required(path, n, k, "label"), k + ".label");
       r.ade20k = Integer(path, Required(path, n, k, "ade20k"), k + ".ade20k");
-      if (r.ade20k < 0 || r.ade20k > 149) Fail(path, n["ade20k"], k + ".ade20k", "ADE20K class indices are 0..149");
-      r.polygon_px = PolygonKey(s, path, Required(path, n, k, "polygon_px"), k + ".polygon_px", true);
+      if (r.ade20k < 0 || r.ade20k > 149)
+        Fail(path, n["ade20k"], k + ".ade20k", "ADE20K class indices are 0..149");
+      r.polygon_px =
+          PolygonKey(s, path, Required(path, n, k, "polygon_px"), k + ".polygon_px", true);
       s.regions.push_back(std::move(r));
     });
   }
@@ -388,9 +400,12 @@ Site ParseSite(const YAML::Node& root, const std::string& path) {
       r.id = Text(path, Required(path, n, k, "id"), k + ".id");
       unique_id(n["id"], k + ".id", r.id);
       if (!n["polygon_px"] && !n["polygon_m"]) Fail(path, n, k, "needs polygon_px or polygon_m");
-      if (n["polygon_px"]) r.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
-      if (n["polygon_m"]) r.polygon_m = PolygonKey(s, path, n["polygon_m"], k + ".polygon_m", false);
-      else if (s.ground) r.polygon_m = MapPolygon(*s.ground, r.polygon_px);
+      if (n["polygon_px"])
+        r.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
+      if (n["polygon_m"])
+        r.polygon_m = PolygonKey(s, path, n["polygon_m"], k + ".polygon_m", false);
+      else if (s.ground)
+        r.polygon_m = MapPolygon(*s.ground, r.polygon_px);
       if (r.polygon_px.empty() && s.ground) {
         for (const auto& m : r.polygon_m) r.polygon_px.push_back(s.ground->ToPx(m));
       }
@@ -403,7 +418,8 @@ Site ParseSite(const YAML::Node& root, const std::string& path) {
       Lane l;
       l.id = Text(path, Required(path, n, k, "id"), k + ".id");
       unique_id(n["id"], k + ".id", l.id);
-      if (!n["centerline_px"] && !n["centerline_m"]) Fail(path, n, k, "needs centerline_px or centerline_m");
+      if (!n["centerline_px"] && !n["centerline_m"])
+        Fail(path, n, k, "needs centerline_px or centerline_m");
       if (n["centerline_px"]) {
         l.centerline_px = Points(path, n["centerline_px"], k + ".centerline_px", 2);
         CheckInImage(s, path, n["centerline_px"], k + ".centerline_px", l.centerline_px);
@@ -433,10 +449,17 @@ Site LoadSite(const std::string& path) {
     throw core::Error(path + ":" + std::to_string(e.mark.line + 1) + ": YAML error: " + e.msg);
   }
   if (!root.IsMap()) throw core::Error(path + ": a site file is a YAML map");
-  std::set<std::string> known = {"name",          "image_size_px", "default_ade20k",
-                                 "reference_position", "object_heights_m", "normalisers",
-                                 "ground_plane",  "crosswalks",    "regions",
-                                 "roads",         "lanes"};
+  std::set<std::string> known = {"name",
+                                 "image_size_px",
+                                 "default_ade20k",
+                                 "reference_position",
+                                 "object_heights_m",
+                                 "normalisers",
+                                 "ground_plane",
+                                 "crosswalks",
+                                 "regions",
+                                 "roads",
+                                 "lanes"};
   for (const auto& k : OtherSectionKeys()) known.insert(k);
   CheckKeys(path, root, "", known);
   return ParseSite(root, path);

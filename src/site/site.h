@@ -25,11 +25,10 @@
 #pragma once
 
 #include <array>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
 
 #include "core/geo.h"
 #include "core/geometry2d.h"
@@ -85,7 +84,7 @@ struct GroundPlane {
   std::vector<Pair> points;
   cv::Matx33d px_to_m = cv::Matx33d::eye();
   cv::Matx33d m_to_px = cv::Matx33d::eye();
-  double rms_error_m = 0;   // reprojection error of the pairs, metres
+  double rms_error_m = 0;  // reprojection error of the pairs, metres
   double max_error_m = 0;
   cv::Point2d ToM(const cv::Point2d& px) const;
   cv::Point2d ToPx(const cv::Point2d& m) const;
@@ -117,7 +116,7 @@ struct Site {
   std::vector<Lane> lanes;
   std::optional<GroundPlane> ground;
   std::optional<core::GeoPosition> reference;  // WGS84 position of the metre frame's origin
-  int default_ade20k = 11;  // class of pixels no region covers (sidewalk)
+  int default_ade20k = 11;                     // class of pixels no region covers (sidewalk)
   ObjectHeights heights;
   Normalisers norm;
   cv::Mat label_map;  // CV_16S, width x height: RenderLabelMap(*this), built by ParseSite

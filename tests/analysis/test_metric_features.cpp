@@ -1,7 +1,7 @@
 // The `metric` feature mode and the per-track helpers, on hand-computed geometry.
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "analysis/metric_features.h"
 #include "analysis/track_features.h"
@@ -90,10 +90,10 @@ TEST(MetricFeatures, ClosestApproachingVehicleOnly) {
 }
 
 TEST(TrackFeatures, MotionAngleConvention) {
-  EXPECT_NEAR(*MotionPaperAngleDeg(-1, 0), 0.0, 1e-9);    // image-left
-  EXPECT_NEAR(*MotionPaperAngleDeg(0, -1), 90.0, 1e-9);   // up the image: away
-  EXPECT_NEAR(*MotionPaperAngleDeg(1, 0), 180.0, 1e-9);   // image-right
-  EXPECT_NEAR(*MotionPaperAngleDeg(0, 1), 270.0, 1e-9);   // towards the camera
+  EXPECT_NEAR(*MotionPaperAngleDeg(-1, 0), 0.0, 1e-9);   // image-left
+  EXPECT_NEAR(*MotionPaperAngleDeg(0, -1), 90.0, 1e-9);  // up the image: away
+  EXPECT_NEAR(*MotionPaperAngleDeg(1, 0), 180.0, 1e-9);  // image-right
+  EXPECT_NEAR(*MotionPaperAngleDeg(0, 1), 270.0, 1e-9);  // towards the camera
   EXPECT_FALSE(MotionPaperAngleDeg(0, 0).has_value());
 }
 

@@ -2,9 +2,9 @@
 // arithmetic) from the formulas in analysis/pcnc_features.h, quirks included: the entrance
 // "centre" p1 + p2, click order in e_angle, zeros on a track's first row, NaN angles, a gap of
 // two frames, 3x3 heel sampling with ties and samples outside the image.
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "analysis/pcnc_features.h"
 
@@ -47,7 +47,7 @@ TEST(PcncFeatures, HandComputedTrackWithGapVehicleAndGroup) {
   EXPECT_EQ(out[0].p_speed, 0.0);
   EXPECT_TRUE(std::isnan(out[0].v_angle));
   EXPECT_TRUE(std::isnan(out[0].e_angle));
-  EXPECT_EQ(out[0].v_speed, 0.0);  // the vehicle's first row too
+  EXPECT_EQ(out[0].v_speed, 0.0);                         // the vehicle's first row too
   EXPECT_NEAR(out[0].v_dist, 0.4790472655767794, 1e-15);  // exp(-490.637 * 1.5 / 1000)
   // |c - (p1 + p2)| = |(410, 950) - (400, 1000)| = 50.99; exp(-50.99 * 1.7 / 1000)
   EXPECT_NEAR(out[0].e_dist, 0.9169674241486756, 1e-15);

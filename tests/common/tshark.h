@@ -3,14 +3,14 @@
 // P2CWS_REQUIRE_DATA=1 (CI), where it fails.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 namespace p2cws::testing {
 
@@ -41,8 +41,8 @@ inline std::vector<std::string> SplitOn(const std::string& s, char sep) {
 // One map per packet: field -> value (several occurrences joined by ',').
 inline std::vector<std::map<std::string, std::string>> TsharkFields(
     const std::string& pcap, const std::vector<std::string>& fields) {
-  std::string cmd = "tshark -r '" + pcap +
-                    "' -T fields -E separator='|' -E occurrence=a -E aggregator=,";
+  std::string cmd =
+      "tshark -r '" + pcap + "' -T fields -E separator='|' -E occurrence=a -E aggregator=,";
   for (const std::string& f : fields) cmd += " -e " + f;
   cmd += " 2>/dev/null";
   std::vector<std::map<std::string, std::string>> rows;

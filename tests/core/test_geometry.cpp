@@ -1,7 +1,7 @@
 // Hand-computed geometry and geodesy (core/geometry2d.h, core/geo.h).
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "core/geo.h"
 #include "core/geometry2d.h"
@@ -15,8 +15,8 @@ TEST(Geometry2d, AreaAndContainment) {
   EXPECT_DOUBLE_EQ(SignedArea(kSquare), 16.0);
   EXPECT_DOUBLE_EQ(SignedArea({{0, 0}, {0, 4}, {4, 4}, {4, 0}}), -16.0);
   EXPECT_TRUE(PointInPolygon(kSquare, {2, 2}));
-  EXPECT_TRUE(PointInPolygon(kSquare, {4, 2}));   // boundary counts
-  EXPECT_TRUE(PointInPolygon(kSquare, {0, 0}));   // vertex
+  EXPECT_TRUE(PointInPolygon(kSquare, {4, 2}));  // boundary counts
+  EXPECT_TRUE(PointInPolygon(kSquare, {0, 0}));  // vertex
   EXPECT_FALSE(PointInPolygon(kSquare, {4.01, 2}));
   // Concave "U": the notch (2, 3) is outside.
   const Polygon2d u = {{0, 0}, {6, 0}, {6, 4}, {4, 4}, {4, 2}, {2, 2}, {2, 4}, {0, 4}};
@@ -34,13 +34,12 @@ TEST(Geometry2d, SimplePolygonChecks) {
             std::string::npos);
   EXPECT_NE(PolygonProblem({{0, 0}, {1, 1}}).find("at least 3"), std::string::npos);
   EXPECT_NE(PolygonProblem({{0, 0}, {1, 1}, {2, 2}}).find("zero area"), std::string::npos);
-  EXPECT_NE(PolygonProblem({{0, 0}, {0, 0}, {2, 2}, {0, 2}}).find("same point"),
-            std::string::npos);
+  EXPECT_NE(PolygonProblem({{0, 0}, {0, 0}, {2, 2}, {0, 2}}).find("same point"), std::string::npos);
 }
 
 TEST(Geometry2d, Segments) {
   EXPECT_TRUE(SegmentsIntersect({0, 0}, {2, 2}, {0, 2}, {2, 0}));
-  EXPECT_TRUE(SegmentsIntersect({0, 0}, {2, 0}, {2, 0}, {3, 5}));  // touching end points
+  EXPECT_TRUE(SegmentsIntersect({0, 0}, {2, 0}, {2, 0}, {3, 5}));   // touching end points
   EXPECT_FALSE(SegmentsIntersect({0, 0}, {1, 0}, {2, 0}, {3, 0}));  // collinear, apart
   EXPECT_DOUBLE_EQ(DistancePointSegment({1, 1}, {0, 0}, {2, 0}), 1.0);
   EXPECT_DOUBLE_EQ(DistancePointSegment({3, 4}, {0, 0}, {0, 0}), 5.0);
@@ -93,7 +92,8 @@ TEST(Geo, TangentPlaneDistancesMatchEllipsoidRadii) {
 
 TEST(Geo, RoundTripAndHeading) {
   LocalTangentPlane ltp({37.5665, 126.9780});
-  for (const cv::Point2d p : {cv::Point2d(0, 0), cv::Point2d(123.4, -56.7), cv::Point2d(-800, 900)}) {
+  for (const cv::Point2d p :
+       {cv::Point2d(0, 0), cv::Point2d(123.4, -56.7), cv::Point2d(-800, 900)}) {
     const cv::Point2d back = ltp.ToLocalM(ltp.ToGeo(p));
     EXPECT_NEAR(back.x, p.x, 1e-6);
     EXPECT_NEAR(back.y, p.y, 1e-6);

@@ -4,12 +4,12 @@
 // identically on both sides, so only float32 summation order differs; measured errors are about
 // 100x below this — docs/MODELS.md). A wrong transpose, padding mode or resize mode gives
 // relative errors of 0.2 to 10 (tools/reference/break_test.sh), far outside it.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
-
-#include <gtest/gtest.h>
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -74,9 +74,9 @@ cv::Mat FixtureRgb(const std::string& name) {
 }
 
 cv::Mat InputFor(const std::string& input, int size) {
-  return input == "random" ? RandomRgb(size)
-                           : FixtureRgb(size == 512 ? "vtest_f200_full_512.png"
-                                                    : "vtest_f200_person_256.png");
+  return input == "random"
+             ? RandomRgb(size)
+             : FixtureRgb(size == 512 ? "vtest_f200_full_512.png" : "vtest_f200_person_256.png");
 }
 
 // Runs `model` on one RGB image through the nn backend (the service's own path) and returns every
@@ -134,8 +134,10 @@ TEST_P(ConversionTest, MatchesTfjs) {
     std::vector<float> c0(128 * 128), s97;
     for (size_t i = 0; i < c0.size(); ++i) c0[i] = kp[i * 80];
     for (size_t i = 0; i < kp.size(); i += 97) s97.push_back(kp[i]);
-    Compare(prefix + "keypoints.c0", c0.data(), c0.size(), ReadF32(prefix + "tower_0_keypoints.c0.f32"));
-    Compare(prefix + "keypoints.s97", s97.data(), s97.size(), ReadF32(prefix + "tower_0_keypoints.s97.f32"));
+    Compare(prefix + "keypoints.c0", c0.data(), c0.size(),
+            ReadF32(prefix + "tower_0_keypoints.c0.f32"));
+    Compare(prefix + "keypoints.s97", s97.data(), s97.size(),
+            ReadF32(prefix + "tower_0_keypoints.s97.f32"));
     Compare(prefix + "wh", wh.data(), wh.size(), ReadF32(prefix + "tower_0_wh.f32"));
   } else {
     auto outs = RunModel(model, InputFor(input, 256), 1 / 255.0f, backend);
@@ -146,18 +148,20 @@ TEST_P(ConversionTest, MatchesTfjs) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    AllShippedModels, ConversionTest,
-    ::testing::Combine(::testing::Values("centernet", "blazepose-lite", "blazepose-full",
-                                         "blazepose-heavy"),
-                       ::testing::Values("random", "vtest"),
-                       ::testing::Values(nn::Backend::kXnnpack, nn::Backend::kOpenCv)),
-    [](const auto& info) {
-      std::string n = std::string(std::get<0>(info.param)) + "_" + std::get<1>(info.param) + "_" +
-                      nn::BackendName(std::get<2>(info.param));
-      for (char& c : n) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
-      return n;
-    });
+INSTANTIATE_TEST_SUITE_P(AllShippedModels, ConversionTest,
+                         ::testing::Combine(::testing::Values("centernet", "blazepose-lite",
+                                                              "blazepose-full", "blazepose-heavy"),
+                                            ::testing::Values("random", "vtest"),
+                                            ::testing::Values(nn::Backend::kXnnpack,
+                                                              nn::Backend::kOpenCv)),
+                         [](const auto& info) {
+                           std::string n = std::string(std::get<0>(info.param)) + "_" +
+                                           std::get<1>(info.param) + "_" +
+                                           nn::BackendName(std::get<2>(info.param));
+                           for (char& c : n)
+                             c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                           return n;
+                         });
 
 // The C++ CenterNet decoder against the graph's own decode (`tower_0/detections`, TF.js): every
 // graph detection above the score threshold is found by DecodeCenterNet at the same box.
@@ -167,8 +171,8 @@ TEST(CenterNetDecoder, MatchesTheGraphsOwnDecode) {
   const auto& kp = outs.at("tower_0_keypoints");
   const auto& wh = outs.at("tower_0_wh");
   const float thr = 0.2f;
-  auto ours = detect::DecodeCenterNet(kp.data(), wh.data(), 128, 128, 80, 4.f, thr, 3,
-                                      1.f, 1.f, 1000);
+  auto ours =
+      detect::DecodeCenterNet(kp.data(), wh.data(), 128, 128, 80, 4.f, thr, 3, 1.f, 1.f, 1000);
   const Fixture ref = ReadF32(kFixtures + "centernet.vtest.tower_0_detections.f32");
   int checked = 0;
   for (int i = 0; i < 100; ++i) {

@@ -1,11 +1,11 @@
 // `p2cws extract` end to end (the binary, as a user runs it): hand-computed PCNC rows from a
 // hand-made track file, hand-checked rows of MOT15 TUD-Campus, and bad input.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <fstream>
 #include <map>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "common/run_cli.h"
 #include "common/test_paths.h"
@@ -47,11 +47,11 @@ Csv ReadCsv(const std::string& path) {
 
 TEST(Extract, HandComputedRowsFromTrackFiles) {
   const std::string out = ::testing::TempDir() + "/extract_hand.csv";
-  const auto r = testing::RunP2cws("extract --pedestrians " + kSrc +
-                                   "/tests/fixtures/extract/pedestrians.txt --vehicles " + kSrc +
-                                   "/tests/fixtures/extract/vehicles.txt --site " + kSrc +
-                                   "/tests/fixtures/sites/pcnc-test.yaml --fps 30 --out " + out,
-                                   true);
+  const auto r = testing::RunP2cws(
+      "extract --pedestrians " + kSrc + "/tests/fixtures/extract/pedestrians.txt --vehicles " +
+          kSrc + "/tests/fixtures/extract/vehicles.txt --site " + kSrc +
+          "/tests/fixtures/sites/pcnc-test.yaml --fps 30 --out " + out,
+      true);
   ASSERT_EQ(r.status, 0) << r.out;
   const Csv c = ReadCsv(out);
   // PCNC's columns in PCNC's order, no crossing column without a label.
@@ -60,7 +60,8 @@ TEST(Extract, HandComputedRowsFromTrackFiles) {
   EXPECT_EQ(c.header[1], "video");
   EXPECT_EQ(c.header[4], "pose_0_x");
   EXPECT_EQ(c.header[53], "e_loc");
-  ASSERT_EQ(c.rows.size(), 4u);  // per track, in frame order: (f10, p1), (f11, p1), (f13, p1), (f11, p2)
+  ASSERT_EQ(c.rows.size(),
+            4u);  // per track, in frame order: (f10, p1), (f11, p1), (f13, p1), (f11, p2)
   for (size_t i = 0; i < c.rows.size(); ++i) {
     EXPECT_EQ(c.rows[i].size(), c.header.size()) << i;
     EXPECT_EQ(c.Cell(i, ""), std::to_string(i));
@@ -96,9 +97,12 @@ TEST(Extract, TudCampusRowsHandChecked) {
   const std::string gt = testing::SharedData("mot15/TUD-Campus/gt/gt.txt");
   P2CWS_REQUIRE_SHARED(gt);
   const std::string out = ::testing::TempDir() + "/extract_tud.csv";
-  const auto r = testing::RunP2cws("extract --pedestrians " + gt + " --site " + kSrc +
-                                   "/tests/fixtures/sites/tud-campus.yaml --fps 25 --video-id tud "
-                                   "--out " + out, true);
+  const auto r =
+      testing::RunP2cws("extract --pedestrians " + gt + " --site " + kSrc +
+                            "/tests/fixtures/sites/tud-campus.yaml --fps 25 --video-id tud "
+                            "--out " +
+                            out,
+                        true);
   ASSERT_EQ(r.status, 0) << r.out;
   const Csv c = ReadCsv(out);
   // Every gt row becomes a row: TUD-Campus gt has 359 boxes over 71 frames.
@@ -124,8 +128,10 @@ TEST(Extract, TudCampusRowsHandChecked) {
     const size_t i = at[{w.frame, w.id}];
     EXPECT_NEAR(c.Num(i, "p_speed"), w.p_speed, 1e-15) << w.frame << "/" << w.id;
     EXPECT_NEAR(c.Num(i, "e_dist"), w.e_dist, 1e-15) << w.frame << "/" << w.id;
-    if (std::isnan(w.e_angle)) EXPECT_EQ(c.Cell(i, "e_angle"), "");
-    else EXPECT_NEAR(c.Num(i, "e_angle"), w.e_angle, 1e-15);
+    if (std::isnan(w.e_angle))
+      EXPECT_EQ(c.Cell(i, "e_angle"), "");
+    else
+      EXPECT_NEAR(c.Num(i, "e_angle"), w.e_angle, 1e-15);
     EXPECT_EQ(c.Cell(i, "n_group"), std::to_string(w.n_group));
     EXPECT_EQ(c.Cell(i, "e_loc"), std::to_string(w.e_loc));
     EXPECT_EQ(c.Cell(i, "v_dist"), "0");  // no vehicle file: 0, 0, 0
@@ -137,16 +143,24 @@ TEST(Extract, BadInputIsRefusedWithFileAndKey) {
   const std::string dir = ::testing::TempDir();
   std::ofstream(dir + "/bad_site.yaml") << "image_size_px: [640, 480]\ncrosswalks:\n  - id: a\n"
                                            "    entrance_px: [[0, 0], [10, 10]]\n    colour: red\n";
-  auto r = testing::RunP2cws("extract --pedestrians " + kSrc + "/tests/fixtures/extract/pedestrians.txt"
-                             " --site " + dir + "/bad_site.yaml --fps 30 --out " + dir + "/x.csv", true);
+  auto r = testing::RunP2cws("extract --pedestrians " + kSrc +
+                                 "/tests/fixtures/extract/pedestrians.txt"
+                                 " --site " +
+                                 dir + "/bad_site.yaml --fps 30 --out " + dir + "/x.csv",
+                             true);
   EXPECT_EQ(r.status, 2) << r.out;
-  EXPECT_NE(r.out.find("bad_site.yaml:5: crosswalks[0].colour: unknown key"), std::string::npos) << r.out;
-  r = testing::RunP2cws("extract --pedestrians " + kSrc + "/tests/fixtures/extract/pedestrians.txt"
-                        " --site " + kSrc + "/tests/fixtures/sites/pcnc-test.yaml --out " + dir + "/x.csv", true);
+  EXPECT_NE(r.out.find("bad_site.yaml:5: crosswalks[0].colour: unknown key"), std::string::npos)
+      << r.out;
+  r = testing::RunP2cws("extract --pedestrians " + kSrc +
+                            "/tests/fixtures/extract/pedestrians.txt"
+                            " --site " +
+                            kSrc + "/tests/fixtures/sites/pcnc-test.yaml --out " + dir + "/x.csv",
+                        true);
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("--fps"), std::string::npos) << r.out;
   r = testing::RunP2cws("extract --pedestrians " + dir + "/none.txt --site " + kSrc +
-                        "/tests/fixtures/sites/pcnc-test.yaml --fps 30 --out " + dir + "/x.csv", true);
+                            "/tests/fixtures/sites/pcnc-test.yaml --fps 30 --out " + dir + "/x.csv",
+                        true);
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("none.txt"), std::string::npos) << r.out;
 }

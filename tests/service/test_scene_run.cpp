@@ -2,13 +2,13 @@
 // reported pedestrian track gets F_t values and, once its history covers the intention model's
 // context (0.2 s of 30 Hz rows = 3 frames of this 10 fps video), P(crossing); no NaN anywhere;
 // features.csv has one row per pedestrian and frame. And the run's bad-input refusals.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <fstream>
 #include <map>
-#include <set>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "common/run_cli.h"
 #include "common/test_paths.h"
@@ -25,8 +25,11 @@ TEST(SceneRun, VtestPedestriansGetFeaturesAndCrossingProbabilities) {
   P2CWS_REQUIRE_SHARED(testing::SharedData("pcnc/train"));  // the default model is trained on it
   P2CWS_REQUIRE_MODEL(DefaultIntentModel());
   const std::string out = ::testing::TempDir() + "/scene_run";
-  const auto r = testing::RunP2cws("run --site " + kSrc + "/sites/vtest.yaml --max-frames 60 "
-                                   "--no-video --pose-variant lite --out " + out, true);
+  const auto r = testing::RunP2cws("run --site " + kSrc +
+                                       "/sites/vtest.yaml --max-frames 60 "
+                                       "--no-video --pose-variant lite --out " +
+                                       out,
+                                   true);
   ASSERT_EQ(r.status, 0) << r.out;
   std::ifstream in(out + "/frames.jsonl");
   std::string line;
@@ -95,32 +98,40 @@ TEST(SceneRun, RefusesAVideoOfAnotherSizeAndBrokenSites) {
   if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
   const std::string dir = ::testing::TempDir();
   // TUD-Campus's site is 640x480, vtest is 768x576.
-  auto r = testing::RunP2cws("run --site " + kSrc + "/tests/fixtures/sites/tud-campus.yaml "
-                             "--max-frames 1 --no-video --out " + dir + "/x", true);
+  auto r = testing::RunP2cws("run --site " + kSrc +
+                                 "/tests/fixtures/sites/tud-campus.yaml "
+                                 "--max-frames 1 --no-video --out " +
+                                 dir + "/x",
+                             true);
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("tud-campus.yaml: image_size_px: the site is drawn for 640x480"),
-            std::string::npos) << r.out;
+            std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find("768x576"), std::string::npos) << r.out;
-  std::ofstream(dir + "/bowtie.yaml") << "image_size_px: [768, 576]\nroads:\n"
-                                         "  - {id: r, polygon_px: [[0, 0], [100, 100], [100, 0], [0, 90]]}\n";
-  r = testing::RunP2cws("run --site " + dir + "/bowtie.yaml --max-frames 1 --no-video --out " +
-                        dir + "/x", true);
+  std::ofstream(dir + "/bowtie.yaml")
+      << "image_size_px: [768, 576]\nroads:\n"
+         "  - {id: r, polygon_px: [[0, 0], [100, 100], [100, 0], [0, 90]]}\n";
+  r = testing::RunP2cws(
+      "run --site " + dir + "/bowtie.yaml --max-frames 1 --no-video --out " + dir + "/x", true);
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("bowtie.yaml:3: roads[0].polygon_px: is self-intersecting"),
-            std::string::npos) << r.out;
+            std::string::npos)
+      << r.out;
   std::ofstream(dir + "/typo.yaml") << "image_size_px: [768, 576]\nintent:\n  modle: x.p2int\n";
-  r = testing::RunP2cws("run --site " + dir + "/typo.yaml --max-frames 1 --no-video --out " +
-                        dir + "/x", true);
+  r = testing::RunP2cws(
+      "run --site " + dir + "/typo.yaml --max-frames 1 --no-video --out " + dir + "/x", true);
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("typo.yaml: intent.modle: unknown key"), std::string::npos) << r.out;
   std::ofstream(dir + "/collinear.yaml")
       << "image_size_px: [768, 576]\nground_plane:\n  points:\n    - {px: [0, 0], m: [0, 0]}\n"
-         "    - {px: [10, 10], m: [1, 0]}\n    - {px: [20, 20], m: [2, 1]}\n    - {px: [30, 30], m: [0, 3]}\n";
-  r = testing::RunP2cws("run --site " + dir + "/collinear.yaml --max-frames 1 --no-video --out " +
-                        dir + "/x", true);
+         "    - {px: [10, 10], m: [1, 0]}\n    - {px: [20, 20], m: [2, 1]}\n    - {px: [30, 30], "
+         "m: [0, 3]}\n";
+  r = testing::RunP2cws(
+      "run --site " + dir + "/collinear.yaml --max-frames 1 --no-video --out " + dir + "/x", true);
   EXPECT_EQ(r.status, 2) << r.out;
   EXPECT_NE(r.out.find("collinear.yaml:4: ground_plane.points: the px points are collinear"),
-            std::string::npos) << r.out;
+            std::string::npos)
+      << r.out;
 }
 
 }  // namespace

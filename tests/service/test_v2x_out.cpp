@@ -1,10 +1,10 @@
 // `p2cws scenarios --pcap` and `p2cws run --pcap`: the DENMs and CPMs the RSU would send,
 // decoded by tshark (an implementation nobody here wrote).
-#include <map>
-#include <set>
-
 #include <gtest/gtest.h>
+
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "common/run_cli.h"
 #include "common/tshark.h"

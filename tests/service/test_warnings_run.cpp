@@ -1,12 +1,12 @@
 // Warnings in `p2cws run` on real footage: vtest.avi with its site and the scripted OBU car of
 // sites/vtest-obu.jsonl (tools/make_vtest_obu.py), which drives the eastbound lane through
 // crosswalk cw1 while people cross there (t = 11-15 s). And bad OBU report lines.
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <map>
-#include <set>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "common/run_cli.h"
 #include "common/test_paths.h"
@@ -34,10 +34,12 @@ TEST(WarningsRun, ScriptedObuCarIsWarnedAboutRealPeopleOnTheCrosswalk) {
   P2CWS_REQUIRE_SHARED(testing::SharedData("pcnc/train"));
   P2CWS_REQUIRE_MODEL(DefaultIntentModel());
   const std::string out = ::testing::TempDir() + "/warnings_run";
-  const auto r = testing::RunP2cws("run --site " + kSrc + "/sites/vtest.yaml --vehicle-reports " +
-                                   kSrc + "/sites/vtest-obu.jsonl --max-frames 230 --no-video "
-                                   "--pose-variant lite --pcap " + out + "/v2x.pcap --out " + out,
-                                   true);
+  const auto r =
+      testing::RunP2cws("run --site " + kSrc + "/sites/vtest.yaml --vehicle-reports " + kSrc +
+                            "/sites/vtest-obu.jsonl --max-frames 230 --no-video "
+                            "--pose-variant lite --pcap " +
+                            out + "/v2x.pcap --out " + out,
+                        true);
   ASSERT_EQ(r.status, 0) << r.out;
   const site::Site site = site::LoadSite(kSrc + "/sites/vtest.yaml");
   const auto events = ReadJsonl(out + "/events.jsonl");
@@ -46,7 +48,8 @@ TEST(WarningsRun, ScriptedObuCarIsWarnedAboutRealPeopleOnTheCrosswalk) {
   // When each pedestrian id was tracked (frame times).
   std::map<int64_t, std::set<int64_t>> tracked_at;
   for (const auto& f : frames)
-    for (const auto& p : f["pedestrians"]) tracked_at[p["track_id"].get<int64_t>()].insert(f["t_us"].get<int64_t>());
+    for (const auto& p : f["pedestrians"])
+      tracked_at[p["track_id"].get<int64_t>()].insert(f["t_us"].get<int64_t>());
   // A real person: tracked at the decision time or, while briefly occluded, within the
   // engine's lost_after_s (1 s) before it (the conflict is kept, then cancelled).
   auto tracked = [&](int64_t id, int64_t t) {
@@ -59,7 +62,8 @@ TEST(WarningsRun, ScriptedObuCarIsWarnedAboutRealPeopleOnTheCrosswalk) {
   auto near_road = [&](const cv::Point2d& p) {
     double d = 1e9;
     for (const auto& rd : site.roads) d = std::min(d, core::DistancePointPolygon(p, rd.polygon_m));
-    for (const auto& c : site.crosswalks) d = std::min(d, core::DistancePointPolygon(p, c.polygon_m));
+    for (const auto& c : site.crosswalks)
+      d = std::min(d, core::DistancePointPolygon(p, c.polygon_m));
     return d;
   };
   int on_crosswalk_warnings = 0;
@@ -99,9 +103,9 @@ TEST(WarningsRun, ScriptedObuCarIsWarnedAboutRealPeopleOnTheCrosswalk) {
   // The DENMs of the run: one actionID per conflict that reached warning level (advisories are
   // not broadcast), each cause 97; CPMs with the perceived pedestrians.
   if (testing::HaveTshark()) {
-    const auto rows = testing::TsharkFields(out + "/v2x.pcap", {"its.messageID", "its.causeCode",
-                                                                "its.sequenceNumber", "denm.termination",
-                                                                "cpm.numberOfPerceivedObjects"});
+    const auto rows = testing::TsharkFields(out + "/v2x.pcap",
+                                            {"its.messageID", "its.causeCode", "its.sequenceNumber",
+                                             "denm.termination", "cpm.numberOfPerceivedObjects"});
     std::set<std::string> actions;
     int cpms = 0;
     for (const auto& row : rows) {
@@ -123,15 +127,23 @@ TEST(WarningsRun, BadObuLinesAreNamedAndSkipped) {
   P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
   const std::string dir = ::testing::TempDir();
   std::ofstream(dir + "/bad_obu.jsonl")
-      << R"({"id": "a", "t_s": 0.1, "x_m": -30, "y_m": 20, "speed_mps": 8, "heading_deg": 95})" "\n"
-      << R"({"id": "a", "t_s": 0.2, "x_m": -29.2, "y_m": 20, "heading_deg": 95})" "\n"          // no speed
-      << R"({"id": "a", "t_s": 0.3, "x_m": NaN, "y_m": 20, "speed_mps": 8, "heading_deg": 95})" "\n"
-      << R"({"id": "b", "t_s": 0.3, "x_m": -20, "y_m": 20, "speed_mps": 200, "heading_deg": 95})" "\n"
-      << R"({"id": "a", "t_s": 0.4, "x_m": -28.4, "y_m": 20, "speed_mps": 8, "heading_deg": 95})" "\n";
+      << R"({"id": "a", "t_s": 0.1, "x_m": -30, "y_m": 20, "speed_mps": 8, "heading_deg": 95})"
+         "\n"
+      << R"({"id": "a", "t_s": 0.2, "x_m": -29.2, "y_m": 20, "heading_deg": 95})"
+         "\n"  // no speed
+      << R"({"id": "a", "t_s": 0.3, "x_m": NaN, "y_m": 20, "speed_mps": 8, "heading_deg": 95})"
+         "\n"
+      << R"({"id": "b", "t_s": 0.3, "x_m": -20, "y_m": 20, "speed_mps": 200, "heading_deg": 95})"
+         "\n"
+      << R"({"id": "a", "t_s": 0.4, "x_m": -28.4, "y_m": 20, "speed_mps": 8, "heading_deg": 95})"
+         "\n";
   const std::string out = dir + "/bad_obu_run";
-  const auto r = testing::RunP2cws("run --site " + kSrc + "/sites/vtest.yaml --vehicle-reports " +
-                                   dir + "/bad_obu.jsonl --max-frames 6 --no-video --no-pose "
-                                   "--no-intent --out " + out, true);
+  const auto r =
+      testing::RunP2cws("run --site " + kSrc + "/sites/vtest.yaml --vehicle-reports " + dir +
+                            "/bad_obu.jsonl --max-frames 6 --no-video --no-pose "
+                            "--no-intent --out " +
+                            out,
+                        true);
   ASSERT_EQ(r.status, 0) << r.out;  // the rest is processed
   EXPECT_NE(r.out.find("bad_obu.jsonl:2:"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("bad_obu.jsonl:3:"), std::string::npos) << r.out;
@@ -142,7 +154,8 @@ TEST(WarningsRun, BadObuLinesAreNamedAndSkipped) {
   // --vehicle-reports without a ground plane is refused, naming why.
   std::ofstream(dir + "/flat.yaml") << "image_size_px: [768, 576]\n";
   const auto r2 = testing::RunP2cws("run --site " + dir + "/flat.yaml --vehicle-reports " + dir +
-                                    "/bad_obu.jsonl --max-frames 1 --no-video --out " + out, true);
+                                        "/bad_obu.jsonl --max-frames 1 --no-video --out " + out,
+                                    true);
   EXPECT_EQ(r2.status, 2) << r2.out;
   EXPECT_NE(r2.out.find("ground_plane"), std::string::npos) << r2.out;
 }

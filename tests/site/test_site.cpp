@@ -1,8 +1,8 @@
 // Site files: what a valid file gives (homography error, mapped polygons, label map) and what
 // a broken one is told (file, line, key).
-#include <fstream>
-
 #include <gtest/gtest.h>
+
+#include <fstream>
 
 #include "core/error.h"
 #include "site/site.h"
@@ -75,8 +75,10 @@ TEST(Site, LoadsAndMapsThroughTheHomography) {
 
 TEST(Site, ReprojectionErrorIsReported) {
   // Five pairs, one of them 0.1 m off: a least-squares fit leaves a non-zero error.
-  std::vector<GroundPlane::Pair> p = {{{0, 600}, {0, 0}},   {{800, 600}, {8, 0}},
-                                      {{800, 0}, {8, 6}},   {{0, 0}, {0, 6}},
+  std::vector<GroundPlane::Pair> p = {{{0, 600}, {0, 0}},
+                                      {{800, 600}, {8, 0}},
+                                      {{800, 0}, {8, 6}},
+                                      {{0, 0}, {0, 6}},
                                       {{400, 300}, {4.1, 3}}};
   const GroundPlane g = FitGroundPlane(p, "test");
   EXPECT_GT(g.rms_error_m, 0.01);
@@ -89,32 +91,42 @@ TEST(Site, ErrorsNameFileLineAndKey) {
   EXPECT_NE(e.find("bad.yaml:2: crosswalk: unknown key"), std::string::npos) << e;
   e = ErrorOf("name: x\n");
   EXPECT_NE(e.find("missing key 'image_size_px'"), std::string::npos) << e;
-  e = ErrorOf("image_size_px: [800, 600]\ncrosswalks:\n  - id: a\n    polygon_px: [[0, 0], [10, 0]]\n");
+  e = ErrorOf(
+      "image_size_px: [800, 600]\ncrosswalks:\n  - id: a\n    polygon_px: [[0, 0], [10, 0]]\n");
   EXPECT_NE(e.find("crosswalks[0]: missing key 'entrance_px'"), std::string::npos) << e;
   // A bow tie: self-intersecting.
-  e = ErrorOf("image_size_px: [800, 600]\nregions:\n  - {label: r, ade20k: 6, polygon_px: [[0, 0], [100, 100], [100, 0], [0, 90]]}\n");
-  EXPECT_NE(e.find("bad.yaml:3: regions[0].polygon_px: is self-intersecting"), std::string::npos) << e;
+  e = ErrorOf(
+      "image_size_px: [800, 600]\nregions:\n  - {label: r, ade20k: 6, polygon_px: [[0, 0], [100, "
+      "100], [100, 0], [0, 90]]}\n");
+  EXPECT_NE(e.find("bad.yaml:3: regions[0].polygon_px: is self-intersecting"), std::string::npos)
+      << e;
   // Collinear homography points.
-  e = ErrorOf("image_size_px: [800, 600]\nground_plane:\n  points:\n    - {px: [0, 0], m: [0, 0]}\n"
-              "    - {px: [100, 100], m: [1, 0]}\n    - {px: [200, 200], m: [2, 1]}\n"
-              "    - {px: [300, 300], m: [0, 3]}\n");
+  e = ErrorOf(
+      "image_size_px: [800, 600]\nground_plane:\n  points:\n    - {px: [0, 0], m: [0, 0]}\n"
+      "    - {px: [100, 100], m: [1, 0]}\n    - {px: [200, 200], m: [2, 1]}\n"
+      "    - {px: [300, 300], m: [0, 3]}\n");
   EXPECT_NE(e.find("ground_plane.points"), std::string::npos) << e;
   EXPECT_NE(e.find("collinear"), std::string::npos) << e;
   // Three of four collinear.
-  e = ErrorOf("image_size_px: [800, 600]\nground_plane:\n  points:\n    - {px: [0, 0], m: [0, 0]}\n"
-              "    - {px: [100, 0], m: [1, 0]}\n    - {px: [200, 0], m: [2, 0]}\n"
-              "    - {px: [0, 300], m: [0, 3]}\n");
+  e = ErrorOf(
+      "image_size_px: [800, 600]\nground_plane:\n  points:\n    - {px: [0, 0], m: [0, 0]}\n"
+      "    - {px: [100, 0], m: [1, 0]}\n    - {px: [200, 0], m: [2, 0]}\n"
+      "    - {px: [0, 300], m: [0, 3]}\n");
   EXPECT_NE(e.find("no three may be collinear"), std::string::npos) << e;
   // A point outside the image; a text where a number belongs; a duplicate id.
-  e = ErrorOf("image_size_px: [800, 600]\ncrosswalks:\n  - {id: a, entrance_px: [[0, 0], [900, 0]]}\n");
+  e = ErrorOf(
+      "image_size_px: [800, 600]\ncrosswalks:\n  - {id: a, entrance_px: [[0, 0], [900, 0]]}\n");
   EXPECT_NE(e.find("crosswalks[0].entrance_px[1]"), std::string::npos) << e;
   EXPECT_NE(e.find("outside the image"), std::string::npos) << e;
   e = ErrorOf("image_size_px: [800, wide]\n");
   EXPECT_NE(e.find("image_size_px[1]: expected a number, got 'wide'"), std::string::npos) << e;
-  e = ErrorOf("image_size_px: [800, 600]\nroads:\n  - {id: a, polygon_px: [[0, 0], [10, 0], [0, 10]]}\n"
-              "lanes:\n  - {id: a, centerline_px: [[0, 0], [10, 0]]}\n");
+  e = ErrorOf(
+      "image_size_px: [800, 600]\nroads:\n  - {id: a, polygon_px: [[0, 0], [10, 0], [0, 10]]}\n"
+      "lanes:\n  - {id: a, centerline_px: [[0, 0], [10, 0]]}\n");
   EXPECT_NE(e.find("id 'a' is used twice"), std::string::npos) << e;
-  e = ErrorOf("image_size_px: [800, 600]\nregions:\n  - {label: r, ade20k: 200, polygon_px: [[0, 0], [10, 0], [0, 10]]}\n");
+  e = ErrorOf(
+      "image_size_px: [800, 600]\nregions:\n  - {label: r, ade20k: 200, polygon_px: [[0, 0], [10, "
+      "0], [0, 10]]}\n");
   EXPECT_NE(e.find("ADE20K"), std::string::npos) << e;
   e = ErrorOf("image_size_px: [800, 600\n");
   EXPECT_NE(e.find("YAML error"), std::string::npos) << e;

@@ -8,8 +8,6 @@
 // Without tshark the test skips with a message, unless P2CWS_REQUIRE_DATA=1 (CI), where it fails.
 #include <gtest/gtest.h>
 
-#include "common/tshark.h"
-
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +15,7 @@
 #include <map>
 #include <sstream>
 
+#include "common/tshark.h"
 #include "v2x/transmitter.h"
 #include "v2x_samples.h"
 
@@ -153,12 +152,12 @@ TEST(Tshark, DecodesTheScenarioDenmsAsSent) {
 TEST(Tshark, DecodesTheScenarioCpmsAsSent) {
   REQUIRE_TSHARK();
   const std::string pcap = WriteScenarioPcap();
-  const auto rows =
-      TsharkFields(pcap, {"frame.time_epoch", "btpb.dstport", "its.protocolVersion", "its.messageID",
-                    "cpm.stationType", "cpm.generationDeltaTime", "cpm.numberOfPerceivedObjects",
-                    "cpm.perceivedObjectContainer", "cpm.objectID", "cpm.value",
-                    "cpm.timeOfMeasurement", "cpm.type", "cpm.sensorInformationContainer",
-                    "cpm.range", "its.latitude", "its.longitude"});
+  const auto rows = TsharkFields(
+      pcap,
+      {"frame.time_epoch", "btpb.dstport", "its.protocolVersion", "its.messageID",
+       "cpm.stationType", "cpm.generationDeltaTime", "cpm.numberOfPerceivedObjects",
+       "cpm.perceivedObjectContainer", "cpm.objectID", "cpm.value", "cpm.timeOfMeasurement",
+       "cpm.type", "cpm.sensorInformationContainer", "cpm.range", "its.latitude", "its.longitude"});
   std::vector<std::map<std::string, std::string>> cpms;
   for (const auto& r : rows) {
     if (r.at("btpb.dstport") == "2009") cpms.push_back(r);
