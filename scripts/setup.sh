@@ -35,6 +35,10 @@ APT_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libtorch-dev libopenblas0-pthread   # intention models; OpenBLAS: LibTorch is 13x slower without
   python3 python3-numpy python3-onnx  # model converter (tools/)
+  mosquitto libmosquitto-dev          # MQTT broker (integration tests) and client (p2cws serve)
+  libcpp-httplib-dev libsystemd-dev   # dashboard / metrics HTTP server; sd_notify watchdog
+  ffmpeg                              # local HTTP/RTSP camera stand-in for the live-source tests
+  clang libclang-rt-14-dev            # libFuzzer + ASan/UBSan (tests/fuzz)
 )
 if [ "${P2CWS_SKIP_APT:-0}" != 1 ]; then
   step "Debian packages"
