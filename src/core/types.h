@@ -42,6 +42,7 @@ struct Frame {
   cv::Mat image_bgr;
   int64_t index = 0;  // 0-based frame number in the source
   int64_t t_us = 0;   // presentation time, microseconds from the source start
+  int64_t arrival_steady_us = 0;  // monotonic (steady_clock) time the source delivered it
 };
 
 struct Detection {

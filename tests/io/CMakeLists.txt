@@ -1,1 +1,5 @@
 p2cws_add_test(test_io SOURCES test_vehicle_report.cpp LIBS p2cws_io)
+# Against a local RTSP server (tools/rtsp_test_server.py) and the demo video.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MOSQUITTO_IO_TEST REQUIRED IMPORTED_TARGET libmosquitto)
+p2cws_add_test(test_live_source SOURCES test_live_source.cpp LIBS p2cws_io PkgConfig::MOSQUITTO_IO_TEST)
