@@ -9,7 +9,7 @@ endif()
 # runtime, dashboard. A separate library so that tests of the link need no models.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
-add_library(p2cws_live messages.cpp mqtt.cpp)
+add_library(p2cws_live messages.cpp mqtt.cpp runtime.cpp)
 target_link_libraries(p2cws_live PUBLIC p2cws_core p2cws_io nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::MOSQUITTO spdlog::spdlog Threads::Threads)
 target_link_libraries(p2cws_service PUBLIC p2cws_live)

@@ -4,3 +4,4 @@ p2cws_add_test(test_service SOURCES test_pipeline.cpp LIBS p2cws_service p2cws_i
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MOSQUITTO_TEST REQUIRED IMPORTED_TARGET libmosquitto)
 p2cws_add_test(test_mqtt SOURCES test_mqtt.cpp LIBS p2cws_live PkgConfig::MOSQUITTO_TEST)
+p2cws_add_test(test_runtime SOURCES test_runtime.cpp LIBS p2cws_live)
