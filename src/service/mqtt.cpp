@@ -161,7 +161,15 @@ void MqttLink::SetStatus(const nlohmann::json& status) {
 
 MqttStats MqttLink::Stats() const {
   std::lock_guard<std::mutex> lock(mu_);
-  return stats_;
+  MqttStats s = stats_;
+  if (!glass_ms_.empty()) {
+    std::vector<double> v(glass_ms_.begin(), glass_ms_.end());
+    std::sort(v.begin(), v.end());
+    s.glass_to_mqtt_p50_ms = v[v.size() / 2];
+    s.glass_to_mqtt_p99_ms = v[std::min(v.size() - 1, static_cast<size_t>(0.99 * v.size()))];
+    s.glass_to_mqtt_max_ms = v.back();
+  }
+  return s;
 }
 
 size_t MqttLink::PendingWarnings() const {
@@ -349,6 +357,11 @@ bool MqttLink::SendWarning(Pending p) {
     return false;
   }
   ++stats_.warnings_sent;
+  if (p.msg.capture_steady_us > 0 && !p.resent) {
+    glass_ms_.push_back(static_cast<double>(SteadyMicros() - p.msg.capture_steady_us) / 1e3);
+    if (glass_ms_.size() > 1000) glass_ms_.pop_front();
+  }
+  p.resent = true;  // a later send of this copy is a re-send
   Conflict& c2 = conflicts_[p.msg.conflict_id];
   c2.announced = true;
   c2.last_sent = p.msg;

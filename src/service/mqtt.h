@@ -103,6 +103,9 @@ struct MqttStats {
   int64_t connects = 0;          // successful CONNACKs
   int64_t connect_failures = 0;
   int64_t disconnects = 0;
+  // Glass-to-MQTT: frame arrival (capture_steady_us) to the warning handed to the broker, over
+  // the last 1000 warnings sent (first sends only), milliseconds.
+  double glass_to_mqtt_p50_ms = 0, glass_to_mqtt_p99_ms = 0, glass_to_mqtt_max_ms = 0;
 };
 
 class MqttLink {
@@ -138,6 +141,7 @@ class MqttLink {
   struct Pending {
     WarningMessage msg;
     int64_t deadline_steady_us = 0;
+    bool resent = false;  // sent before (in flight at a disconnect)
   };
   struct Conflict {
     int64_t next_seq = 0;
@@ -174,6 +178,7 @@ class MqttLink {
   nlohmann::json status_ = nlohmann::json::object();
   bool status_dirty_ = true;
   MqttStats stats_;
+  std::deque<double> glass_ms_;    // under mu_
   bool stop_ = false;              // under mu_
   int64_t flush_deadline_us_ = 0;  // under mu_
 

@@ -1,0 +1,50 @@
+# p2cws serve --config configs/service.yaml — every key, with its default, documented in
+# docs/SERVICE.md. Paths are relative to the working directory (or to this file).
+rsu_id: rsu-1                     # names this unit in MQTT topics (p2cws/<rsu_id>/...)
+
+source:
+  uri: demo                       # rtsp://cam/stream | http://... | cam:0 | file | folder | demo (vtest.avi)
+  loop: true                      # files: start again at the end (a stand-in camera)
+  realtime: true                  # files: deliver at the file's own frame rate
+  reconnect_delay_s: 1.0          # live: first backoff, doubled per failure, +-30 % jitter
+  reconnect_max_delay_s: 30       # live: backoff cap (reconnects forever)
+  open_timeout_s: 10              # live: connect + probe
+  read_timeout_s: 5               # live: no frame this long = stream lost
+  frozen_after_s: 3               # live: identical frames / stuck timestamps this long = frozen
+  frozen_reconnect_s: 10          # live: frozen this long = reopen the stream
+
+# site: sites/vtest.yaml          # site YAML: crosswalks, regions, ground plane (the editor saves here)
+
+pipeline:
+  enabled: true                   # false: camera + MQTT + dashboard only (e.g. to calibrate the site)
+  config: sites/vtest.yaml        # detector / pose / schedule / tracker sections
+  pose_variant: lite              # lite | full | heavy
+  threads: 2
+
+mqtt:
+  enabled: true
+  host: 127.0.0.1
+  port: 1883
+  # topic_prefix: p2cws/rsu-1     # default p2cws/<rsu_id>
+  # username: rsu-1
+  # password_file: /etc/p2cws/mqtt-password
+  # tls: {ca_file: /etc/p2cws/ca.pem, cert_file: /etc/p2cws/rsu.pem, key_file: /etc/p2cws/rsu.key}
+  warning_validity_s: 2.5         # DENM-like validity; MQTT 5 message expiry of each warning
+  objects_rate_hz: 10             # object lists (QoS 0)
+  status_period_s: 5              # retained status refresh
+
+http:
+  enabled: true
+  bind: 127.0.0.1                 # loopback only; put a reverse proxy in front for remote access
+  port: 8080
+  jpeg_rate_hz: 5
+
+vehicle_reports:                  # OBU reports on p2cws/<rsu_id>/vehicle_reports (docs/MQTT.md)
+  max_speed_mps: 70
+  max_age_s: 2.0
+  max_future_s: 0.1
+  max_rate_hz: 20
+  expiry_s: 1.5
+
+watchdog_progress_s: 5            # systemd WATCHDOG=1 only while a frame was processed this recently
+status_period_s: 1                # health -> MQTT status / systemd STATUS

@@ -1,0 +1,97 @@
+// Dashboard — the RSU's local HTTP server (cpp-httplib, its own threads), bound to 127.0.0.1
+// unless configured otherwise. docs/SERVICE.md documents every route.
+//
+//   GET  /              live page: annotated view (periodic JPEG), pedestrians with P(crossing),
+//                       active warnings, health
+//   GET  /editor        site editor on a camera frame (crosswalk entrances, polygons, ground-plane
+//                       point pairs, reprojection error, save)
+//   GET  /frame.jpg     newest annotated frame (?raw=1: the camera image without drawings)
+//   GET  /stream.mjpg   the annotated view as MJPEG (multipart/x-mixed-replace)
+//   GET  /api/state     JSON: health, pedestrians, active warnings
+//   GET  /api/site      JSON: the site keys of the site file, its reprojection error
+//   POST /api/site      JSON site keys -> validated with site::LoadSite, saved (?dry_run=1: check)
+//   GET  /metrics       Prometheus text format
+//   GET  /healthz       200 {"status":"ok"} or 503 {"status":"degraded","reasons":[...]}
+//
+// Contract
+//   Inputs : DashboardConfig; Update*/OnWarning from the publisher thread (thread-safe); a health
+//            callback (JSON with "healthy" and "reasons") and a metrics callback (text).
+//   Errors : Start() throws core::Error when the address cannot be bound. Request handlers never
+//            throw out: a bad request gets a 4xx with a JSON error.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "service/messages.h"
+
+namespace httplib {
+class Server;
+}
+
+namespace p2cws::service {
+
+struct DashboardConfig {
+  std::string bind_address = "127.0.0.1";  // loopback unless an operator opens it up
+  int port = 8080;                         // 0: any free port (tests); see Port()
+  double jpeg_rate_hz = 5;                 // annotated frames encoded at most this often
+  int jpeg_quality = 75;
+  std::string site_path;  // the site file the editor edits ("" : read-only)
+  size_t max_body_bytes = 1 << 20;
+  int max_mjpeg_clients = 2;  // each holds a server thread
+};
+
+class Dashboard {
+ public:
+  using HealthFn = std::function<nlohmann::json()>;  // {"healthy": bool, "reasons": [...], ...}
+  using MetricsFn = std::function<std::string()>;    // Prometheus exposition text
+  static std::unique_ptr<Dashboard> Start(const DashboardConfig& config, HealthFn health,
+                                          MetricsFn metrics);
+  ~Dashboard();
+  void Stop();
+
+  // The newest frame: the camera image and its annotated rendering (encoded here at most
+  // jpeg_rate_hz), with the frame's pedestrians.
+  void UpdateFrame(const cv::Mat& raw_bgr, const cv::Mat& annotated_bgr,
+                   std::vector<PedestrianObject> pedestrians, int64_t frame_index);
+  // Keeps the active warnings (cancel or expiry removes one).
+  void OnWarning(const WarningMessage& w);
+  nlohmann::json ActiveWarnings() const;
+
+  int Port() const { return port_; }
+
+ private:
+  Dashboard() = default;
+  nlohmann::json StateJson() const;
+
+  DashboardConfig config_;
+  HealthFn health_;
+  MetricsFn metrics_;
+  std::unique_ptr<httplib::Server> server_;
+  std::thread thread_;
+  int port_ = 0;
+
+  mutable std::mutex mu_;
+  std::string jpeg_annotated_, jpeg_raw_;
+  int64_t jpeg_steady_us_ = 0;
+  int64_t frame_index_ = -1;
+  std::vector<PedestrianObject> pedestrians_;
+  std::map<std::string, WarningMessage> warnings_;  // conflict id -> newest
+  std::mutex site_mu_;                              // one save at a time
+  std::atomic<int> mjpeg_clients_{0};
+  std::atomic<bool> stopping_{false};
+};
+
+// The HTML/JS of the two pages (dashboard_pages.cpp).
+const char* DashboardPageHtml();
+const char* EditorPageHtml();
+
+}  // namespace p2cws::service

@@ -1,0 +1,244 @@
+// The dashboard's two pages, served from memory (nothing is fetched from outside: no CDN, no
+// fonts). Plain HTML + JavaScript, no framework.
+#include "service/dashboard.h"
+
+namespace p2cws::service {
+
+const char* DashboardPageHtml() {
+  return R"HTML(<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>P2CWS road-side unit</title>
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<style>
+body{font-family:system-ui,sans-serif;margin:0;background:#111;color:#eee}
+header{padding:8px 16px;background:#222;display:flex;gap:16px;align-items:center}
+header a{color:#8cf} main{display:flex;flex-wrap:wrap;gap:16px;padding:16px}
+#view{max-width:100%;width:768px;background:#000;border:1px solid #333}
+section{min-width:320px;flex:1} table{border-collapse:collapse;width:100%;font-size:14px}
+td,th{border-bottom:1px solid #333;padding:3px 6px;text-align:left}
+.ok{color:#6d6}.bad{color:#f66}.advisory{color:#fd6}.warning{color:#f93}.imminent{color:#f44;font-weight:bold}
+#health span{margin-right:12px}
+</style></head><body>
+<header><b>P2CWS</b><span id="rsu"></span><span id="status" class="bad">connecting…</span>
+<a href="/editor">site editor</a><a href="/metrics">metrics</a></header>
+<main>
+<div><img id="view" alt="annotated camera view"><div id="health"></div></div>
+<section><h3>Active warnings</h3>
+<table id="warnings"><thead><tr><th>conflict</th><th>level</th><th>ped</th><th>vehicle</th>
+<th>TTC s</th><th>P(cross)</th><th>crosswalk</th></tr></thead><tbody></tbody></table>
+<h3>Pedestrians</h3>
+<table id="pedestrians"><thead><tr><th>id</th><th>P(crossing)</th><th>position m</th>
+<th>crosswalk</th></tr></thead><tbody></tbody></table></section>
+</main>
+<script>
+const f = (v, d = 2) => (v === null || v === undefined) ? '–' : Number(v).toFixed(d);
+function row(cells, cls) {
+  const tr = document.createElement('tr'); if (cls) tr.className = cls;
+  for (const c of cells) { const td = document.createElement('td'); td.textContent = c; tr.appendChild(td); }
+  return tr;
+}
+async function tick() {
+  try {
+    const s = await (await fetch('/api/state', {cache: 'no-store'})).json();
+    const h = s.health || {};
+    const st = document.getElementById('status');
+    st.textContent = h.healthy ? 'healthy' : ('degraded: ' + (h.reasons || []).join(', '));
+    st.className = h.healthy ? 'ok' : 'bad';
+    document.getElementById('rsu').textContent = h.rsu_id || '';
+    const hd = document.getElementById('health'); hd.innerHTML = '';
+    for (const [k, v] of [['camera', h.camera_state], ['broker', h.broker_state],
+        ['fps in', f(h.fps_in, 1)], ['fps processed', f(h.fps_processed, 1)],
+        ['dropped', h.dropped_frames], ['latency p50 ms', f(h.latency_p50_ms, 0)],
+        ['latency p99 ms', f(h.latency_p99_ms, 0)], ['frame', s.frame_index]]) {
+      const e = document.createElement('span'); e.textContent = k + ': ' + v; hd.appendChild(e);
+    }
+    const wb = document.querySelector('#warnings tbody'); wb.innerHTML = '';
+    for (const w of s.warnings) {
+      wb.appendChild(row([w.conflict_id, w.level, w.pedestrian.id, w.vehicle.id,
+        f(w.time_to_conflict_s, 1), f(w.p_crossing), w.crosswalk_id || '–'], w.level));
+    }
+    const pb = document.querySelector('#pedestrians tbody'); pb.innerHTML = '';
+    for (const p of s.pedestrians) {
+      pb.appendChild(row([p.id, f(p.p_crossing), p.position_m ? p.position_m.map(x => f(x, 1)).join(', ') : '–',
+        p.crosswalk_id || '–']));
+    }
+  } catch (e) {
+    const st = document.getElementById('status'); st.textContent = 'no connection'; st.className = 'bad';
+  }
+}
+function refreshImage() {
+  const img = document.getElementById('view');
+  const next = new Image();
+  next.onload = () => { img.src = next.src; setTimeout(refreshImage, 200); };
+  next.onerror = () => setTimeout(refreshImage, 1000);
+  next.src = '/frame.jpg?t=' + Date.now();
+}
+setInterval(tick, 500); tick(); refreshImage();
+</script></body></html>
+)HTML";
+}
+
+const char* EditorPageHtml() {
+  return R"HTML(<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>P2CWS site editor</title>
+<style>
+body{font-family:system-ui,sans-serif;margin:0;background:#111;color:#eee}
+header{padding:8px 16px;background:#222} header a{color:#8cf}
+#wrap{display:flex;gap:16px;padding:16px;flex-wrap:wrap}
+#canvas{width:768px;max-width:100%;background:#000;cursor:crosshair;border:1px solid #333}
+fieldset{border:1px solid #444;margin:0 0 10px 0} input{width:90px}
+#status{white-space:pre-wrap;font-family:monospace;padding:6px;background:#222;min-height:3em}
+.err{color:#f66}.good{color:#6d6}
+</style></head><body>
+<header><b>P2CWS site editor</b> — <a href="/">dashboard</a> — <span id="path"></span></header>
+<div id="wrap"><canvas id="canvas"></canvas>
+<div style="min-width:300px">
+<fieldset><legend>Tool</legend>
+<label><input type="radio" name="tool" value="entrance" id="tool-entrance"> crosswalk entrance (2 clicks)</label><br>
+<label><input type="radio" name="tool" value="polygon" id="tool-polygon" checked> polygon</label><br>
+<label><input type="radio" name="tool" value="pair" id="tool-pair"> homography point pair</label><br>
+<label><input type="radio" name="tool" value="move" id="tool-move"> move a point (drag)</label>
+</fieldset>
+<fieldset><legend>Crosswalk</legend>
+<select id="crosswalk"></select> new id <input id="new-cw" value="cw1">
+<button id="add-cw">add</button> <button id="del-cw">delete</button></fieldset>
+<fieldset><legend>Polygon target</legend>
+<select id="target"><option value="crosswalk">polygon of the selected crosswalk</option>
+<option value="region">new region</option><option value="road">new road</option></select><br>
+region label <input id="region-label" value="sidewalk"> ADE20K <input id="region-ade20k" value="11"><br>
+road id <input id="road-id" value="road1"><br>
+<button id="close-polygon">close polygon</button> <button id="undo-point">undo point</button>
+<button id="del-last">delete last region/road</button></fieldset>
+<fieldset><legend>Point pair (after clicking the image point)</legend>
+x m <input id="pair-x" value="0"> y m <input id="pair-y" value="0"> <button id="add-pair">add pair</button>
+<button id="del-pair">delete last pair</button><div id="pair-px"></div></fieldset>
+<button id="check">check</button> <button id="save">save</button> <button id="reload">reload</button>
+<p>Reprojection error: <span id="reproj">–</span></p>
+<div id="status">loading…</div>
+</div></div>
+<script>
+const cv = document.getElementById('canvas'), ctx = cv.getContext('2d');
+const bg = new Image();
+let site = {}, draft = [], pairPx = null, drag = null;
+const $ = id => document.getElementById(id);
+const tool = () => document.querySelector('input[name=tool]:checked').value;
+function status(msg, cls) { const s = $('status'); s.textContent = msg; s.className = cls || ''; }
+function toPx(e) {
+  const r = cv.getBoundingClientRect();
+  return [Math.round((e.clientX - r.left) * cv.width / r.width),
+          Math.round((e.clientY - r.top) * cv.height / r.height)];
+}
+function cws() { return site.crosswalks || (site.crosswalks = []); }
+function selectedCw() { return cws().find(c => c.id === $('crosswalk').value); }
+function fillCrosswalks() {
+  const sel = $('crosswalk'), cur = sel.value; sel.innerHTML = '';
+  for (const c of cws()) { const o = document.createElement('option'); o.value = o.textContent = c.id; sel.appendChild(o); }
+  if (cur) sel.value = cur;
+}
+function entrances(c) {
+  const e = c.entrance_px; if (!e || !e.length) return [];
+  return Array.isArray(e[0][0]) ? e : [e];
+}
+function poly(pts, color, close) {
+  if (!pts || !pts.length) return;
+  ctx.strokeStyle = color; ctx.lineWidth = 2; ctx.beginPath();
+  pts.forEach((p, i) => i ? ctx.lineTo(p[0], p[1]) : ctx.moveTo(p[0], p[1]));
+  if (close) ctx.closePath(); ctx.stroke();
+  ctx.fillStyle = color; for (const p of pts) ctx.fillRect(p[0] - 3, p[1] - 3, 6, 6);
+}
+function draw() {
+  ctx.clearRect(0, 0, cv.width, cv.height);
+  if (bg.complete && bg.naturalWidth) ctx.drawImage(bg, 0, 0, cv.width, cv.height);
+  for (const r of site.regions || []) poly(r.polygon_px, '#3c3', true);
+  for (const r of site.roads || []) if (r.polygon_px) poly(r.polygon_px, '#999', true);
+  for (const c of cws()) { poly(c.polygon_px, '#ff0', true); for (const e of entrances(c)) poly(e, '#f0f', false); }
+  for (const p of (site.ground_plane && site.ground_plane.points) || []) {
+    ctx.fillStyle = '#0cf'; ctx.fillRect(p.px[0] - 4, p.px[1] - 4, 8, 8);
+    ctx.fillText(p.m[0] + ',' + p.m[1], p.px[0] + 6, p.px[1] - 6);
+  }
+  poly(draft, '#f80', false);
+  if (pairPx) { ctx.fillStyle = '#0cf'; ctx.beginPath(); ctx.arc(pairPx[0], pairPx[1], 6, 0, 7); ctx.fill(); }
+}
+function allPoints() {  // every editable point, as [array, index]
+  const out = [];
+  const add = arr => { if (arr) arr.forEach((p, i) => out.push([arr, i])); };
+  for (const r of site.regions || []) add(r.polygon_px);
+  for (const r of site.roads || []) add(r.polygon_px);
+  for (const c of cws()) { add(c.polygon_px); for (const e of entrances(c)) add(e); }
+  for (const p of (site.ground_plane && site.ground_plane.points) || []) out.push([p, 'px']);
+  return out;
+}
+cv.addEventListener('mousedown', e => {
+  const p = toPx(e);
+  if (tool() === 'move') {
+    let best = null, bd = 10 * cv.width / cv.getBoundingClientRect().width;
+    for (const [arr, i] of allPoints()) {
+      const q = i === 'px' ? arr.px : arr[i];
+      const d = Math.hypot(q[0] - p[0], q[1] - p[1]); if (d < bd) { bd = d; best = [arr, i]; }
+    }
+    drag = best; return;
+  }
+  if (tool() === 'pair') { pairPx = p; $('pair-px').textContent = 'image point ' + p.join(', '); draw(); return; }
+  draft.push(p);
+  if (tool() === 'entrance' && draft.length === 2) {
+    const c = selectedCw(); if (!c) { status('add a crosswalk first', 'err'); draft = []; return; }
+    c.entrance_px = [draft[0], draft[1]]; draft = []; status('entrance set for ' + c.id);
+  }
+  draw();
+});
+cv.addEventListener('mousemove', e => {
+  if (!drag) return; const p = toPx(e);
+  if (drag[1] === 'px') drag[0].px = p; else drag[0][drag[1]] = p; draw();
+});
+window.addEventListener('mouseup', () => { drag = null; });
+$('close-polygon').onclick = () => {
+  if (draft.length < 3) { status('a polygon needs at least 3 points', 'err'); return; }
+  const t = $('target').value;
+  if (t === 'crosswalk') { const c = selectedCw(); if (!c) { status('add a crosswalk first', 'err'); return; } c.polygon_px = draft; }
+  else if (t === 'region') (site.regions = site.regions || []).push({label: $('region-label').value, ade20k: parseInt($('region-ade20k').value, 10), polygon_px: draft});
+  else (site.roads = site.roads || []).push({id: $('road-id').value, polygon_px: draft});
+  draft = []; status('polygon added (' + t + '); save to keep it'); draw();
+};
+$('undo-point').onclick = () => { draft.pop(); draw(); };
+$('del-last').onclick = () => { const t = $('target').value; if (t === 'road') (site.roads || []).pop(); else (site.regions || []).pop(); draw(); };
+$('add-cw').onclick = () => { const id = $('new-cw').value.trim(); if (!id || cws().some(c => c.id === id)) { status('crosswalk id empty or used', 'err'); return; }
+  cws().push({id}); fillCrosswalks(); $('crosswalk').value = id; status('crosswalk ' + id + ' added: draw its entrance'); };
+$('del-cw').onclick = () => { site.crosswalks = cws().filter(c => c.id !== $('crosswalk').value); fillCrosswalks(); draw(); };
+$('add-pair').onclick = () => {
+  if (!pairPx) { status('click the image point first', 'err'); return; }
+  const m = [parseFloat($('pair-x').value), parseFloat($('pair-y').value)];
+  if (!m.every(Number.isFinite)) { status('x m and y m must be numbers', 'err'); return; }
+  site.ground_plane = site.ground_plane || {points: []}; site.ground_plane.points.push({px: pairPx, m});
+  pairPx = null; $('pair-px').textContent = ''; draw();
+};
+$('del-pair').onclick = () => { if (site.ground_plane) site.ground_plane.points.pop(); draw(); };
+function showReproj(r) {
+  $('reproj').textContent = (r.ground_rms_error_m === null || r.ground_rms_error_m === undefined) ? 'no ground plane'
+    : 'RMS ' + r.ground_rms_error_m.toFixed(3) + ' m, max ' + r.ground_max_error_m.toFixed(3) + ' m';
+}
+async function post(dry) {
+  const body = JSON.parse(JSON.stringify(site));
+  for (const k of ['crosswalks', 'regions', 'roads', 'lanes']) if (!body[k] || !body[k].length) body[k] = null;
+  if (body.ground_plane && !body.ground_plane.points.length) body.ground_plane = null;
+  const r = await (await fetch('/api/site' + (dry ? '?dry_run=1' : ''), {method: 'POST',
+      headers: {'Content-Type': 'application/json'}, body: JSON.stringify({site: body})})).json();
+  if (r.ok) { status(dry ? 'valid' : 'saved', 'good'); showReproj(r); } else status(r.error, 'err');
+}
+$('check').onclick = () => post(true);
+$('save').onclick = () => post(false);
+async function load() {
+  const r = await (await fetch('/api/site', {cache: 'no-store'})).json();
+  if (r.error && !r.site) { status(r.error, 'err'); return; }
+  site = r.site || {}; $('path').textContent = r.path || '';
+  const size = site.image_size_px || [768, 576]; cv.width = size[0]; cv.height = size[1];
+  fillCrosswalks(); showReproj(r);
+  bg.onload = draw; bg.onerror = draw; bg.src = '/frame.jpg?raw=1&t=' + Date.now();
+  status(r.error ? 'loaded; the file on disk is invalid: ' + r.error : 'loaded', r.error ? 'err' : '');
+  draw();
+}
+$('reload').onclick = load;
+load();
+</script></body></html>
+)HTML";
+}
+
+}  // namespace p2cws::service

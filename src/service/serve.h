@@ -1,0 +1,91 @@
+// `p2cws serve`: the road-side unit service — one config file (docs/SERVICE.md), a live source,
+// the pipeline under the Runtime, MQTT out and in, the dashboard, systemd readiness and watchdog,
+// clean shutdown on SIGTERM / SIGINT.
+//
+// Contract
+//   Inputs : ServeConfig (LoadServeConfig: YAML, every key documented in docs/SERVICE.md and
+//            configs/service.yaml; unknown keys are errors naming FILE:KEY).
+//   Outputs: runs until SIGTERM / SIGINT, `run_for_s`, or (offline / non-looped file) the end of
+//            the source; returns a ServeSummary. While running: MQTT topics (docs/MQTT.md), the
+//            dashboard, sd_notify READY / WATCHDOG (only while frames progress) / STATUS /
+//            STOPPING.
+//   Errors : core::Error for a bad config or a component that cannot start (source that cannot
+//            be opened when not waiting for it, port in use, model files). Per-frame and
+//            per-message failures are counted and logged with throttling, never fatal.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "io/vehicle_report.h"
+#include "io/video_source.h"
+#include "service/dashboard.h"
+#include "service/messages.h"
+#include "service/mqtt.h"
+#include "service/runtime.h"
+
+namespace p2cws::service {
+
+struct ServeConfig {
+  std::string path;  // the config file, for messages
+  std::string rsu_id = "rsu-1";
+  io::VideoSourceConfig source;  // live sources reconnect forever in serve
+  std::string site_path;         // site YAML ("" : none; the editor then is read-only)
+  bool pipeline_enabled = true;  // false: camera, MQTT, dashboard only (site calibration)
+  std::string pipeline_config;   // run config YAML (detector / pose / schedule / tracker)
+  std::string pose_variant;      // override: lite | full | heavy
+  int threads = 0;               // OpenCV DNN threads (0: OpenCV's default)
+  bool mqtt_enabled = false;
+  MqttConfig mqtt;
+  bool http_enabled = true;
+  DashboardConfig http;
+  io::VehicleReportConfig vehicle_reports;
+  RuntimeConfig runtime;
+  std::string scripted_warnings;   // JSON Lines of warnings replayed by source time (demo/test)
+  double watchdog_progress_s = 5;  // WATCHDOG=1 only if a frame was processed this recently
+  double status_period_s = 1;      // health -> MQTT status / systemd STATUS
+  double run_for_s = 0;            // > 0: stop after this long (tests, soak)
+};
+
+// Throws core::Error "FILE: KEY: what is wrong".
+ServeConfig LoadServeConfig(const std::string& path);
+
+struct ServeSummary {
+  RuntimeStats runtime;
+  MqttStats mqtt;
+  io::VideoSourceStats source;
+  io::VehicleReportStats reports;
+  int64_t warnings_emitted = 0;
+  double wall_s = 0;
+  std::string stop_reason;  // "signal" | "run_for_s" | "source ended"
+};
+
+// Produces the warnings of one processed frame (the warning engine, wired in by the pipeline
+// integration; empty by default). Called on the publisher thread.
+using WarningProducer = std::function<std::vector<WarningMessage>(const ProcessedFrame&)>;
+
+// Runs the service. `stop` (may be null) is polled; SIGTERM / SIGINT also stop it (handlers are
+// installed for the duration of the call).
+ServeSummary RunService(const ServeConfig& config, std::atomic<bool>* stop = nullptr,
+                        WarningProducer producer = nullptr);
+
+// A scripted warning file: one JSON object per line, the warning payload's fields (docs/MQTT.md)
+// plus "t_s", the source time at which it is issued. Throws core::Error naming FILE:LINE.
+struct ScriptedWarning {
+  double t_s = 0;
+  WarningMessage msg;
+};
+std::vector<ScriptedWarning> LoadScriptedWarnings(const std::string& path);
+
+// Prometheus exposition text of everything the service counts.
+std::string MetricsText(const RuntimeStats& rt, const io::VideoSourceStats& src,
+                        const MqttStats* mqtt, BrokerState broker,
+                        const io::VehicleReportStats& reports, size_t vehicles,
+                        int64_t warnings_emitted);
+
+// Resident set size of this process, bytes (from /proc/self/statm; 0 when unknown).
+int64_t ResidentBytes();
+
+}  // namespace p2cws::service
