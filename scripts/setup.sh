@@ -37,7 +37,10 @@ APT_PACKAGES=(
   python3 python3-numpy python3-onnx  # model converter (tools/)
   mosquitto libmosquitto-dev          # MQTT broker (integration tests) and client (p2cws serve)
   libcpp-httplib-dev libsystemd-dev   # dashboard / metrics HTTP server; sd_notify watchdog
-  ffmpeg                              # local HTTP/RTSP camera stand-in for the live-source tests
+  ffmpeg                              # video tools (inspecting camera streams)
+  python3-gi gir1.2-gst-rtsp-server-1.0 gstreamer1.0-plugins-base gstreamer1.0-plugins-good
+                                      # tools/rtsp_test_server.py: a local RTSP camera for tests
+  chromium                            # headless dashboard test (tests/dashboard)
   clang libclang-rt-14-dev            # libFuzzer + ASan/UBSan (tests/fuzz)
 )
 if [ "${P2CWS_SKIP_APT:-0}" != 1 ]; then
@@ -74,6 +77,18 @@ if [ ! -d "$PKG_DIR/package/models" ]; then
 fi
 echo "cached in $PKG_DIR"
 
+# --- 2b. playwright-core (drives Debian's chromium in the dashboard test; no browser download) ---
+UI_NPM_DIR="$CACHE/npm/ui-test"
+PLAYWRIGHT_CORE_VERSION="1.64.1"
+if [ ! -f "$UI_NPM_DIR/node_modules/playwright-core/package.json" ] ||
+   ! grep -q "\"version\": \"$PLAYWRIGHT_CORE_VERSION\"" "$UI_NPM_DIR/node_modules/playwright-core/package.json"; then
+  step "npm playwright-core@$PLAYWRIGHT_CORE_VERSION (dashboard test)"
+  mkdir -p "$UI_NPM_DIR"
+  (cd "$UI_NPM_DIR" && npm install --no-audit --no-fund --silent --save-exact \
+      "playwright-core@$PLAYWRIGHT_CORE_VERSION" >/dev/null) ||
+    die "npm install playwright-core@$PLAYWRIGHT_CORE_VERSION failed (is the npm registry reachable?)"
+fi
+
 # --- 3. Convert models (tools/convert_models.sh checks sha256 against models/manifest) -----------
 step "Convert models to ONNX"
 ONNX_DIR="$CACHE/onnx"
@@ -89,7 +104,8 @@ fi
 step "Build (Release) in $BUILD_DIR"
 mkdir -p "$BUILD_DIR"
 cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release \
-  -DP2CWS_MODEL_PKG_DIR="$PKG_DIR/package/models" "$@" > "$BUILD_DIR/configure.log" 2>&1 ||
+  -DP2CWS_MODEL_PKG_DIR="$PKG_DIR/package/models" \
+  -DP2CWS_UI_NODE_MODULES="$UI_NPM_DIR/node_modules" "$@" > "$BUILD_DIR/configure.log" 2>&1 ||
   { cat "$BUILD_DIR/configure.log"; die "CMake configure failed (log: $BUILD_DIR/configure.log)"; }
 targets=()
 for t in ${P2CWS_BUILD_TARGETS:-}; do targets+=(--target "$t"); done

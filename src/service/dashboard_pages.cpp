@@ -85,7 +85,7 @@ body{font-family:system-ui,sans-serif;margin:0;background:#111;color:#eee}
 header{padding:8px 16px;background:#222} header a{color:#8cf}
 #wrap{display:flex;gap:16px;padding:16px;flex-wrap:wrap}
 #canvas{width:768px;max-width:100%;background:#000;cursor:crosshair;border:1px solid #333}
-fieldset{border:1px solid #444;margin:0 0 10px 0} input{width:90px}
+fieldset{border:1px solid #444;margin:0 0 10px 0} input:not([type=radio]){width:90px}
 #status{white-space:pre-wrap;font-family:monospace;padding:6px;background:#222;min-height:3em}
 .err{color:#f66}.good{color:#6d6}
 </style></head><body>
@@ -122,10 +122,11 @@ let site = {}, draft = [], pairPx = null, drag = null;
 const $ = id => document.getElementById(id);
 const tool = () => document.querySelector('input[name=tool]:checked').value;
 function status(msg, cls) { const s = $('status'); s.textContent = msg; s.className = cls || ''; }
-function toPx(e) {
+function toPx(e) {  // the image pixel under the cursor (inside the canvas border)
   const r = cv.getBoundingClientRect();
-  return [Math.round((e.clientX - r.left) * cv.width / r.width),
-          Math.round((e.clientY - r.top) * cv.height / r.height)];
+  const u = Math.floor((e.clientX - r.left - cv.clientLeft) * cv.width / cv.clientWidth);
+  const v = Math.floor((e.clientY - r.top - cv.clientTop) * cv.height / cv.clientHeight);
+  return [Math.min(cv.width - 1, Math.max(0, u)), Math.min(cv.height - 1, Math.max(0, v))];
 }
 function cws() { return site.crosswalks || (site.crosswalks = []); }
 function selectedCw() { return cws().find(c => c.id === $('crosswalk').value); }

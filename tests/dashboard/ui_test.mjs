@@ -1,0 +1,124 @@
+// End-to-end dashboard test in headless Debian Chromium, driven by playwright-core (installed by
+// scripts/setup.sh into the cache; NODE_PATH points there). It starts `p2cws serve` on the demo
+// video with the pipeline off and a scripted warning, then checks that
+//   1. the warning appears on the live page (conflict id, level, pedestrian),
+//   2. a polygon drawn in the site editor lands in the saved site YAML, with the clicked pixels,
+//   3. an invalid (self-intersecting) polygon is refused with LoadSite's message and the file
+//      is left as it was,
+//   4. SIGTERM stops the service cleanly (exit 0).
+// Usage: P2CWS_BIN=build/p2cws NODE_PATH=... node tests/dashboard/ui_test.mjs [screenshot-dir]
+import {spawn} from 'node:child_process';
+import fs from 'node:fs';
+import net from 'node:net';
+import os from 'node:os';
+import path from 'node:path';
+import {createRequire} from 'node:module';
+
+const require = createRequire(import.meta.url);
+const {chromium} = require('playwright-core');
+
+let failures = 0, passes = 0;
+function check(cond, what) {
+  if (cond) { passes++; console.log('ok   ' + what); } else { failures++; console.log('FAIL ' + what); }
+}
+const freePort = () => new Promise(res => { const s = net.createServer(); s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => res(p)); }); });
+const sleep = ms => new Promise(r => setTimeout(r, ms));
+
+const bin = process.env.P2CWS_BIN;
+if (!bin) { console.error('P2CWS_BIN not set'); process.exit(2); }
+const shots = process.argv[2] || null;
+const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'p2cws-ui-'));
+const sitePath = path.join(dir, 'site.yaml');
+fs.writeFileSync(sitePath, [
+  'name: ui-test', 'image_size_px: [768, 576]', 'crosswalks:', '  - id: cw1',
+  '    entrance_px: [[310, 330], [420, 325]]', ''].join('\n'));
+fs.writeFileSync(path.join(dir, 'warn.jsonl'), JSON.stringify({
+  t_s: 0.3, conflict_id: 'cw1-p3-v9', kind: 'new', level: 'imminent', crosswalk_id: 'cw1',
+  pedestrian_id: 3, vehicle_id: 'obu-9', time_to_conflict_s: 1.4, p_crossing: 0.92}) + '\n' +
+  // Re-issued every 0.5 s (an engine re-issues at 10 Hz) so it stays valid while the page loads.
+  Array.from({length: 120}, (_, i) => JSON.stringify({t_s: 0.5 + 0.5 * i, conflict_id: 'cw1-p3-v9',
+    kind: 'update', level: 'imminent', crosswalk_id: 'cw1', pedestrian_id: 3, vehicle_id: 'obu-9',
+    time_to_conflict_s: 1.4, p_crossing: 0.92})).join('\n') + '\n');
+const port = await freePort();
+fs.writeFileSync(path.join(dir, 'svc.yaml'), [
+  'rsu_id: ui-test', 'source: {uri: demo, loop: true, realtime: true}', `site: ${sitePath}`,
+  'pipeline: {enabled: false}', 'mqtt: {enabled: false}', `http: {port: ${port}, jpeg_rate_hz: 5}`,
+  `scripted_warnings: ${path.join(dir, 'warn.jsonl')}`, ''].join('\n'));
+
+const serve = spawn(bin, ['serve', '--config', path.join(dir, 'svc.yaml'), '--run-for', '120'],
+                    {stdio: ['ignore', 'pipe', 'inherit']});
+let serveOut = '';
+serve.stdout.on('data', d => serveOut += d);
+const exited = new Promise(res => serve.on('exit', code => res(code)));
+const base = `http://127.0.0.1:${port}`;
+for (let i = 0; i < 100; i++) { try { await fetch(base + '/healthz'); break; } catch { await sleep(100); } }
+
+const browser = await chromium.launch({executablePath: '/usr/bin/chromium', headless: true,
+  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+         '--disable-background-networking', '--disable-component-update', '--disable-sync']});
+try {
+  const page = await browser.newPage({viewport: {width: 1400, height: 900}});
+  // 1. The live page shows the scripted warning.
+  await page.goto(base + '/');
+  const row = page.locator('#warnings tbody tr', {hasText: 'cw1-p3-v9'});
+  await row.first().waitFor({timeout: 15000});
+  const text = await row.first().innerText();
+  check(text.includes('imminent'), 'warning row shows level imminent: ' + JSON.stringify(text));
+  check(text.includes('obu-9') && text.includes('0.92'), 'warning row shows vehicle and P(crossing)');
+  await page.locator('#status.ok').waitFor({timeout: 10000});
+  check(true, 'health shown as healthy');
+  await page.waitForFunction(() => document.getElementById('view').naturalWidth === 768, null, {timeout: 10000});
+  check(true, 'annotated view loaded (768 px wide)');
+  if (shots) await page.screenshot({path: path.join(shots, 'dashboard.png')});
+
+  // 2. Draw a region polygon in the editor and save it.
+  await page.goto(base + '/editor');
+  await page.locator('#status', {hasText: 'loaded'}).waitFor({timeout: 10000});
+  await page.check('#tool-polygon');
+  await page.selectOption('#target', 'region');
+  await page.fill('#region-label', 'grass');
+  await page.fill('#region-ade20k', '9');
+  // The centre of image pixel (u, v) on the page: inside the canvas' 1 px border, scaled.
+  const box = await page.locator('#canvas').boundingBox();
+  const inner = await page.evaluate(() => { const c = document.getElementById('canvas');
+    return {l: c.clientLeft, t: c.clientTop, w: c.clientWidth, h: c.clientHeight}; });
+  const click = (u, v) => page.mouse.click(box.x + inner.l + (u + 0.5) * inner.w / 768,
+                                           box.y + inner.t + (v + 0.5) * inner.h / 576);
+  for (const [u, v] of [[100, 420], [300, 420], [300, 520], [100, 520]]) await click(u, v);
+  await page.click('#close-polygon');
+  await page.click('#save');
+  await page.locator('#status', {hasText: 'saved'}).waitFor({timeout: 10000});
+  const saved = fs.readFileSync(sitePath, 'utf8');
+  if (process.env.UI_DEBUG) console.log(saved);
+  check(/label:\s*grass/.test(saved) && /ade20k:\s*9/.test(saved), 'saved YAML has the region label and class');
+  check(['[100, 420]', '[300, 420]', '[300, 520]', '[100, 520]'].every(p => saved.includes(p)),
+        'saved YAML has the clicked vertices in image pixels');
+  check(saved.includes('cw1') && saved.includes('name: ui-test'), 'other keys kept');
+  if (shots) await page.screenshot({path: path.join(shots, 'editor.png')});
+
+  // 3. A bow-tie road is refused with the validator's message; the file is unchanged.
+  await page.selectOption('#target', 'road');
+  await page.fill('#road-id', 'bad');
+  for (const [u, v] of [[400, 100], [600, 300], [600, 100], [400, 300]]) await click(u, v);
+  await page.click('#close-polygon');
+  await page.click('#save');
+  await page.locator('#status.err').waitFor({timeout: 10000});
+  const err = await page.locator('#status').innerText();
+  check(err.includes('roads[0].polygon_px') && err.includes('self-intersecting'),
+        'invalid polygon refused with the key named: ' + JSON.stringify(err));
+  check(fs.readFileSync(sitePath, 'utf8') === saved, 'site file unchanged after the refused save');
+} catch (e) {
+  check(false, 'browser step threw: ' + e.message);
+} finally {
+  await browser.close();
+}
+
+// 4. Clean shutdown on SIGTERM.
+serve.kill('SIGTERM');
+const code = await Promise.race([exited, sleep(15000).then(() => 'timeout')]);
+check(code === 0, 'serve exited 0 on SIGTERM (got ' + code + ')');
+try { check(JSON.parse(serveOut).stop_reason === 'signal', 'summary says stopped by signal'); }
+catch { check(false, 'serve printed a JSON summary'); }
+fs.rmSync(dir, {recursive: true, force: true});
+console.log(`${passes} passed, ${failures} failed`);
+process.exit(failures ? 1 : 0);
