@@ -1,0 +1,168 @@
+// `p2cws serve` as a process against a real mosquitto: a scripted run's warnings arrive with
+// the expected payloads, OBU reports are validated, the retained status is online while it runs;
+// SIGTERM cancels the active warning and leaves "offline / shutdown"; SIGKILL leaves the last
+// will "offline / connection lost". Pipeline off (no models needed), demo video as the camera.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "common/mqtt_test_util.h"
+#include "core/paths.h"
+
+namespace p2cws::service {
+namespace {
+
+using nlohmann::json;
+using p2cws::testing::MosquittoBroker;
+using p2cws::testing::RecordingSubscriber;
+using p2cws::testing::WaitFor;
+
+struct ServeProcess {
+  pid_t pid = -1;
+  std::string out_path;
+  ~ServeProcess() {
+    if (pid > 0) {
+      kill(pid, SIGKILL);
+      waitpid(pid, nullptr, 0);
+    }
+  }
+  void Start(const std::string& config) {
+    out_path = config + ".out";
+    pid = fork();
+    if (pid == 0) {
+      freopen(out_path.c_str(), "w", stdout);
+      freopen((config + ".err").c_str(), "w", stderr);
+      execl(std::getenv("P2CWS_BIN"), "p2cws", "serve", "--config", config.c_str(), "--run-for",
+            "60", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+  }
+  int Signal(int sig) {
+    kill(pid, sig);
+    int st = 0;
+    waitpid(pid, &st, 0);
+    pid = -1;
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -WTERMSIG(st);
+  }
+};
+
+std::string WriteConfig(int port, const std::string& name) {
+  const std::string dir = ::testing::TempDir();
+  const std::string warn = dir + "/" + name + "-warn.jsonl";
+  std::ofstream w(warn);
+  w << R"({"t_s":0.2,"conflict_id":"cw1-p4-v8","kind":"new","level":"warning","crosswalk_id":"cw1","pedestrian_id":4,"pedestrian_m":[2.0,-1.5],"vehicle_id":"obu-8","vehicle_m":[-25.0,1.75],"conflict_in_s":2.8,"conflict_point_m":[2.0,1.75],"time_to_conflict_s":2.7,"p_crossing":0.77})"
+    << "\n";
+  for (int i = 1; i <= 100; ++i) {  // re-issued at 5 Hz, escalating after 1 s
+    w << R"({"t_s":)" << 0.2 + 0.2 * i << R"(,"conflict_id":"cw1-p4-v8","kind":"update","level":")"
+      << (i >= 5 ? "imminent" : "warning")
+      << R"(","crosswalk_id":"cw1","pedestrian_id":4,"vehicle_id":"obu-8","time_to_conflict_s":)"
+      << 2.7 - 0.1 * i << R"(,"p_crossing":0.8})"
+      << "\n";
+  }
+  const std::string cfg = dir + "/" + name + ".yaml";
+  std::ofstream(cfg) << "rsu_id: " << name << "\n"
+                     << "source: {uri: demo, loop: true, realtime: true}\n"
+                     << "pipeline: {enabled: false}\n"
+                     << "mqtt: {host: 127.0.0.1, port: " << port << ", status_period_s: 1}\n"
+                     << "http: {enabled: false}\n"
+                     << "scripted_warnings: " << warn << "\n";
+  return cfg;
+}
+
+std::vector<json> OnTopic(RecordingSubscriber& s, const std::string& topic) {
+  std::vector<json> out;
+  for (const auto& m : s.Messages()) {
+    if (m.topic == topic) out.push_back(json::parse(m.payload));
+  }
+  return out;
+}
+
+TEST(Serve, ScriptedRunOnTheBrokerAndCleanShutdown) {
+  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  ASSERT_NE(std::getenv("P2CWS_BIN"), nullptr) << "run through ctest";
+  MosquittoBroker broker;
+  ASSERT_TRUE(broker.Start());
+  RecordingSubscriber sub(broker.port(), "p2cws/serve-a/#", "rec-a");
+  ASSERT_TRUE(WaitFor([&] { return sub.Subscribed() > 0; }, 5));
+  ServeProcess serve;
+  serve.Start(WriteConfig(broker.port(), "serve-a"));
+  ASSERT_TRUE(WaitFor([&] { return OnTopic(sub, "p2cws/serve-a/warnings").size() >= 8; }, 20));
+  // OBU reports: one good (UNIX time now, the service's receiver clock), one implausible.
+  const double now_s = static_cast<double>(p2cws::testing::NowUnixMs()) / 1000.0;
+  sub.Publish("p2cws/serve-a/vehicle_reports", json{{"id", "obu-8"},
+                                                    {"t_s", now_s},
+                                                    {"x_m", -25.0},
+                                                    {"y_m", 1.75},
+                                                    {"speed_mps", 11.0},
+                                                    {"heading_deg", 90.0}}
+                                                   .dump());
+  sub.Publish("p2cws/serve-a/vehicle_reports", R"({"id":"x","t_s":1,"x_m":0})");
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        for (const auto& o : OnTopic(sub, "p2cws/serve-a/objects")) {
+          for (const auto& v : o["vehicles"]) {
+            if (v["id"] == "obu-obu-8") return true;
+          }
+        }
+        return false;
+      },
+      5))
+      << "the accepted OBU vehicle is in the object list";
+  const auto status = OnTopic(sub, "p2cws/serve-a/status");
+  ASSERT_FALSE(status.empty());
+  EXPECT_EQ(status.back()["state"], "online");
+  EXPECT_EQ(status.back()["camera_state"], "ok");
+
+  EXPECT_EQ(serve.Signal(SIGTERM), 0);
+  const auto w = OnTopic(sub, "p2cws/serve-a/warnings");
+  ASSERT_GE(w.size(), 9u);
+  EXPECT_EQ(w[0]["kind"], "new");
+  EXPECT_EQ(w[0]["seq"], 0);
+  EXPECT_EQ(w[0]["level"], "warning");
+  EXPECT_EQ(w[0]["pedestrian"]["id"], 4);
+  EXPECT_EQ(w[0]["pedestrian"]["position_m"], json::array({2.0, -1.5}));
+  EXPECT_EQ(w[0]["vehicle"]["id"], "obu-8");
+  EXPECT_EQ(w[0]["conflict"]["point_m"], json::array({2.0, 1.75}));
+  EXPECT_DOUBLE_EQ(w[0]["p_crossing"].get<double>(), 0.77);
+  EXPECT_EQ(w[0]["observation_t_us"], 200000);  // the frame at t = 0.2 s of the 10 fps video
+  int news = 0;
+  for (size_t i = 1; i < w.size(); ++i) {
+    EXPECT_GT(w[i]["seq"].get<int>(), w[i - 1]["seq"].get<int>());
+    news += w[i]["kind"] == "new";
+  }
+  EXPECT_EQ(news, 0);
+  EXPECT_EQ(w[5]["level"], "imminent");
+  EXPECT_EQ(w.back()["kind"], "cancel");  // SIGTERM cancels the active conflict
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  EXPECT_EQ(OnTopic(sub, "p2cws/serve-a/status").back()["state"], "offline");
+  EXPECT_EQ(OnTopic(sub, "p2cws/serve-a/status").back()["reason"], "shutdown");
+  std::ifstream out(serve.out_path);
+  const json summary = json::parse(out);
+  EXPECT_EQ(summary["stop_reason"], "signal");
+  EXPECT_EQ(summary["vehicle_reports"]["accepted"], 1);
+  EXPECT_EQ(summary["vehicle_reports"]["rejected"], 1);
+}
+
+TEST(Serve, KilledProcessLeavesTheLastWill) {
+  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  ASSERT_NE(std::getenv("P2CWS_BIN"), nullptr) << "run through ctest";
+  MosquittoBroker broker;
+  ASSERT_TRUE(broker.Start());
+  RecordingSubscriber sub(broker.port(), "p2cws/serve-b/status", "rec-b");
+  ASSERT_TRUE(WaitFor([&] { return sub.Subscribed() > 0; }, 5));
+  ServeProcess serve;
+  serve.Start(WriteConfig(broker.port(), "serve-b"));
+  ASSERT_TRUE(WaitFor([&] { return !OnTopic(sub, "p2cws/serve-b/status").empty(); }, 20));
+  EXPECT_EQ(OnTopic(sub, "p2cws/serve-b/status").back()["state"], "online");
+  serve.Signal(SIGKILL);
+  ASSERT_TRUE(WaitFor(
+      [&] { return OnTopic(sub, "p2cws/serve-b/status").back()["state"] == "offline"; }, 15));
+  EXPECT_EQ(OnTopic(sub, "p2cws/serve-b/status").back()["reason"], "connection lost");
+}
+
+}  // namespace
+}  // namespace p2cws::service
