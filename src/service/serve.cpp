@@ -127,9 +127,12 @@ json HealthJson(const ServeConfig& c, const RuntimeStats& rt, const MqttLink* li
   if (rt.source_state != io::SourceState::kOk) {
     reasons.push_back(std::string("camera ") + io::SourceStateName(rt.source_state));
   }
-  if (!progressing)
+  if (rt.frames_processed == 0) {
+    reasons.push_back("starting: no frame processed yet");
+  } else if (!progressing) {
     reasons.push_back("no frame processed in " +
                       std::to_string(static_cast<int>(c.watchdog_progress_s)) + " s");
+  }
   if (link && link->State() != BrokerState::kConnected) reasons.push_back("broker disconnected");
   return {{"healthy", reasons.empty()},
           {"reasons", reasons},
