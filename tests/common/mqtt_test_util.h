@@ -76,7 +76,9 @@ class MosquittoBroker {
     if (std::system(cmd.c_str()) != 0) ADD_FAILURE() << "cannot create " << dir_;
     conf_ = dir_ + "/mosquitto.conf";
     std::ofstream(conf_) << "listener " << port_ << " 127.0.0.1\n"
-                         << "allow_anonymous true\n"
+                         << (extra_config.find("allow_anonymous") == std::string::npos
+                                 ? "allow_anonymous true\n"
+                                 : "")
                          // As root, mosquitto would drop to user `mosquitto`, who cannot write
                          // the test's folder; stay the current user.
                          << "user " << getpwuid(geteuid())->pw_name << "\n"

@@ -288,6 +288,42 @@ TEST(MqttLink, BrokerKilledAndRestartedMidRun) {
   (void)down_s;
 }
 
+// TLS with a CA made here (openssl) and username/password (mosquitto_passwd): the link
+// connects and delivers; a wrong password is refused by the broker and the link keeps retrying.
+TEST(MqttLink, TlsAndPassword) {
+  const std::string dir = ::testing::TempDir() + "/mqtt-tls-" + std::to_string(getpid());
+  const std::string cmd =
+      "set -e; mkdir -p " + dir + "; cd " + dir +
+      "; openssl req -x509 -newkey rsa:2048 -nodes -keyout ca.key -out ca.pem -days 2 "
+      "-subj /CN=p2cws-test-ca 2>/dev/null"
+      "; openssl req -newkey rsa:2048 -nodes -keyout server.key -out server.csr "
+      "-subj /CN=127.0.0.1 2>/dev/null"
+      "; printf 'subjectAltName=IP:127.0.0.1' > san.ext"
+      "; openssl x509 -req -in server.csr -CA ca.pem -CAkey ca.key -CAcreateserial "
+      "-out server.pem -days 2 -extfile san.ext 2>/dev/null"
+      "; mosquitto_passwd -b -c passwd rsu secret-pw";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << "openssl / mosquitto_passwd failed";
+  MosquittoBroker broker("cafile " + dir + "/ca.pem\ncertfile " + dir + "/server.pem\nkeyfile " +
+                         dir + "/server.key\nallow_anonymous false\npassword_file " + dir +
+                         "/passwd\n");
+  ASSERT_TRUE(broker.Start());
+  MqttConfig c = LinkConfig(broker.port());
+  c.tls.enabled = true;
+  c.tls.ca_file = dir + "/ca.pem";
+  c.username = "rsu";
+  c.password = "wrong";
+  auto bad = MqttLink::Start(c);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  EXPECT_NE(bad->State(), BrokerState::kConnected);
+  EXPECT_GE(bad->Stats().connect_failures, 1);
+  bad->Stop(0);
+  c.password = "secret-pw";
+  auto link = MqttLink::Start(c);
+  ASSERT_TRUE(WaitFor([&] { return link->State() == BrokerState::kConnected; }, 5));
+  link->PublishWarning(Warn("tls-1", WarningKind::kNew));
+  EXPECT_TRUE(WaitFor([&] { return link->Stats().warnings_acked == 1; }, 5));
+}
+
 TEST(MqttLink, BadConfigNamesTheKey) {
   MqttConfig c;
   c.port = 70000;
