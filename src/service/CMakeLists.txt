@@ -13,7 +13,7 @@ pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 add_library(p2cws_live messages.cpp mqtt.cpp runtime.cpp dashboard.cpp dashboard_pages.cpp
-  site_edit.cpp)
+  site_edit.cpp fusion.cpp)
 target_link_libraries(p2cws_live PUBLIC p2cws_core p2cws_io p2cws_site nlohmann_json::nlohmann_json
   PRIVATE PkgConfig::MOSQUITTO PkgConfig::HTTPLIB spdlog::spdlog Threads::Threads yaml-cpp
   opencv_imgcodecs)

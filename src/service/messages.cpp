@@ -69,12 +69,14 @@ json ToJson(const ObjectList& o) {
          {"crosswalk_id", p.crosswalk_id.empty() ? json(nullptr) : json(p.crosswalk_id)}});
   }
   for (const auto& v : o.vehicles) {
-    vehs.push_back({{"id", v.id},
-                    {"source", v.source},
-                    {"class", core::ObjectClassName(v.cls)},
-                    {"position_m", PointOrNull(v.position_m)},
-                    {"speed_mps", NumberOrNull(v.speed_mps)},
-                    {"heading_deg", NumberOrNull(v.heading_deg)}});
+    vehs.push_back(
+        {{"id", v.id},
+         {"source", v.source},
+         {"class", core::ObjectClassName(v.cls)},
+         {"position_m", PointOrNull(v.position_m)},
+         {"speed_mps", NumberOrNull(v.speed_mps)},
+         {"heading_deg", NumberOrNull(v.heading_deg)},
+         {"camera_track_id", v.camera_track_id >= 0 ? json(v.camera_track_id) : json(nullptr)}});
   }
   return {{"type", "objects"},
           {"frame_index", o.frame_index},

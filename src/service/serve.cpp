@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/paths.h"
 #include "io/annotate.h"
+#include "service/fusion.h"
 #include "service/log_throttle.h"
 #include "service/pipeline.h"
 #include "site/site.h"
@@ -109,13 +110,25 @@ class WarningFanout {
   std::atomic<int64_t> emitted_{0};
 };
 
-std::vector<PedestrianObject> Pedestrians(const core::FrameResult& r) {
+// Vehicle fusion gate: GNSS (~1-3 m) plus the foot-point error of a box on the ground plane.
+constexpr double kFusionGateM = 3.0;
+
+// Ground position of a box's foot point (bottom centre) through the site homography; unknown
+// without one. The scene stage's estimate replaces this once the pipeline provides it.
+cv::Point2d GroundOf(const std::optional<site::Site>& site, const core::BoxTlwhPx& b) {
+  if (!site || !site->ground) return {kUnknown, kUnknown};
+  return site->ground->ToM({b.CenterX(), b.Bottom()});
+}
+
+std::vector<PedestrianObject> Pedestrians(const core::FrameResult& r,
+                                          const std::optional<site::Site>& site) {
   std::vector<PedestrianObject> out;
   for (const auto& t : r.tracks) {
     if (t.cls != core::ObjectClass::kPerson || t.state != core::TrackState::kConfirmed) continue;
     PedestrianObject p;
     p.id = t.id;
     p.box_px = t.box;
+    p.position_m = GroundOf(site, t.box);
     out.push_back(p);
   }
   return out;
@@ -486,25 +499,26 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
     if (producer) {
       for (auto& w : producer(p)) fanout.Emit(std::move(w), p);
     }
-    std::vector<PedestrianObject> peds = Pedestrians(p.result);
+    std::vector<PedestrianObject> peds = Pedestrians(p.result, site);
     if (link) {
       ObjectList o;
       o.frame_index = p.frame.index;
       o.observation_t_us = p.frame.t_us;
       o.unix_ms = UnixMillis();
       o.pedestrians = peds;
+      std::vector<VehicleObject> camera;
       for (const auto& t : p.result.tracks) {
         if (!core::IsVehicle(t.cls) || t.state != core::TrackState::kConfirmed) continue;
         VehicleObject v;
         v.id = "cam-" + std::to_string(t.id);
         v.source = "camera";
         v.cls = t.cls;
-        o.vehicles.push_back(v);
+        v.camera_track_id = t.id;
+        v.position_m = GroundOf(site, t.box);
+        camera.push_back(v);
       }
-      for (const auto& r : reports.Vehicles(static_cast<double>(UnixMillis()) / 1000.0)) {
-        o.vehicles.push_back({"obu-" + r.id, "obu", core::ObjectClass::kCar, r.position_m,
-                              r.speed_mps, r.heading_deg});
-      }
+      o.vehicles = FuseVehicles(
+          camera, reports.Vehicles(static_cast<double>(UnixMillis()) / 1000.0), kFusionGateM);
       link->PublishObjects(o);
     }
     if (dash &&
