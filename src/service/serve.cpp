@@ -344,6 +344,25 @@ std::vector<ScriptedWarning> LoadScriptedWarnings(const std::string& path) {
   return out;
 }
 
+std::string PipelineMetricsText(const PipelineStats& p) {
+  std::ostringstream o;
+  o << "# HELP p2cws_stage_ms_total Wall time per pipeline stage, milliseconds\n"
+       "# TYPE p2cws_stage_ms_total counter\n";
+  for (int s = 0; s < kNumStages; ++s) {
+    o << "p2cws_stage_ms_total{stage=\"" << StageName(s) << "\"} " << p.total_ms[s] << "\n";
+  }
+  o << "# HELP p2cws_stage_failures_total Frames / crops on which a stage threw\n"
+       "# TYPE p2cws_stage_failures_total counter\n";
+  for (int s = 0; s < kNumStages; ++s) {
+    o << "p2cws_stage_failures_total{stage=\"" << StageName(s) << "\"} " << p.failures[s] << "\n";
+  }
+  o << "# HELP p2cws_pedestrians_skipped_total Pose estimates skipped (budget, rate)\n"
+       "# TYPE p2cws_pedestrians_skipped_total counter\n"
+    << "p2cws_pedestrians_skipped_total{why=\"budget\"} " << p.poses_skipped_budget << "\n"
+    << "p2cws_pedestrians_skipped_total{why=\"rate\"} " << p.poses_skipped_rate << "\n";
+  return o.str();
+}
+
 int64_t ResidentBytes() {
   std::ifstream f("/proc/self/statm");
   int64_t pages_total = 0, pages_resident = 0;
@@ -460,6 +479,10 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
                            [] { return static_cast<double>(UnixMillis()) / 1000.0; });
   }
 
+  // The pipeline's own counters, copied after each frame on the worker thread (Pipeline is
+  // single-threaded) for /metrics.
+  std::mutex pstats_mu;
+  PipelineStats pstats;
   std::unique_ptr<Runtime> runtime;  // declared before the dashboard callbacks use it
   std::atomic<Runtime*> rt_ptr{nullptr};
   std::unique_ptr<Dashboard> dash;
@@ -473,9 +496,15 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
     Runtime* rt = rt_ptr.load();
     if (rt == nullptr) return "p2cws_up 1\n";
     const MqttStats ms = link ? link->Stats() : MqttStats{};
-    return MetricsText(rt->Stats(), rt->Source().Stats(), link ? &ms : nullptr,
-                       link ? link->State() : BrokerState::kDisconnected, reports.Stats(),
-                       reports.NumVehicles(), fanout_ptr ? fanout_ptr->Emitted() : 0);
+    std::string text =
+        MetricsText(rt->Stats(), rt->Source().Stats(), link ? &ms : nullptr,
+                    link ? link->State() : BrokerState::kDisconnected, reports.Stats(),
+                    reports.NumVehicles(), fanout_ptr ? fanout_ptr->Emitted() : 0);
+    if (pipeline) {
+      std::lock_guard<std::mutex> lock(pstats_mu);
+      text += PipelineMetricsText(pstats);
+    }
+    return text;
   };
   if (c.http_enabled) dash = Dashboard::Start(c.http, health, metrics);
   WarningFanout fanout(link.get(), dash.get(), c.mqtt.warning_validity_s);
@@ -485,7 +514,12 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
   size_t next_scripted = 0;
   int64_t last_dash_us = 0;
   auto process = [&](const core::Frame& f) -> core::FrameResult {
-    if (pipeline) return pipeline->Process(f);
+    if (pipeline) {
+      core::FrameResult r = pipeline->Process(f);
+      std::lock_guard<std::mutex> lock(pstats_mu);
+      pstats = pipeline->Stats();
+      return r;
+    }
     core::FrameResult r;
     r.frame_index = f.index;
     r.t_us = f.t_us;

@@ -85,6 +85,10 @@ std::string MetricsText(const RuntimeStats& rt, const io::VideoSourceStats& src,
                         const io::VehicleReportStats& reports, size_t vehicles,
                         int64_t warnings_emitted);
 
+// Prometheus text of the pipeline's counters (stage times, failures, skipped pedestrians).
+struct PipelineStats;  // service/pipeline.h
+std::string PipelineMetricsText(const PipelineStats& p);
+
 // Resident set size of this process, bytes (from /proc/self/statm; 0 when unknown).
 int64_t ResidentBytes();
 
