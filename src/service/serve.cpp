@@ -36,8 +36,10 @@ struct Section {
   [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
     throw core::Error(file + ": " + prefix + key + ": " + what);
   }
+  // An absent section (or `key:` with nothing after it) keeps every default.
+  bool Absent() const { return !node || node.IsNull(); }
   void CheckKeys(const std::set<std::string>& allowed) const {
-    if (!node) return;
+    if (Absent()) return;
     if (!node.IsMap()) throw core::Error(file + ": " + prefix + ": expected a map");
     for (const auto& kv : node) {
       const std::string k = kv.first.as<std::string>();
@@ -46,7 +48,7 @@ struct Section {
   }
   template <class T>
   void Get(const std::string& key, T* out) const {
-    if (!node || !node[key]) return;
+    if (Absent() || !node.IsMap() || !node[key]) return;
     try {
       *out = node[key].as<T>();
     } catch (const YAML::Exception&) {
@@ -58,7 +60,7 @@ struct Section {
     if (!(*out > 0) || !std::isfinite(*out)) Fail(key, "must be > 0");
   }
   Section Sub(const std::string& key) const {
-    return {file, prefix + key + ".", node ? node[key] : YAML::Node()};
+    return {file, prefix + key + ".", Absent() || !node.IsMap() ? YAML::Node() : node[key]};
   }
 };
 

@@ -15,55 +15,16 @@
 #include <vector>
 
 #include "common/mqtt_test_util.h"  // FreeLoopbackPort, PortAccepts, WaitFor
+#include "common/rtsp_test_util.h"
 #include "core/paths.h"
 #include "io/video_source.h"
 
 namespace p2cws::io {
 namespace {
 
-using p2cws::testing::FreeLoopbackPort;
-using p2cws::testing::PortAccepts;
+using p2cws::testing::HaveRtspServerDeps;
+using p2cws::testing::RtspServer;
 using p2cws::testing::WaitFor;
-
-class RtspServer {
- public:
-  explicit RtspServer(std::vector<std::string> extra = {}) : extra_(std::move(extra)) {
-    port_ = FreeLoopbackPort();
-  }
-  ~RtspServer() { Kill(); }
-  bool Start() {
-    const std::string script = std::string(P2CWS_SOURCE_DIR) + "/tools/rtsp_test_server.py";
-    const std::string port = std::to_string(port_);
-    pid_ = fork();
-    if (pid_ == 0) {
-      std::vector<const char*> argv = {"/usr/bin/python3", script.c_str(), "--port", port.c_str()};
-      for (const auto& e : extra_) argv.push_back(e.c_str());
-      argv.push_back(nullptr);
-      freopen("/dev/null", "w", stdout);
-      execv(argv[0], const_cast<char* const*>(argv.data()));
-      _exit(127);
-    }
-    return WaitFor([&] { return PortAccepts(port_); }, 15);
-  }
-  void Kill() {
-    if (pid_ <= 0) return;
-    kill(pid_, SIGKILL);
-    waitpid(pid_, nullptr, 0);
-    pid_ = -1;
-  }
-  std::string Uri() const { return "rtsp://127.0.0.1:" + std::to_string(port_) + "/cam"; }
-
- private:
-  std::vector<std::string> extra_;
-  int port_ = 0;
-  pid_t pid_ = -1;
-};
-
-bool HaveRtspServerDeps() {
-  return std::system(
-             "/usr/bin/python3 -c 'import gi; gi.require_version(\"GstRtspServer\", "
-             "\"1.0\")' 2>/dev/null") == 0;
-}
 
 // Reads frames on a capture thread (as the runtime does) and records what it saw.
 struct Reader {

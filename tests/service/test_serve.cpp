@@ -4,13 +4,20 @@
 // will "offline / connection lost". Pipeline off (no models needed), demo video as the camera.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <fstream>
+#include <mutex>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "common/mqtt_test_util.h"
+#include "common/rtsp_test_util.h"
+#include "common/run_cli.h"
 #include "core/paths.h"
 
 namespace p2cws::service {
@@ -30,10 +37,11 @@ struct ServeProcess {
       waitpid(pid, nullptr, 0);
     }
   }
-  void Start(const std::string& config) {
+  void Start(const std::string& config, const std::vector<std::string>& env = {}) {
     out_path = config + ".out";
     pid = fork();
     if (pid == 0) {
+      for (const auto& e : env) putenv(const_cast<char*>(e.c_str()));
       freopen(out_path.c_str(), "w", stdout);
       freopen((config + ".err").c_str(), "w", stderr);
       execl(std::getenv("P2CWS_BIN"), "p2cws", "serve", "--config", config.c_str(), "--run-for",
@@ -162,6 +170,113 @@ TEST(Serve, KilledProcessLeavesTheLastWill) {
   ASSERT_TRUE(WaitFor(
       [&] { return OnTopic(sub, "p2cws/serve-b/status").back()["state"] == "offline"; }, 15));
   EXPECT_EQ(OnTopic(sub, "p2cws/serve-b/status").back()["reason"], "connection lost");
+}
+
+TEST(Serve, ConfigErrorsNameFileAndKeyAndExit2) {
+  const std::string dir = ::testing::TempDir();
+  struct Case {
+    std::string yaml, expect;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"source: {uri: demo}\nmqtt: {hots: 127.0.0.1}\n", "mqtt.hots: unknown key"},
+           {"rsu_id: a/b\nsource: {uri: demo}\n", "rsu_id: must be non-empty without '/'"},
+           {"pipeline: {enabled: false}\n", "source: is required"},
+           {"source: {uri: demo, read_timeout_s: -1}\n", "source.read_timeout_s: must be > 0"},
+           {"source: {uri: demo}\nhttp: {port: [1]}\n", "http.port: has the wrong type"},
+       }) {
+    const std::string cfg = dir + "/bad-serve.yaml";
+    std::ofstream(cfg) << c.yaml;
+    const auto r = p2cws::testing::RunP2cws("serve --config " + cfg, /*with_stderr=*/true);
+    EXPECT_EQ(r.status, 2) << c.yaml << r.out;
+    EXPECT_NE(r.out.find(cfg + ": " + c.expect), std::string::npos) << c.yaml << r.out;
+  }
+}
+
+// The systemd notify protocol, received on our own socket: READY once frames flow, WATCHDOG=1
+// only while frames are processed (not while the camera is down), STOPPING on SIGTERM.
+class NotifySocket {
+ public:
+  NotifySocket() {
+    path_ = ::testing::TempDir() + "/notify-" + std::to_string(getpid()) + ".sock";
+    unlink(path_.c_str());
+    fd_ = socket(AF_UNIX, SOCK_DGRAM, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path_.c_str());
+    bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    timeval tv{0, 100000};
+    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    thread_ = std::thread([this] {
+      char buf[4096];
+      while (!stop_) {
+        const ssize_t n = recv(fd_, buf, sizeof buf, 0);
+        if (n <= 0) continue;
+        std::lock_guard<std::mutex> lock(mu_);
+        messages_.push_back(std::string(buf, n));
+      }
+    });
+  }
+  ~NotifySocket() {
+    stop_ = true;
+    thread_.join();
+    close(fd_);
+    unlink(path_.c_str());
+  }
+  int Count(const std::string& what) {
+    std::lock_guard<std::mutex> lock(mu_);
+    int n = 0;
+    for (const auto& m : messages_) n += m.find(what) != std::string::npos;
+    return n;
+  }
+  std::string Last(const std::string& prefix) {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (auto it = messages_.rbegin(); it != messages_.rend(); ++it) {
+      if (it->rfind(prefix, 0) == 0) return *it;
+    }
+    return "";
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  std::mutex mu_;
+  std::vector<std::string> messages_;
+};
+
+TEST(Serve, WatchdogOnlyWhileFramesProgress) {
+  ASSERT_NE(std::getenv("P2CWS_BIN"), nullptr) << "run through ctest";
+  if (!p2cws::testing::HaveRtspServerDeps()) GTEST_SKIP() << "RTSP test server deps missing";
+  p2cws::testing::RtspServer camera;
+  ASSERT_TRUE(camera.Start());
+  NotifySocket notify;
+  const std::string cfg = ::testing::TempDir() + "/serve-wd.yaml";
+  std::ofstream(cfg)
+      << "rsu_id: serve-wd\n"
+      << "source: {uri: '" << camera.Uri()
+      << "', reconnect_delay_s: 0.2, reconnect_max_delay_s: 0.5, read_timeout_s: 1}\n"
+      << "pipeline: {enabled: false}\nhttp: {enabled: false}\n"
+      << "watchdog_progress_s: 1\nstatus_period_s: 0.2\n";
+  ServeProcess serve;
+  serve.Start(cfg, {"NOTIFY_SOCKET=" + notify.path(), "WATCHDOG_USEC=400000"});
+  ASSERT_TRUE(WaitFor([&] { return notify.Count("READY=1") == 1; }, 20));
+  ASSERT_TRUE(WaitFor([&] { return notify.Count("WATCHDOG=1") >= 4; }, 5));
+  camera.Kill();
+  // Once no frame was processed for watchdog_progress_s the watchdog is starved...
+  ASSERT_TRUE(
+      WaitFor([&] { return notify.Last("STATUS=").find("reconnecting") != std::string::npos; }, 5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  const int before = notify.Count("WATCHDOG=1");
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  EXPECT_EQ(notify.Count("WATCHDOG=1"), before) << "watchdog fed while the camera is down";
+  // ... and fed again once frames flow.
+  ASSERT_TRUE(camera.Start());
+  EXPECT_TRUE(WaitFor([&] { return notify.Count("WATCHDOG=1") >= before + 3; }, 15));
+  EXPECT_EQ(notify.Count("READY=1"), 1);
+  EXPECT_EQ(serve.Signal(SIGTERM), 0);
+  EXPECT_EQ(notify.Count("STOPPING=1"), 1);
 }
 
 }  // namespace
