@@ -13,7 +13,7 @@ body{font-family:system-ui,sans-serif;margin:0;background:#111;color:#eee}
 header{padding:8px 16px;background:#222;display:flex;gap:16px;align-items:center}
 header a{color:#8cf} main{display:flex;flex-wrap:wrap;gap:16px;padding:16px}
 #view{max-width:100%;width:768px;background:#000;border:1px solid #333}
-section{min-width:320px;flex:1} table{border-collapse:collapse;width:100%;font-size:14px}
+section{min-width:420px;flex:1} table{border-collapse:collapse;width:100%;font-size:14px}
 td,th{border-bottom:1px solid #333;padding:3px 6px;text-align:left}
 .ok{color:#6d6}.bad{color:#f66}.advisory{color:#fd6}.warning{color:#f93}.imminent{color:#f44;font-weight:bold}
 #health span{margin-right:12px}
