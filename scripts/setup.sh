@@ -34,6 +34,7 @@ APT_PACKAGES=(
   libspdlog-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libtorch-dev libopenblas0-pthread   # intention models; OpenBLAS: LibTorch is 13x slower without
+  libxnnpack-dev libpthreadpool-dev   # XNNPACK inference backend (src/nn)
   python3 python3-numpy python3-onnx  # model converter (tools/)
   mosquitto libmosquitto-dev          # MQTT broker (integration tests) and client (p2cws serve)
   libcpp-httplib-dev libsystemd-dev   # dashboard / metrics HTTP server; sd_notify watchdog
@@ -41,7 +42,8 @@ APT_PACKAGES=(
   python3-gi gir1.2-gst-rtsp-server-1.0 gstreamer1.0-plugins-base gstreamer1.0-plugins-good
                                       # tools/rtsp_test_server.py: a local RTSP camera for tests
   chromium                            # headless dashboard test (tests/dashboard)
-  clang libclang-rt-14-dev            # libFuzzer + ASan/UBSan (tests/fuzz)
+  tshark                              # V2X interop test: Wireshark's ETSI ITS dissectors
+  clang-14 libclang-rt-14-dev         # fuzz targets (tools/fuzz.sh, tests/fuzz: libFuzzer, ASan, UBSan)
 )
 if [ "${P2CWS_SKIP_APT:-0}" != 1 ]; then
   step "Debian packages"
@@ -54,6 +56,8 @@ if [ "${P2CWS_SKIP_APT:-0}" != 1 ]; then
   if [ ${#missing[@]} -gt 0 ]; then
     echo "installing: ${missing[*]}"
     $SUDO apt-get update -q
+    # tshark's wireshark-common asks whether non-root users may capture: answer no, unasked.
+    echo "wireshark-common wireshark-common/install-setuid boolean false" | $SUDO debconf-set-selections
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
   else
     echo "all ${#APT_PACKAGES[@]} packages present"
@@ -110,3 +114,29 @@ cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release \
 targets=()
 for t in ${P2CWS_BUILD_TARGETS:-}; do targets+=(--target "$t"); done
 cmake --build "$BUILD_DIR" -j"$JOBS" "${targets[@]}"
+
+# --- 5. Default intention model -----------------------------------------------------------------
+# `p2cws run --site` uses the best-nostate preset (docs/INTENTION.md) trained on the PCNC data in
+# ../shared/data/pcnc (third-party, never committed). Training takes seconds; the result is cached
+# by the sha256 of the training data and of the code that reads and trains on it. Without the
+# data the run's intention stage is off with a message.
+PCNC_DIR=${P2CWS_DATA_DIR:-$ROOT/../shared/data}/pcnc
+INTENT_MODEL="$ONNX_DIR/intent-best-nostate.p2int"
+if [ -x "$BUILD_DIR/p2cws" ] && [ -d "$PCNC_DIR/train" ] && [ -d "$PCNC_DIR/val" ]; then
+  step "Default intention model (best-nostate)"
+  key=$( { find "$PCNC_DIR/train" "$PCNC_DIR/val" -name '*.csv' -type f | LC_ALL=C sort | xargs sha256sum;
+           cat "$ROOT"/src/intent/*.cpp "$ROOT"/src/intent/*.h "$ROOT"/src/features/*.cpp \
+               "$ROOT"/src/features/*.h | sha256sum; } | sha256sum | cut -d' ' -f1)
+  if [ -f "$INTENT_MODEL" ] && [ "$(cat "$INTENT_MODEL.key" 2>/dev/null)" = "$key" ]; then
+    echo "cached: $INTENT_MODEL"
+  else
+    "$BUILD_DIR/p2cws" intent train --data "$PCNC_DIR" --preset best-nostate \
+      --out "$INTENT_MODEL.tmp" > "$BUILD_DIR/intent-train.log" 2>&1 ||
+      { cat "$BUILD_DIR/intent-train.log"; die "training the default intention model failed"; }
+    mv "$INTENT_MODEL.tmp" "$INTENT_MODEL"
+    echo "$key" > "$INTENT_MODEL.key"
+    tail -3 "$BUILD_DIR/intent-train.log"
+  fi
+elif [ ! -d "$PCNC_DIR/train" ]; then
+  echo "note: $PCNC_DIR not found: no default intention model (p2cws run's intention stage is off)"
+fi
