@@ -125,6 +125,18 @@ cv::Point2d GroundOf(const std::optional<site::Site>& site, const core::BoxTlwhP
 std::vector<PedestrianObject> Pedestrians(const core::FrameResult& r,
                                           const std::optional<site::Site>& site) {
   std::vector<PedestrianObject> out;
+  if (!r.pedestrians.empty()) {  // the scene / intention stages ran: their values
+    for (const auto& pr : r.pedestrians) {
+      PedestrianObject p;
+      p.id = pr.track_id;
+      p.box_px = pr.box;
+      p.position_m = pr.ground_m ? *pr.ground_m : GroundOf(site, pr.box);
+      if (pr.ground_m) p.speed_mps = std::hypot(pr.velocity_mps.x, pr.velocity_mps.y);
+      p.p_crossing = PCrossing(pr, r.horizons_s);
+      out.push_back(p);
+    }
+    return out;
+  }
   for (const auto& t : r.tracks) {
     if (t.cls != core::ObjectClass::kPerson || t.state != core::TrackState::kConfirmed) continue;
     PedestrianObject p;
@@ -134,6 +146,42 @@ std::vector<PedestrianObject> Pedestrians(const core::FrameResult& r,
     out.push_back(p);
   }
   return out;
+}
+
+// The warning engine's event (core/warning.h, decided inside the pipeline) as the wire message.
+// Conflict ids are the engine's, prefixed with this run's start time so that ids stay unique
+// across restarts of the unit.
+WarningMessage FromEvent(const core::WarningEvent& e, const std::string& run_tag) {
+  WarningMessage w;
+  w.conflict_id = run_tag + "-" + std::to_string(e.conflict_id);
+  w.kind = e.kind == core::EventKind::kNew      ? WarningKind::kNew
+           : e.kind == core::EventKind::kCancel ? WarningKind::kCancel
+                                                : WarningKind::kUpdate;
+  w.level = e.level == core::Level::kImminent  ? WarningLevel::kImminent
+            : e.level == core::Level::kWarning ? WarningLevel::kWarning
+                                               : WarningLevel::kAdvisory;
+  w.crosswalk_id = e.crosswalk_id;
+  w.pedestrian_id = static_cast<int>(e.pedestrian_id);
+  w.pedestrian_m = e.pedestrian_position_m;
+  w.vehicle_id = e.vehicle_label.empty() ? "cam-" + std::to_string(e.vehicle_id)
+                                         : "obu-" + e.vehicle_label;
+  w.vehicle_m = e.vehicle_position_m;
+  w.conflict_in_s = static_cast<double>(e.conflict_t_us - e.t_us) / 1e6;
+  w.conflict_point_m = e.conflict_point_m;
+  w.time_to_conflict_s = e.time_to_conflict_s;
+  w.p_crossing = e.p_cross.value_or(kUnknown);
+  w.observation_t_us = e.t_us;
+  return w;
+}
+
+// P(crossing) of a pedestrian at the horizon nearest 1.5 s (the paper's prediction horizon).
+double PCrossing(const core::PedestrianResult& p, const std::vector<double>& horizons_s) {
+  if (p.p_cross.empty()) return kUnknown;
+  size_t best = 0;
+  for (size_t i = 1; i < p.p_cross.size() && i < horizons_s.size(); ++i) {
+    if (std::abs(horizons_s[i] - 1.5) < std::abs(horizons_s[best] - 1.5)) best = i;
+  }
+  return p.p_cross[best];
 }
 
 json HealthJson(const ServeConfig& c, const RuntimeStats& rt, const MqttLink* link,
@@ -470,11 +518,10 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
     if (c.threads > 0) pc.detector.num_threads = pc.pose.num_threads = c.threads;
     pc.source_fps = source->Fps();
     pipeline = Pipeline::Create(pc);
+    pipeline->SetVehicleReports(&reports);
   }
 
   std::unique_ptr<MqttLink> link;
-  const double wall_origin_s = static_cast<double>(UnixMillis()) / 1000.0;
-  (void)wall_origin_s;
   if (c.mqtt_enabled) {
     // OBU reports carry UNIX time (GNSS); the receiver clock is the system clock.
     link = MqttLink::Start(c.mqtt, &reports,
@@ -515,7 +562,15 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
   io::Annotator annotator;
   size_t next_scripted = 0;
   int64_t last_dash_us = 0;
-  auto process = [&](const core::Frame& f) -> core::FrameResult {
+  // Live, the site's time base is UNIX time (what GNSS-timed OBU reports carry): frames are
+  // re-stamped with their arrival on the wall clock, mapped once at start from the monotonic
+  // clock so that they stay monotonic. Offline runs keep the file's clock.
+  const int64_t wall_origin_us = UnixMillis() * 1000;
+  const int64_t steady_origin_us = SteadyMicros();
+  const std::string run_tag = std::to_string(UnixMillis());
+  auto process = [&](const core::Frame& f_in) -> core::FrameResult {
+    core::Frame f = f_in;  // shares the image
+    if (c.runtime.live) f.t_us = wall_origin_us + (f_in.arrival_steady_us - steady_origin_us);
     if (pipeline) {
       core::FrameResult r = pipeline->Process(f);
       std::lock_guard<std::mutex> lock(pstats_mu);
@@ -532,6 +587,7 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
     while (next_scripted < scripted.size() && scripted[next_scripted].t_s <= t_s) {
       fanout.Emit(scripted[next_scripted++].msg, p);
     }
+    for (const core::WarningEvent& e : p.result.warnings) fanout.Emit(FromEvent(e, run_tag), p);
     if (producer) {
       for (auto& w : producer(p)) fanout.Emit(std::move(w), p);
     }

@@ -62,8 +62,8 @@ struct ServeSummary {
   std::string stop_reason;  // "signal" | "run_for_s" | "source ended"
 };
 
-// Produces the warnings of one processed frame (the warning engine, wired in by the pipeline
-// integration; empty by default). Called on the publisher thread.
+// Extra warnings for one processed frame, on top of the warning engine's events
+// (FrameResult::warnings, always published). Called on the publisher thread.
 using WarningProducer = std::function<std::vector<WarningMessage>(const ProcessedFrame&)>;
 
 // Runs the service. `stop` (may be null) is polled; SIGTERM / SIGINT also stop it (handlers are
