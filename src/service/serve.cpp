@@ -122,6 +122,16 @@ cv::Point2d GroundOf(const std::optional<site::Site>& site, const core::BoxTlwhP
   return site->ground->ToM({b.CenterX(), b.Bottom()});
 }
 
+// P(crossing) of a pedestrian at the horizon nearest 1.5 s (the paper's prediction horizon).
+double PCrossing(const core::PedestrianResult& p, const std::vector<double>& horizons_s) {
+  if (p.p_cross.empty()) return kUnknown;
+  size_t best = 0;
+  for (size_t i = 1; i < p.p_cross.size() && i < horizons_s.size(); ++i) {
+    if (std::abs(horizons_s[i] - 1.5) < std::abs(horizons_s[best] - 1.5)) best = i;
+  }
+  return p.p_cross[best];
+}
+
 std::vector<PedestrianObject> Pedestrians(const core::FrameResult& r,
                                           const std::optional<site::Site>& site) {
   std::vector<PedestrianObject> out;
@@ -172,16 +182,6 @@ WarningMessage FromEvent(const core::WarningEvent& e, const std::string& run_tag
   w.p_crossing = e.p_cross.value_or(kUnknown);
   w.observation_t_us = e.t_us;
   return w;
-}
-
-// P(crossing) of a pedestrian at the horizon nearest 1.5 s (the paper's prediction horizon).
-double PCrossing(const core::PedestrianResult& p, const std::vector<double>& horizons_s) {
-  if (p.p_cross.empty()) return kUnknown;
-  size_t best = 0;
-  for (size_t i = 1; i < p.p_cross.size() && i < horizons_s.size(); ++i) {
-    if (std::abs(horizons_s[i] - 1.5) < std::abs(horizons_s[best] - 1.5)) best = i;
-  }
-  return p.p_cross[best];
 }
 
 json HealthJson(const ServeConfig& c, const RuntimeStats& rt, const MqttLink* link,
