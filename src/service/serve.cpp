@@ -173,8 +173,8 @@ WarningMessage FromEvent(const core::WarningEvent& e, const std::string& run_tag
   w.crosswalk_id = e.crosswalk_id;
   w.pedestrian_id = static_cast<int>(e.pedestrian_id);
   w.pedestrian_m = e.pedestrian_position_m;
-  w.vehicle_id = e.vehicle_label.empty() ? "cam-" + std::to_string(e.vehicle_id)
-                                         : "obu-" + e.vehicle_label;
+  w.vehicle_id =
+      e.vehicle_label.empty() ? "cam-" + std::to_string(e.vehicle_id) : "obu-" + e.vehicle_label;
   w.vehicle_m = e.vehicle_position_m;
   w.conflict_in_s = static_cast<double>(e.conflict_t_us - e.t_us) / 1e6;
   w.conflict_point_m = e.conflict_point_m;
@@ -227,8 +227,8 @@ ServeConfig LoadServeConfig(const std::string& path) {
   c.path = path;
   const Section top{path, "", root};
   top.CheckKeys({"rsu_id", "source", "site", "pipeline", "mqtt", "http", "vehicle_reports",
-                 "runtime", "scripted_warnings", "watchdog_progress_s", "status_period_s",
-                 "run_for_s", "description"});
+                 "runtime", "scripted_warnings", "vehicle_reports_file", "watchdog_progress_s",
+                 "status_period_s", "run_for_s", "description"});
   top.Get("rsu_id", &c.rsu_id);
   if (c.rsu_id.empty() || c.rsu_id.find_first_of("/+# ") != std::string::npos) {
     top.Fail("rsu_id", "must be non-empty without '/', '+', '#' or spaces (it names MQTT topics)");
@@ -237,6 +237,8 @@ ServeConfig LoadServeConfig(const std::string& path) {
   c.site_path = Resolve(path, c.site_path);
   top.Get("scripted_warnings", &c.scripted_warnings);
   c.scripted_warnings = Resolve(path, c.scripted_warnings);
+  top.Get("vehicle_reports_file", &c.vehicle_reports_file);
+  c.vehicle_reports_file = Resolve(path, c.vehicle_reports_file);
   top.Positive("watchdog_progress_s", &c.watchdog_progress_s);
   top.Positive("status_period_s", &c.status_period_s);
   top.Get("run_for_s", &c.run_for_s);
@@ -504,6 +506,18 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
   if (site && site->reference) vr_cfg.reference = site->reference;
   io::VehicleReportValidator reports(vr_cfg);
 
+  // A recorded OBU file (e.g. sites/vtest-obu.jsonl) replayed by the video's own time, shifted
+  // onto the live time base, into the same validator the MQTT link feeds.
+  std::vector<io::VehicleReport> replay;
+  if (!c.vehicle_reports_file.empty()) {
+    io::VehicleReportLog log = io::ReadVehicleReportFile(c.vehicle_reports_file, vr_cfg);
+    for (const auto& e : log.errors) spdlog::warn("serve: {}", e);
+    replay = std::move(log.reports);
+    std::stable_sort(
+        replay.begin(), replay.end(),
+        [](const io::VehicleReport& a, const io::VehicleReport& b) { return a.t_s < b.t_s; });
+  }
+  size_t next_replay = 0;
   std::vector<ScriptedWarning> scripted;
   if (!c.scripted_warnings.empty()) scripted = LoadScriptedWarnings(c.scripted_warnings);
 
@@ -571,6 +585,12 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
   auto process = [&](const core::Frame& f_in) -> core::FrameResult {
     core::Frame f = f_in;  // shares the image
     if (c.runtime.live) f.t_us = wall_origin_us + (f_in.arrival_steady_us - steady_origin_us);
+    const double shift_s = static_cast<double>(f.t_us - f_in.t_us) / 1e6;
+    while (next_replay < replay.size() && replay[next_replay].t_s <= f_in.t_us / 1e6) {
+      io::VehicleReport r = replay[next_replay++];
+      r.t_s += shift_s;
+      reports.Submit(r, r.t_s);  // received when it was sent: the file was recorded at 10 Hz
+    }
     if (pipeline) {
       core::FrameResult r = pipeline->Process(f);
       std::lock_guard<std::mutex> lock(pstats_mu);

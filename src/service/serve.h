@@ -43,10 +43,11 @@ struct ServeConfig {
   DashboardConfig http;
   io::VehicleReportConfig vehicle_reports;
   RuntimeConfig runtime;
-  std::string scripted_warnings;   // JSON Lines of warnings replayed by source time (demo/test)
-  double watchdog_progress_s = 5;  // WATCHDOG=1 only if a frame was processed this recently
-  double status_period_s = 1;      // health -> MQTT status / systemd STATUS
-  double run_for_s = 0;            // > 0: stop after this long (tests, soak)
+  std::string scripted_warnings;     // JSON Lines of warnings replayed by source time (demo/test)
+  std::string vehicle_reports_file;  // recorded OBU reports replayed by source time (demo/test)
+  double watchdog_progress_s = 5;    // WATCHDOG=1 only if a frame was processed this recently
+  double status_period_s = 1;        // health -> MQTT status / systemd STATUS
+  double run_for_s = 0;              // > 0: stop after this long (tests, soak)
 };
 
 // Throws core::Error "FILE: KEY: what is wrong".
