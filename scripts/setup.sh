@@ -41,8 +41,14 @@ APT_PACKAGES=(
   libtorch-dev libopenblas0-pthread   # intention models; OpenBLAS: LibTorch is 13x slower without
   libxnnpack-dev libpthreadpool-dev   # XNNPACK inference backend (src/nn)
   python3 python3-numpy python3-onnx  # model converter (tools/)
+  mosquitto libmosquitto-dev          # MQTT broker (integration tests) and client (p2cws serve)
+  libcpp-httplib-dev libsystemd-dev   # dashboard / metrics HTTP server; sd_notify watchdog
+  ffmpeg                              # video tools (inspecting camera streams)
+  python3-gi gir1.2-gst-rtsp-server-1.0 gstreamer1.0-plugins-base gstreamer1.0-plugins-good
+                                      # tools/rtsp_test_server.py: a local RTSP camera for tests
+  chromium                            # headless dashboard test (tests/dashboard)
   tshark                              # V2X interop test: Wireshark's ETSI ITS dissectors
-  clang-14 libclang-rt-14-dev         # V2X fuzz targets (tools/fuzz.sh: libFuzzer, ASan, UBSan)
+  clang-14 libclang-rt-14-dev         # fuzz targets (tools/fuzz.sh, tests/fuzz: libFuzzer, ASan, UBSan)
   clang-tidy clang-format             # static checks (scripts/check_static.sh, run by .ci/run)
 )
 if [ "${P2CWS_SKIP_APT:-0}" != 1 ]; then
@@ -91,6 +97,18 @@ if [ ! -d "$PKG_DIR/package/models" ]; then
 fi
 echo "cached in $PKG_DIR"
 
+# --- 2b. playwright-core (drives Debian's chromium in the dashboard test; no browser download) ---
+UI_NPM_DIR="$CACHE/npm/ui-test"
+PLAYWRIGHT_CORE_VERSION="1.64.1"
+if [ ! -f "$UI_NPM_DIR/node_modules/playwright-core/package.json" ] ||
+   ! grep -q "\"version\": \"$PLAYWRIGHT_CORE_VERSION\"" "$UI_NPM_DIR/node_modules/playwright-core/package.json"; then
+  step "npm playwright-core@$PLAYWRIGHT_CORE_VERSION (dashboard test)"
+  mkdir -p "$UI_NPM_DIR"
+  (cd "$UI_NPM_DIR" && npm install --no-audit --no-fund --silent --save-exact \
+      "playwright-core@$PLAYWRIGHT_CORE_VERSION" >/dev/null) ||
+    die "npm install playwright-core@$PLAYWRIGHT_CORE_VERSION failed (is the npm registry reachable?)"
+fi
+
 # --- 3. Convert models (tools/convert_models.sh checks sha256 against models/manifest) -----------
 step "Convert models to ONNX"
 ONNX_DIR="$CACHE/onnx"
@@ -107,7 +125,8 @@ if [ "${P2CWS_SKIP_BUILD:-0}" = 1 ]; then exit 0; fi
 step "Build (Release) in $BUILD_DIR"
 mkdir -p "$BUILD_DIR"
 cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release \
-  -DP2CWS_MODEL_PKG_DIR="$PKG_DIR/package/models" "$@" > "$BUILD_DIR/configure.log" 2>&1 ||
+  -DP2CWS_MODEL_PKG_DIR="$PKG_DIR/package/models" \
+  -DP2CWS_UI_NODE_MODULES="$UI_NPM_DIR/node_modules" "$@" > "$BUILD_DIR/configure.log" 2>&1 ||
   { cat "$BUILD_DIR/configure.log"; die "CMake configure failed (log: $BUILD_DIR/configure.log)"; }
 targets=()
 for t in ${P2CWS_BUILD_TARGETS:-}; do targets+=(--target "$t"); done
