@@ -42,8 +42,8 @@ bool IsVehicle(ObjectClass c);
 // One decoded video frame. `image_bgr` is 8-bit BGR as OpenCV decodes it.
 struct Frame {
   cv::Mat image_bgr;
-  int64_t index = 0;  // 0-based frame number in the source
-  int64_t t_us = 0;   // presentation time, microseconds from the source start
+  int64_t index = 0;              // 0-based frame number in the source
+  int64_t t_us = 0;               // presentation time, microseconds from the source start
   int64_t arrival_steady_us = 0;  // monotonic (steady_clock) time the source delivered it
 };
 
