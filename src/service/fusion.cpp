@@ -52,4 +52,27 @@ std::vector<VehicleObject> FuseVehicles(const std::vector<VehicleObject>& camera
   return out;
 }
 
+std::vector<VehicleObject> VehicleObjects(const core::FrameResult& r) {
+  std::vector<VehicleObject> out;
+  for (const core::GroundVehicle& g : r.vehicles) {
+    VehicleObject v;
+    v.position_m = g.position_m;
+    v.camera_track_id = g.from_obu ? g.fused_track_id : static_cast<int>(g.id);
+    if (g.from_obu) {
+      v.id = "obu-" + g.label;
+      v.source = g.fused_track_id >= 0 ? "fused" : "obu";
+      v.speed_mps = g.speed_mps;
+      v.heading_deg = g.heading_deg;
+      v.cls = g.length_m > 7 ? core::ObjectClass::kTruck : core::ObjectClass::kCar;
+    } else {
+      v.id = "cam-" + std::to_string(g.id);
+      v.source = "camera";
+    }
+    for (const auto& t : r.tracks)
+      if (t.id == v.camera_track_id) v.cls = t.cls;
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
 }  // namespace p2cws::service

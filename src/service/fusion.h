@@ -15,6 +15,7 @@
 
 #include <vector>
 
+#include "core/types.h"
 #include "io/vehicle_report.h"
 #include "service/messages.h"
 
@@ -22,5 +23,9 @@ namespace p2cws::service {
 
 std::vector<VehicleObject> FuseVehicles(const std::vector<VehicleObject>& camera,
                                         const std::vector<io::VehicleReport>& obu, double gate_m);
+
+// The vehicles the pipeline's warning stage fused this frame (FrameResult::vehicles, made with
+// FuseVehicles) as object-list entries, the camera tracks' classes taken from r.tracks.
+std::vector<VehicleObject> VehicleObjects(const core::FrameResult& r);
 
 }  // namespace p2cws::service

@@ -21,6 +21,7 @@
 #include "intent/live.h"
 #endif
 #include "io/vehicle_report.h"
+#include "service/fusion.h"
 #include "warn/engine.h"
 
 namespace p2cws::service {
@@ -641,43 +642,44 @@ void Pipeline::WarnStep(core::FrameResult* r) {
         o.p_cross.push_back({r->horizons_s[h], p.p_cross[h]});
       tick.pedestrians.push_back(std::move(o));
     }
-    // OBU vehicles alive at this frame's time; they replace camera tracks within fuse_radius_m.
-    if (reports_) {
-      for (const io::VehicleReport& v : reports_->Vehicles(r->t_us * 1e-6)) {
-        auto [it, added] =
-            obu_ids_.try_emplace(v.id, core::kObuIdBase + static_cast<int64_t>(obu_ids_.size()));
-        core::GroundVehicle g;
-        g.id = it->second;
-        g.label = v.id;
-        g.from_obu = true;
-        g.t_us = std::min<int64_t>(static_cast<int64_t>(std::llround(v.t_s * 1e6)), r->t_us);
-        g.position_m = v.position_m;
-        g.speed_mps = v.speed_mps;
-        g.heading_deg = v.heading_deg;
-        g.length_m = v.length_m;
-        g.width_m = v.width_m;
-        r->vehicles.push_back(g);
-      }
-    }
-    const size_t n_obu = r->vehicles.size();
+    // Camera vehicle tracks and the OBU vehicles alive at this frame's time, paired one to one
+    // (nearest first within fuse_radius_m: the MQTT object list uses the same rule): a pair is
+    // the OBU's report (GNSS position, speed, heading) tagged with the camera track.
+    std::vector<VehicleObject> camera;
     for (const auto& t : r->tracks) {
       if (!SceneTrack(t) || !core::IsVehicle(t.cls)) continue;
-      const cv::Point2d m = config_.site->ground->ToM(analysis::FootPointPx(t.box));
-      bool fused = false;
-      for (size_t k = 0; k < n_obu; ++k) {
-        if (core::Norm(r->vehicles[k].position_m - m) <= wc.fuse_radius_m) {
-          if (r->vehicles[k].fused_track_id < 0) r->vehicles[k].fused_track_id = t.id;
-          fused = true;
-        }
-      }
-      if (fused) {
-        ++stats_.obu_fused;
-        continue;
-      }
+      VehicleObject v;
+      v.id = "cam-" + std::to_string(t.id);
+      v.source = "camera";
+      v.cls = t.cls;
+      v.camera_track_id = t.id;
+      v.position_m = config_.site->ground->ToM(analysis::FootPointPx(t.box));
+      camera.push_back(v);
+    }
+    std::vector<io::VehicleReport> obu;
+    if (reports_) obu = reports_->Vehicles(r->t_us * 1e-6);
+    for (const VehicleObject& v : FuseVehicles(camera, obu, wc.fuse_radius_m)) {
       core::GroundVehicle g;
-      g.id = t.id;
-      g.t_us = r->t_us;
-      g.position_m = m;
+      g.position_m = v.position_m;
+      if (v.source == "camera") {
+        g.id = v.camera_track_id;
+        g.t_us = r->t_us;
+      } else {
+        const auto rep = std::find_if(obu.begin(), obu.end(),
+                                      [&](const io::VehicleReport& o) { return "obu-" + o.id == v.id; });
+        if (rep == obu.end()) continue;
+        auto [it, added] = obu_ids_.try_emplace(rep->id, core::kObuIdBase + static_cast<int64_t>(obu_ids_.size()));
+        g.id = it->second;
+        g.label = rep->id;
+        g.from_obu = true;
+        g.t_us = std::min<int64_t>(static_cast<int64_t>(std::llround(rep->t_s * 1e6)), r->t_us);
+        g.speed_mps = rep->speed_mps;
+        g.heading_deg = rep->heading_deg;
+        g.length_m = rep->length_m;
+        g.width_m = rep->width_m;
+        g.fused_track_id = v.camera_track_id;
+        if (v.source == "fused") ++stats_.obu_fused;
+      }
       r->vehicles.push_back(g);
     }
     for (const auto& g : r->vehicles) {

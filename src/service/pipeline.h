@@ -94,7 +94,7 @@ struct WarnStageConfig {
   double pedestrian_sigma_m = 0.3;  // camera foot-point noise, one sigma
   double vehicle_sigma_m = 0.5;     // camera vehicle foot point (the box's bottom centre)
   double obu_sigma_m = 0.5;         // GNSS position of an OBU report
-  double fuse_radius_m = 3.0;       // an OBU vehicle replaces a camera vehicle track this close
+  double fuse_radius_m = 3.0;       // an OBU vehicle and a camera vehicle track this close are one
 };
 
 // <model dir>/intent-best-nostate.p2int: the `best-nostate` preset that scripts/setup.sh

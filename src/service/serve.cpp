@@ -629,8 +629,12 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
         v.position_m = GroundOf(site, t.box);
         camera.push_back(v);
       }
-      o.vehicles = FuseVehicles(
-          camera, reports.Vehicles(static_cast<double>(UnixMillis()) / 1000.0), kFusionGateM);
+      // With a ground plane the pipeline's warning stage already fused the vehicles it decided
+      // on: publish exactly those (one rule, one answer); otherwise fuse here.
+      o.vehicles = !p.result.vehicles.empty()
+                       ? VehicleObjects(p.result)
+                       : FuseVehicles(camera, reports.Vehicles(static_cast<double>(UnixMillis()) / 1000.0),
+                                      kFusionGateM);
       link->PublishObjects(o);
     }
     if (dash &&
