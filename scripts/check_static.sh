@@ -57,10 +57,11 @@ if [ ${#bad[@]} -gt 0 ]; then
 fi
 
 printf '\n\033[1m== %s\033[0m\n' "clang-tidy"
+mkdir -p "$BUILD"
 cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release -DP2CWS_BUILD_TESTS=ON \
   -DP2CWS_BUILD_BENCH=ON -DP2CWS_WITH_TORCH=ON -DP2CWS_SANITIZE=OFF -DP2CWS_ONLY_TESTS= \
-  -DCMAKE_EXPORT_COMPILE_COMMANDS=ON > "$BUILD.configure.log" 2>&1 ||
-  { cat "$BUILD.configure.log"; echo "check_static: CMake configure failed" >&2; exit 1; }
+  -DCMAKE_EXPORT_COMPILE_COMMANDS=ON > "$BUILD/configure.log" 2>&1 ||
+  { cat "$BUILD/configure.log"; echo "check_static: CMake configure failed" >&2; exit 1; }
 # clang-tidy runs on translation units; headers are checked through them (HeaderFilterRegex).
 mapfile -t units < <(printf '%s\n' "${files[@]}" | grep '\.cpp$' |
   while read -r f; do grep -q "\"file\": \"$ROOT/$f\"" "$BUILD/compile_commands.json" && echo "$f"; done)
