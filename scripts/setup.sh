@@ -39,7 +39,16 @@ APT_PACKAGES=(
   libspdlog-dev libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libtorch-dev libopenblas0-pthread   # intention models; OpenBLAS: LibTorch is 13x slower without
+  libxnnpack-dev libpthreadpool-dev   # XNNPACK inference backend (src/nn)
   python3 python3-numpy python3-onnx  # model converter (tools/)
+  mosquitto libmosquitto-dev          # MQTT broker (integration tests) and client (p2cws serve)
+  libcpp-httplib-dev libsystemd-dev   # dashboard / metrics HTTP server; sd_notify watchdog
+  ffmpeg                              # video tools (inspecting camera streams)
+  python3-gi gir1.2-gst-rtsp-server-1.0 gstreamer1.0-plugins-base gstreamer1.0-plugins-good
+                                      # tools/rtsp_test_server.py: a local RTSP camera for tests
+  chromium                            # headless dashboard test (tests/dashboard)
+  tshark                              # V2X interop test: Wireshark's ETSI ITS dissectors
+  clang-14 libclang-rt-14-dev         # fuzz targets (tools/fuzz.sh, tests/fuzz: libFuzzer, ASan, UBSan)
   clang-tidy clang-format             # static checks (scripts/check_static.sh, run by .ci/run)
 )
 if [ "${P2CWS_SKIP_APT:-0}" != 1 ]; then
@@ -55,11 +64,15 @@ if [ "${P2CWS_SKIP_APT:-0}" != 1 ]; then
     # Root installs directly; anyone else needs sudo, asked for only now that something is
     # missing. `env` carries DEBIAN_FRONTEND through sudo, which resets the environment.
     apt=(env DEBIAN_FRONTEND=noninteractive apt-get)
+    debconf=(debconf-set-selections)
     if [ "$(id -u)" -ne 0 ]; then
       command -v sudo >/dev/null ||
         die "not root and no sudo: install these packages by hand, then rerun: ${missing[*]}"
       apt=(sudo "${apt[@]}")
+      debconf=(sudo debconf-set-selections)
     fi
+    # tshark's wireshark-common asks whether non-root users may capture: answer no, unasked.
+    echo "wireshark-common wireshark-common/install-setuid boolean false" | "${debconf[@]}"
     "${apt[@]}" update -q
     "${apt[@]}" install -y -q --no-install-recommends "${missing[@]}"
   else
@@ -84,6 +97,18 @@ if [ ! -d "$PKG_DIR/package/models" ]; then
 fi
 echo "cached in $PKG_DIR"
 
+# --- 2b. playwright-core (drives Debian's chromium in the dashboard test; no browser download) ---
+UI_NPM_DIR="$CACHE/npm/ui-test"
+PLAYWRIGHT_CORE_VERSION="1.64.1"
+if [ ! -f "$UI_NPM_DIR/node_modules/playwright-core/package.json" ] ||
+   ! grep -q "\"version\": \"$PLAYWRIGHT_CORE_VERSION\"" "$UI_NPM_DIR/node_modules/playwright-core/package.json"; then
+  step "npm playwright-core@$PLAYWRIGHT_CORE_VERSION (dashboard test)"
+  mkdir -p "$UI_NPM_DIR"
+  (cd "$UI_NPM_DIR" && npm install --no-audit --no-fund --silent --save-exact \
+      "playwright-core@$PLAYWRIGHT_CORE_VERSION" >/dev/null) ||
+    die "npm install playwright-core@$PLAYWRIGHT_CORE_VERSION failed (is the npm registry reachable?)"
+fi
+
 # --- 3. Convert models (tools/convert_models.sh checks sha256 against models/manifest) -----------
 step "Convert models to ONNX"
 ONNX_DIR="$CACHE/onnx"
@@ -100,8 +125,35 @@ if [ "${P2CWS_SKIP_BUILD:-0}" = 1 ]; then exit 0; fi
 step "Build (Release) in $BUILD_DIR"
 mkdir -p "$BUILD_DIR"
 cmake -S "$ROOT" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release \
-  -DP2CWS_MODEL_PKG_DIR="$PKG_DIR/package/models" "$@" > "$BUILD_DIR/configure.log" 2>&1 ||
+  -DP2CWS_MODEL_PKG_DIR="$PKG_DIR/package/models" \
+  -DP2CWS_UI_NODE_MODULES="$UI_NPM_DIR/node_modules" "$@" > "$BUILD_DIR/configure.log" 2>&1 ||
   { cat "$BUILD_DIR/configure.log"; die "CMake configure failed (log: $BUILD_DIR/configure.log)"; }
 targets=()
 for t in ${P2CWS_BUILD_TARGETS:-}; do targets+=(--target "$t"); done
 cmake --build "$BUILD_DIR" -j"$JOBS" "${targets[@]}"
+
+# --- 5. Default intention model -----------------------------------------------------------------
+# `p2cws run --site` uses the best-nostate preset (docs/INTENTION.md) trained on the PCNC data in
+# ../shared/data/pcnc (third-party, never committed). Training takes seconds; the result is cached
+# by the sha256 of the training data and of the code that reads and trains on it. Without the
+# data the run's intention stage is off with a message.
+PCNC_DIR=${P2CWS_DATA_DIR:-$ROOT/../shared/data}/pcnc
+INTENT_MODEL="$ONNX_DIR/intent-best-nostate.p2int"
+if [ -x "$BUILD_DIR/p2cws" ] && [ -d "$PCNC_DIR/train" ] && [ -d "$PCNC_DIR/val" ]; then
+  step "Default intention model (best-nostate)"
+  key=$( { find "$PCNC_DIR/train" "$PCNC_DIR/val" -name '*.csv' -type f | LC_ALL=C sort | xargs sha256sum;
+           cat "$ROOT"/src/intent/*.cpp "$ROOT"/src/intent/*.h "$ROOT"/src/features/*.cpp \
+               "$ROOT"/src/features/*.h | sha256sum; } | sha256sum | cut -d' ' -f1)
+  if [ -f "$INTENT_MODEL" ] && [ "$(cat "$INTENT_MODEL.key" 2>/dev/null)" = "$key" ]; then
+    echo "cached: $INTENT_MODEL"
+  else
+    "$BUILD_DIR/p2cws" intent train --data "$PCNC_DIR" --preset best-nostate \
+      --out "$INTENT_MODEL.tmp" > "$BUILD_DIR/intent-train.log" 2>&1 ||
+      { cat "$BUILD_DIR/intent-train.log"; die "training the default intention model failed"; }
+    mv "$INTENT_MODEL.tmp" "$INTENT_MODEL"
+    echo "$key" > "$INTENT_MODEL.key"
+    tail -3 "$BUILD_DIR/intent-train.log"
+  fi
+elif [ ! -d "$PCNC_DIR/train" ]; then
+  echo "note: $PCNC_DIR not found: no default intention model (p2cws run's intention stage is off)"
+fi

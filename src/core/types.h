@@ -10,6 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "core/feature_values.h"
+#include "core/warning.h"
+
 namespace p2cws::core {
 
 // Axis-aligned box, top-left corner plus size, image pixels.
@@ -39,8 +42,9 @@ bool IsVehicle(ObjectClass c);
 // One decoded video frame. `image_bgr` is 8-bit BGR as OpenCV decodes it.
 struct Frame {
   cv::Mat image_bgr;
-  int64_t index = 0;  // 0-based frame number in the source
-  int64_t t_us = 0;   // presentation time, microseconds from the source start
+  int64_t index = 0;              // 0-based frame number in the source
+  int64_t t_us = 0;               // presentation time, microseconds from the source start
+  int64_t arrival_steady_us = 0;  // monotonic (steady_clock) time the source delivered it
 };
 
 struct Detection {
@@ -124,12 +128,49 @@ struct WorldLandmark {
 };
 
 struct Pose3D {
-  int track_id = -1;     // -1 when not associated with a track
-  BoxTlwhPx person_box;  // the box the crop was made from
-  float pose_score = 0;  // the model's person-presence flag, [0,1]
+  int track_id = -1;         // -1 when not associated with a track
+  int detection_index = -1;  // index into FrameResult::detections when made from a detection
+  BoxTlwhPx person_box;      // the box the crop was made from
+  float pose_score = 0;      // the model's person-presence flag, [0,1]
   std::array<Landmark, kNumPoseLandmarks> image;
   std::array<WorldLandmark, kNumPoseLandmarks> world;
 };
+
+// What the scene, feature and intention stages know of one pedestrian track in one frame.
+struct PedestrianResult {
+  int track_id = -1;
+  int64_t t_us = 0;          // the frame's time (the observation these values describe)
+  BoxTlwhPx box;             // the track's box
+  int pose_index = -1;       // into FrameResult::poses when this frame has a pose for it
+  bool pose_held = false;    // the pose columns are the track's last valid pose (no pose now)
+  bool has_pose = false;     // the track has had a valid pose (pose columns are meaningful)
+  FeatureValues features{};  // F_t, PCNC encoding (core/feature_values.h)
+  bool in_road = false;      // foot point inside a road or crosswalk polygon (the state)
+  std::optional<cv::Point2d> ground_m;  // foot point on the ground plane (site homography)
+  cv::Point2d velocity_mps;             // ground-plane velocity (0 without a homography / history)
+  std::optional<double> body_deg, head_deg;  // track-smoothed orientation, paper convention
+  std::optional<double> body_deg_frame, head_deg_frame;  // from this frame's pose alone
+  cv::Point2d velocity_pxps;       // the track's image velocity (box centre), pixels per second
+  std::vector<float> p_cross;      // P(crossing) per horizon (FrameResult::horizons_s), smoothed;
+                                   // empty until the track covers the model's context
+  std::vector<float> p_cross_raw;  // the same, before smoothing
+  std::vector<uint8_t> crossing;   // per horizon, the decision with hysteresis
+};
+
+// A vehicle on the ground plane as the warning engine was given it this frame: a camera
+// vehicle track (foot point through the homography) or an OBU report (which replaces a camera
+// track within the fusion radius).
+struct GroundVehicle {
+  int64_t id = -1;    // camera: the track id; OBU: an id of its own (>= kObuIdBase)
+  std::string label;  // OBU: the station id as sent; camera: ""
+  bool from_obu = false;
+  int64_t t_us = 0;  // observation time
+  cv::Point2d position_m;
+  double speed_mps = 0, heading_deg = 0;  // OBU only (camera: the engine estimates them)
+  double length_m = 4.5, width_m = 1.8;
+  int fused_track_id = -1;  // OBU: the camera track it replaced, -1 when none
+};
+constexpr int64_t kObuIdBase = 1000000000;
 
 // All results for one frame; stages fill their part.
 struct FrameResult {
@@ -138,6 +179,11 @@ struct FrameResult {
   std::vector<Detection> detections;
   std::vector<Track> tracks;
   std::vector<Pose3D> poses;
+  std::vector<PedestrianResult> pedestrians;  // with a site: every reported pedestrian track
+  std::vector<double> horizons_s;             // of p_cross (the intention model's)
+  std::vector<GroundVehicle> vehicles;        // with a ground plane: what the warning engine saw
+  std::vector<WarningEvent> warnings;         // events decided on this frame (new/update/cancel)
+  std::vector<WarningEvent> active_warnings;  // every conflict currently issued (for drawing)
 };
 
 }  // namespace p2cws::core

@@ -14,20 +14,6 @@
 namespace p2cws::features {
 namespace {
 
-const std::vector<std::string>& ColumnNames() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> n;
-    for (int j = 0; j < kNumPoseValues / 3; ++j)
-      for (const char* axis : {"x", "y", "z"})
-        n.push_back("pose_" + std::to_string(j) + "_" + axis);
-    for (const char* s :
-         {"n_group", "p_speed", "v_dist", "v_angle", "v_speed", "e_dist", "e_angle", "e_loc"})
-      n.emplace_back(s);
-    return n;
-  }();
-  return names;
-}
-
 std::vector<std::string_view> SplitFields(std::string_view line) {
   std::vector<std::string_view> out;
   size_t start = 0;
@@ -85,11 +71,7 @@ int64_t ParseInteger(std::string_view s, const std::string& path, int line,
 
 }  // namespace
 
-const std::string& FeatureColumnName(int i) {
-  static const std::string invalid = "invalid";
-  if (i < 0 || i >= kNumFeatureColumns) return invalid;
-  return ColumnNames()[i];
-}
+const std::string& FeatureColumnName(int i) { return core::FeatureValueName(i); }
 
 std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -100,7 +82,6 @@ std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
   // Header: map every required column to its field index.
   std::vector<std::string_view> header = SplitFields(line);
   std::vector<std::string> header_names;
-  header_names.reserve(header.size());
   for (auto h : header) header_names.emplace_back(Trim(h));
   auto find_col = [&](const std::string& name) {
     auto it = std::find(header_names.begin(), header_names.end(), name);
@@ -111,7 +92,7 @@ std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
   const int c_cross = find_col("crossing");
   for (auto [c, name] :
        {std::pair{c_video, "video"}, {c_ped, "ped_id"}, {c_frame, "frame"}, {c_cross, "crossing"}})
-    if (c < 0) missing.emplace_back(name);
+    if (c < 0) missing.push_back(name);
   std::array<int, kNumFeatureColumns> c_feat{};
   for (int i = 0; i < kNumFeatureColumns; ++i) {
     c_feat[i] = find_col(FeatureColumnName(i));
