@@ -84,7 +84,7 @@ tracker:
 
 features:
   # mode: pcnc               # pcnc | metric; default: the intention model's mode
-  orientation_tau_s: 0.4     # track smoothing of head/body orientation, seconds
+  orientation_tau_s: 0.2     # track smoothing of head/body orientation, s (docs/ORIENTATION.md)
 
 intent:
   enabled: true

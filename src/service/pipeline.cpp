@@ -271,6 +271,11 @@ struct Pipeline::TrackingImpl {
 Pipeline::~Pipeline() = default;
 
 std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
+  return Create(config, nullptr);
+}
+
+std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config,
+                                           std::unique_ptr<detect::Detector> detector) {
   std::unique_ptr<Pipeline> p(new Pipeline());
   p->config_ = config;
   // Threads are the service's: set once here, never inside a stage. OpenCV's pool (the opencv
@@ -281,7 +286,7 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config) {
     cv::setNumThreads(config.threads);
     dc.num_threads = pc.num_threads = config.threads;
   }
-  p->detector_ = detect::Detector::Create(dc);
+  p->detector_ = detector ? std::move(detector) : detect::Detector::Create(dc);
   if (config.schedule.pose) p->pose_ = pose::PoseEstimator::Create(pc);
 #ifdef P2CWS_HAVE_TRACK
   if (config.tracking) {

@@ -22,7 +22,7 @@
 //   schedule:  {detect_every_n_frames: 1, pose: true, pose_min_box_height_px: 24,
 //               max_poses_per_frame: 32, pose_rate_hz: 15}
 //   features:  {mode: pcnc|metric, pose_scale: 1.0, pose_offset_m: [x, y, z],
-//               min_speed_dt_s: 0.5, orientation_tau_s: 0.4, orientation_motion_weight: 0}
+//               min_speed_dt_s: 0.5, orientation_tau_s: 0.2, orientation_motion_weight: 0}
 //   intent:    {enabled: true, model: FILE, threads: 1, smoothing_tau_s: 0.3,
 //               on_threshold: 0.6, off_threshold: 0.4}
 //   warnings:  {...}  warn::EngineConfig (docs/WARNINGS.md), plus the stage's own keys
@@ -162,6 +162,10 @@ struct PipelineStats {
 class Pipeline {
  public:
   static std::unique_ptr<Pipeline> Create(const PipelineConfig& config);
+  // The same with a detector of the caller's (config.detector is then unused): another model
+  // family, or a scripted detector in tests.
+  static std::unique_ptr<Pipeline> Create(const PipelineConfig& config,
+                                          std::unique_ptr<detect::Detector> detector);
   ~Pipeline();
 
   core::FrameResult Process(const core::Frame& frame);

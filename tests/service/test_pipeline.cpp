@@ -328,3 +328,74 @@ TEST(PipelineConfig, ErrorsNameFileAndKey) {
 
 }  // namespace
 }  // namespace p2cws::service
+
+namespace p2cws::service {
+namespace {
+
+// A detector that replays scripted boxes: two people walking right at 10 px per frame, and that
+// throws on the frames it is told to (a model failing mid-run).
+class ScriptedDetector : public detect::Detector {
+ public:
+  explicit ScriptedDetector(std::set<int> fail_on) : fail_on_(std::move(fail_on)) {}
+  std::vector<core::Detection> Detect(const cv::Mat&) override {
+    const int k = calls_++;
+    if (fail_on_.count(k)) throw core::Error("scripted detector failure");
+    std::vector<core::Detection> d(2);
+    for (int i = 0; i < 2; ++i) {
+      d[i].box = {100.f + 10.f * k, 100.f + 150.f * i, 40.f, 100.f};
+      d[i].cls = core::ObjectClass::kPerson;
+      d[i].score = 0.9f;
+    }
+    return d;
+  }
+  std::string Name() const override { return "scripted"; }
+
+ private:
+  std::set<int> fail_on_;
+  int calls_ = 0;
+};
+
+// The detector fails on frames 6 and 7 in the middle of two confirmed tracks: the tracker
+// predicts them on (same ids, boxes moving on at their velocity), and the next detections
+// continue the same tracks — nobody is dropped and re-created.
+TEST(Pipeline, DetectorFailureMidTrackPredictsInsteadOfDroppingTracks) {
+  PipelineConfig c;
+  c.schedule.pose = false;
+  c.source_fps = 10;
+  c.tracker_yaml = "{frame_rate_hz: 10}";
+  auto p = Pipeline::Create(c, std::make_unique<ScriptedDetector>(std::set<int>{6, 7}));
+  const cv::Mat img(480, 640, CV_8UC3, cv::Scalar(0, 0, 0));
+  std::set<int> ids_before, ids_after;
+  std::map<int, core::Track> at5;
+  for (int k = 0; k < 12; ++k) {
+    const auto r = p->Process({img, k, k * 100000});
+    std::set<int> reported;
+    for (const auto& t : r.tracks)
+      if (track::IsReported(t)) reported.insert(t.id);
+    if (k == 5) {
+      ids_before = reported;
+      for (const auto& t : r.tracks) at5[t.id] = t;
+    }
+    if (k == 6 || k == 7) {
+      EXPECT_TRUE(r.detections.empty());
+      // Both tracks still there, predicted: confirmed, same ids, boxes moved on by ~10 px/frame.
+      std::set<int> alive;
+      for (const auto& t : r.tracks) {
+        if (t.state == core::TrackState::kRemoved) continue;
+        alive.insert(t.id);
+        ASSERT_TRUE(at5.count(t.id)) << "a new track on a failed frame";
+        EXPECT_EQ(t.state, core::TrackState::kConfirmed) << t.id;
+        EXPECT_NEAR(t.box.x, at5[t.id].box.x + 10.f * (k - 5), 2.f) << t.id << " frame " << k;
+      }
+      EXPECT_EQ(alive, ids_before) << "frame " << k;
+    }
+    if (k == 11) ids_after = reported;
+  }
+  ASSERT_EQ(ids_before.size(), 2u);
+  EXPECT_EQ(ids_after, ids_before);  // the same two tracks continue after the failure
+  EXPECT_EQ(p->Stats().failures[kStageDetect], 2);
+  EXPECT_EQ(p->Stats().detector_frames_predicted, 2);
+}
+
+}  // namespace
+}  // namespace p2cws::service
