@@ -51,6 +51,7 @@ void BM_Tick(benchmark::State& state) {
   int k = 0;
   for (; k < 45; ++k) engine.Process(Tick(k, peds, vehs));  // warm up: filters ready
   std::vector<w::TickInput> ticks;
+  ticks.reserve(ticks.size() + 512);
   for (int i = 0; i < 512; ++i) ticks.push_back(Tick(k + i, peds, vehs));
   size_t i = 0;
   for (auto _ : state) {

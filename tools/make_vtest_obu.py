@@ -9,7 +9,7 @@ of sites/vtest.yaml through crosswalk cw1 while the people in the video cross th
 The car approaches from far west of the view at 30 km/h. The people crossing at t = 11.2-12.0 s
 are tracked long enough for a warning at about 12 s, when the car is 25 m short of the crosswalk
 (3.0 s away: T_warn at 30 km/h). Its driver reacts in 1.5 s, brakes at 3.4 m/s^2, stops 2.3 m
-short of the crosswalk, waits until the crossers are gone (21 s), then drives on. The lane is taken from
+short of the crosswalk, waits until the crossers are gone (25.5 s), then drives on. The lane is taken from
 the site file in pixels and mapped to metres with the same pinhole model the site's ground-plane
 pairs come from (camera 6.5 m up, f = 700 px, horizon at v = -15, principal column 384).
 
@@ -71,7 +71,7 @@ DECEL = 3.4            # m/s^2 (AASHTO)
 T_WARN, DIST_AT_WARN = 12.0, 25.0  # expected warning time and the car's distance to the crosswalk
 REACTION_S = 1.5
 T_START, T_END, DT = 4.0, 30.0, 0.1
-T_GO = 21.0            # drives on when the crossers are gone
+T_GO = 25.5            # drives on when the crossers are gone (people cross until ~24.6 s)
 s_cw = arc_of(to_m(*CROSSWALK_ENTRY_PX))
 t_brake = T_WARN + REACTION_S
 HALF_LENGTH = 2.25     # the reports give the footprint's centre; distances are to its front

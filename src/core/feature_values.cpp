@@ -12,7 +12,7 @@ const std::string& FeatureValueName(int i) {
         n.push_back("pose_" + std::to_string(j) + "_" + axis);
     for (const char* s :
          {"n_group", "p_speed", "v_dist", "v_angle", "v_speed", "e_dist", "e_angle", "e_loc"})
-      n.push_back(s);
+      n.emplace_back(s);
     return n;
   }();
   static const std::string invalid = "invalid";

@@ -82,6 +82,7 @@ std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
   // Header: map every required column to its field index.
   std::vector<std::string_view> header = SplitFields(line);
   std::vector<std::string> header_names;
+  header_names.reserve(header.size());
   for (auto h : header) header_names.emplace_back(Trim(h));
   auto find_col = [&](const std::string& name) {
     auto it = std::find(header_names.begin(), header_names.end(), name);
@@ -92,7 +93,7 @@ std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
   const int c_cross = find_col("crossing");
   for (auto [c, name] :
        {std::pair{c_video, "video"}, {c_ped, "ped_id"}, {c_frame, "frame"}, {c_cross, "crossing"}})
-    if (c < 0) missing.push_back(name);
+    if (c < 0) missing.emplace_back(name);
   std::array<int, kNumFeatureColumns> c_feat{};
   for (int i = 0; i < kNumFeatureColumns; ++i) {
     c_feat[i] = find_col(FeatureColumnName(i));

@@ -28,7 +28,7 @@ std::string ManifestBackend(const std::string& onnx_path) {
   for (const auto& m : doc["models"]) {
     if (!m["onnx"] || m["onnx"].as<std::string>() != file) continue;
     if (!m["backend"]) return "";
-    const std::string b = m["backend"].as<std::string>();
+    std::string b = m["backend"].as<std::string>();
     ParseBackend(b, path + ": model '" + m["name"].as<std::string>("?") + "'.backend");
     return b;
   }

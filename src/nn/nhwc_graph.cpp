@@ -192,7 +192,7 @@ class Lowerer {
     if (!e.constant) Fail(n, std::string(what) + " must be a constant");
     return *e.constant;
   }
-  std::vector<int64_t> Ints(const OnnxNode& n, const char* attr, std::vector<int64_t> dflt) {
+  std::vector<int64_t> Ints(const OnnxNode& n, const char* attr, const std::vector<int64_t>& dflt) {
     const OnnxAttribute* a = n.Find(attr);
     return a ? a->ints : dflt;
   }

@@ -154,12 +154,10 @@ OnnxTensor ParseTensor(Reader r) {
       case 4:
         r.Floats(w, &t.floats);
         break;
-      case 5:
+      case 5:  // int32_data (varint-encoded)
+      case 7:  // int64_data
         r.Int64s(w, &int_data);
-        break;  // int32_data (varint-encoded)
-      case 7:
-        r.Int64s(w, &int_data);
-        break;  // int64_data
+        break;
       case 8:
         r.Expect(w, 2, "name");
         t.name = r.Bytes();

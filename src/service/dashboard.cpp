@@ -156,7 +156,7 @@ std::unique_ptr<Dashboard> Dashboard::Start(const DashboardConfig& config, Healt
     SendJson(res, r.ToJson(), r.ok ? 200 : 422);
   });
   srv.set_exception_handler(
-      [](const httplib::Request&, httplib::Response& res, std::exception_ptr ep) {
+      [](const httplib::Request&, httplib::Response& res, const std::exception_ptr& ep) {
         std::string what = "internal error";
         try {
           std::rethrow_exception(ep);

@@ -49,7 +49,7 @@
 
 struct mosquitto;
 struct mosquitto_message;
-struct mqtt5__property;
+struct mqtt5__property;  // NOLINT(bugprone-reserved-identifier): libmosquitto's own name
 
 namespace p2cws::io {
 class VehicleReportValidator;

@@ -90,6 +90,7 @@ TrackOrientationEval EvaluateTrackOrientation(
   }
 
   std::vector<double> truth;
+  truth.reserve(samples.size());
   for (const auto& s : samples) truth.push_back(s.truth_deg);
   TrackOrientationEval ev;
   ev.people = static_cast<int>(samples.size());
@@ -105,13 +106,13 @@ TrackOrientationEval EvaluateTrackOrientation(
         c.motion_weight = w;
         char name[64];
         std::snprintf(name, sizeof(name), "track tau %.1f s, motion weight %.2f", tau, w);
-        variants.push_back({name, c});
+        variants.emplace_back(name, c);
       }
     }
     analysis::OrientationTrackConfig m;
     m.tau_s = 0.4;
     m.motion_weight = 1.0;
-    variants.push_back({"motion direction only (tau 0.4 s)", m});
+    variants.emplace_back("motion direction only (tau 0.4 s)", m);
   }
   for (const auto& [name, c] : variants) {
     std::vector<std::optional<double>> est(samples.size());

@@ -531,14 +531,13 @@ void Pipeline::SceneStep(const core::Frame& frame, core::FrameResult* r) {
       analysis::PcncFrame f;
       f.frame = frame.index;
       f.fps = config_.source_fps;
-      for (size_t i = 0; i < peds.size(); ++i) {
-        analysis::PcncPedestrian pp{peds[i]->id, peds[i]->box, {}};
-        const TrackMemory& mem = memory_[peds[i]->id];
+      for (const core::Track* t : peds) {
+        analysis::PcncPedestrian pp{t->id, t->box, {}};
+        const TrackMemory& mem = memory_[t->id];
         if (mem.has_pose) {
           // The heels where the last pose put them in the box (the rate limit skips frames).
           for (const auto& h : mem.heels_rel)
-            pp.heels_px.push_back(
-                {peds[i]->box.x + h.x * peds[i]->box.w, peds[i]->box.y + h.y * peds[i]->box.h});
+            pp.heels_px.emplace_back(t->box.x + h.x * t->box.w, t->box.y + h.y * t->box.h);
         }
         f.pedestrians.push_back(std::move(pp));
       }
@@ -670,10 +669,12 @@ void Pipeline::WarnStep(core::FrameResult* r) {
         g.id = v.camera_track_id;
         g.t_us = r->t_us;
       } else {
-        const auto rep = std::find_if(obu.begin(), obu.end(),
-                                      [&](const io::VehicleReport& o) { return "obu-" + o.id == v.id; });
+        const auto rep = std::find_if(obu.begin(), obu.end(), [&](const io::VehicleReport& o) {
+          return "obu-" + o.id == v.id;
+        });
         if (rep == obu.end()) continue;
-        auto [it, added] = obu_ids_.try_emplace(rep->id, core::kObuIdBase + static_cast<int64_t>(obu_ids_.size()));
+        auto [it, added] =
+            obu_ids_.try_emplace(rep->id, core::kObuIdBase + static_cast<int64_t>(obu_ids_.size()));
         g.id = it->second;
         g.label = rep->id;
         g.from_obu = true;

@@ -1,6 +1,5 @@
 #include "service/serve.h"
 
-#include <signal.h>
 #include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
@@ -8,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -631,10 +631,11 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
       }
       // With a ground plane the pipeline's warning stage already fused the vehicles it decided
       // on: publish exactly those (one rule, one answer); otherwise fuse here.
-      o.vehicles = !p.result.vehicles.empty()
-                       ? VehicleObjects(p.result)
-                       : FuseVehicles(camera, reports.Vehicles(static_cast<double>(UnixMillis()) / 1000.0),
-                                      kFusionGateM);
+      o.vehicles =
+          !p.result.vehicles.empty()
+              ? VehicleObjects(p.result)
+              : FuseVehicles(camera, reports.Vehicles(static_cast<double>(UnixMillis()) / 1000.0),
+                             kFusionGateM);
       link->PublishObjects(o);
     }
     if (dash &&

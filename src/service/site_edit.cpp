@@ -30,7 +30,7 @@ json YamlToJson(const YAML::Node& n) {
       return o;
     }
     case YAML::NodeType::Scalar: {
-      const std::string s = n.Scalar();
+      const std::string& s = n.Scalar();
       if (n.Tag() != "!") {  // unquoted: a number or a bool when it reads as one
         long long i;
         double d;

@@ -188,7 +188,7 @@ ClosedLanes DecodeClosedLanes(BitReader& r) {
   if (b) l.outer_hard_shoulder_status = r.ReadEnum(3, false, f);
   if (c) {
     std::vector<bool> bits(r.ReadLength(1, 13, f));
-    for (size_t i = 0; i < bits.size(); ++i) bits[i] = r.ReadBool(f);
+    for (auto&& bit : bits) bit = r.ReadBool(f);
     l.driving_lane_status = bits;
   }
   if (ext) r.SkipSequenceExtensions(f);

@@ -226,7 +226,7 @@ std::vector<Cpm> CpmService::Tick(int64_t now_utc_us, const std::vector<Perceive
       continue;
     }
     if (!config_.include_vehicles && !IsPerson(o->object_class)) continue;
-    if (Due(*o, t, now_utc_us)) included.push_back({o, &t});
+    if (Due(*o, t, now_utc_us)) included.emplace_back(o, &t);
   }
   std::sort(included.begin(), included.end(), [](const auto& a, const auto& b) {
     const bool pa = IsPerson(a.first->object_class), pb = IsPerson(b.first->object_class);

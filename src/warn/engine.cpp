@@ -82,8 +82,8 @@ double SquaredMahalanobis(const cv::Point2d& v, const cv::Matx22d& C) {
 }
 
 bool ValidCov(const cv::Matx22d& c) {
-  for (int i = 0; i < 4; ++i) {
-    if (!std::isfinite(c.val[i])) return false;
+  for (double v : c.val) {
+    if (!std::isfinite(v)) return false;
   }
   return c(0, 0) > 0 && c(1, 1) > 0 && std::abs(c(0, 1) - c(1, 0)) <= 1e-9 * (c(0, 0) + c(1, 1)) &&
          c(0, 0) * c(1, 1) - c(0, 1) * c(1, 0) > 0;

@@ -9,12 +9,12 @@
 #include <mqtt_protocol.h>
 #include <netinet/in.h>
 #include <pwd.h>
-#include <signal.h>
 #include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -38,7 +38,7 @@ inline int FreeLoopbackPort() {
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   a.sin_port = 0;
-  bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  (void)bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
   socklen_t len = sizeof a;
   getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
   close(fd);
@@ -126,7 +126,7 @@ struct Received {
 // 1 h): messages published while it is disconnected are queued by the broker.
 class RecordingSubscriber {
  public:
-  RecordingSubscriber(int port, std::string filter, std::string client_id = "test-recorder")
+  RecordingSubscriber(int port, std::string filter, const std::string& client_id = "test-recorder")
       : filter_(std::move(filter)) {
     mosquitto_lib_init();
     m_ = mosquitto_new(client_id.c_str(), /*clean_session=*/false, this);

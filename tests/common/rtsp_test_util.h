@@ -2,10 +2,10 @@
 // Debian python3-gi) on a free loopback port, killed with SIGKILL and restarted on the same port.
 #pragma once
 
-#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <string>

@@ -34,7 +34,7 @@ inline std::vector<std::string> SplitOn(const std::string& s, char sep) {
   std::string cur;
   std::istringstream in(s);
   while (std::getline(in, cur, sep)) out.push_back(cur);
-  if (!s.empty() && s.back() == sep) out.push_back("");
+  if (!s.empty() && s.back() == sep) out.emplace_back("");
   return out;
 }
 

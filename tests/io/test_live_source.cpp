@@ -2,12 +2,12 @@
 // server from Debian) killed and restarted, a frozen stream, looped / paced files and a
 // corrupted file.
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <mutex>

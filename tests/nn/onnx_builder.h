@@ -63,7 +63,7 @@ struct Attr {
 // One input "input" [N, C, H, W] float; initializers, nodes and outputs as added.
 class OnnxBuilder {
  public:
-  explicit OnnxBuilder(std::vector<int64_t> input_dims) { Input("input", input_dims); }
+  explicit OnnxBuilder(const std::vector<int64_t>& input_dims) { Input("input", input_dims); }
 
   std::string Init(const std::string& name, const std::vector<int64_t>& dims,
                    const std::vector<float>& v) {

@@ -320,6 +320,7 @@ std::vector<std::vector<float>> RunModel(const std::string& file, const cv::Mat&
   SetInputFromImage(bgr, scale, true, m->Input(), m->InputHeight(), m->InputWidth());
   m->Run();
   std::vector<std::vector<float>> outs;
+  outs.reserve(m->NumOutputs());
   for (int i = 0; i < m->NumOutputs(); ++i)
     outs.emplace_back(m->Output(i), m->Output(i) + m->OutputCount(i));
   return outs;

@@ -32,7 +32,7 @@ std::vector<std::string> Split(const std::string& line) {
   std::stringstream ss(line);
   std::string cell;
   while (std::getline(ss, cell, ',')) out.push_back(cell);
-  if (!line.empty() && line.back() == ',') out.push_back("");
+  if (!line.empty() && line.back() == ',') out.emplace_back("");
   return out;
 }
 

@@ -3,13 +3,13 @@
 // SIGTERM cancels the active warning and leaves "offline / shutdown"; SIGKILL leaves the last
 // will "offline / connection lost". Pipeline off (no models needed), demo video as the camera.
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <csignal>
 #include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -71,7 +71,7 @@ std::string WriteConfig(int port, const std::string& name) {
       << 2.7 - 0.1 * i << R"(,"p_crossing":0.8})"
       << "\n";
   }
-  const std::string cfg = dir + "/" + name + ".yaml";
+  std::string cfg = dir + "/" + name + ".yaml";
   std::ofstream(cfg) << "rsu_id: " << name << "\n"
                      << "source: {uri: demo, loop: true, realtime: true}\n"
                      << "pipeline: {enabled: false}\n"
@@ -203,7 +203,7 @@ class NotifySocket {
     sockaddr_un a{};
     a.sun_family = AF_UNIX;
     std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path_.c_str());
-    bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    (void)bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a);
     timeval tv{0, 100000};
     setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
     thread_ = std::thread([this] {
@@ -212,7 +212,7 @@ class NotifySocket {
         const ssize_t n = recv(fd_, buf, sizeof buf, 0);
         if (n <= 0) continue;
         std::lock_guard<std::mutex> lock(mu_);
-        messages_.push_back(std::string(buf, n));
+        messages_.emplace_back(buf, n);
       }
     });
   }

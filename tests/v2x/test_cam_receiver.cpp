@@ -234,7 +234,7 @@ TEST_F(CamReceiverTest, AStationThatJumpedIsAcceptedAgainAfterExpiry) {
 }
 
 TEST_F(CamReceiverTest, AnUnsetReceiverClockIsItsOwnReason) {
-  const auto r = Send(CarAt(41, kTestEpochUs, 0, 0, 0, 0), kTestEpochUs, /*now=*/5 * kMs);
+  const auto r = Send(CarAt(41, kTestEpochUs, 0, 0, 0, 0), kTestEpochUs, /*now_us=*/5 * kMs);
   EXPECT_EQ(r.reason, CamRejectReason::kReceiverClock);
   EXPECT_STREQ(CamRejectReasonName(r.reason), "receiver_clock");
 }

@@ -7,7 +7,7 @@
 namespace p2cws::v2x {
 namespace {
 
-std::vector<uint8_t> SamplePacket(std::vector<uint8_t> payload = {1, 2, 3}) {
+std::vector<uint8_t> SamplePacket(const std::vector<uint8_t>& payload = {1, 2, 3}) {
   GnConfig gn;
   gn.station_type = 5;
   gn.mid = {0x0a, 1, 2, 3, 4, 5};

@@ -28,7 +28,7 @@ void ExpectSamePosition(const ReferencePosition& a, const ReferencePosition& b) 
 
 Cam RoundTrip(const Cam& cam) {
   const std::vector<uint8_t> pdu = EncodeCam(cam);
-  const Cam back = DecodeCam(pdu.data(), pdu.size());
+  Cam back = DecodeCam(pdu.data(), pdu.size());
   EXPECT_EQ(EncodeCam(back), pdu);
   return back;
 }
@@ -270,7 +270,7 @@ CpmPerceivedObject FullObject(int id) {
 
 Cpm RoundTrip(const Cpm& c) {
   const std::vector<uint8_t> pdu = EncodeCpm(c);
-  const Cpm back = DecodeCpm(pdu.data(), pdu.size());
+  Cpm back = DecodeCpm(pdu.data(), pdu.size());
   EXPECT_EQ(EncodeCpm(back), pdu);
   return back;
 }

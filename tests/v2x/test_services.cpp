@@ -258,6 +258,7 @@ TEST(CpmService, StableRoundRobinIdsAndSegmentation) {
   CpmService cpm(cfg, 77, TestGeo());
   const int64_t t0 = kTestEpochUs;
   std::vector<PerceivedObject> crowd;
+  crowd.reserve(crowd.size() + 30);
   for (int i = 0; i < 30; ++i) crowd.push_back(Walker(1000 + i, t0, i));
   const std::vector<Cpm> first = cpm.Tick(t0, crowd);
   ASSERT_EQ(first.size(), 2u);

@@ -32,7 +32,7 @@ using p2cws::testing::TsharkFields;
 #define REQUIRE_TSHARK() P2CWS_REQUIRE_TSHARK()
 
 std::string OutDir() {
-  const std::string dir = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out";
+  std::string dir = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out";
   std::filesystem::create_directories(dir);
   return dir;
 }
@@ -58,7 +58,7 @@ std::string WriteScenarioPcap() {
   cfg.cpm.sensor.heading_start_deg = 315;
   cfg.cpm.sensor.heading_end_deg = 45;
   V2xTransmitter tx(cfg);
-  const std::string path = OutDir() + "/scenario.pcap";
+  std::string path = OutDir() + "/scenario.pcap";
   V2xOutput out("", 0, path, cfg.gn);
   const int64_t t0 = kTestEpochUs;
   for (int64_t rel = 0; rel <= 2000; rel += 50) {
