@@ -19,6 +19,12 @@
 #endif
 #ifdef P2CWS_HAVE_INTENT
 #include "intent/live.h"
+#else
+namespace p2cws::intent {
+// Built without the intent stage (no LibTorch, e.g. the sanitizer build): Pipeline keeps its
+// unique_ptr member, which stays null, and its destructor needs a complete type to compile.
+class LiveIntent {};
+}  // namespace p2cws::intent
 #endif
 #include "io/vehicle_report.h"
 #include "service/fusion.h"
