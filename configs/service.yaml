@@ -39,6 +39,16 @@ http:
   port: 8080
   jpeg_rate_hz: 5
 
+v2x:                              # ETSI DENM/CPM out, CAM in (docs/V2X.md); needs site.reference_position
+  enabled: false                  # the section alone turns it on; false keeps it off
+  forward_host: 127.0.0.1         # the RSU's GeoNetworking/BTP forwarder (UDP) ...
+  forward_port: 4400
+  pcap: ""                        # ... and/or a pcap file (tshark dissects it)
+  station_id: 1                   # this RSU's ITS station id
+  clock: unsynchronised           # synchronised only when GNSS/PTP disciplines the clock; else nothing is sent
+  cam_listen_port: 0              # > 0: receive CAMs here (they join the vehicle reports)
+  cam_bind: 127.0.0.1
+
 vehicle_reports:                  # OBU reports on p2cws/<rsu_id>/vehicle_reports (docs/MQTT.md)
   max_speed_mps: 70
   max_age_s: 2.0

@@ -37,8 +37,8 @@ void PoseFeatureValues(const core::Pose3D& pose, const PoseMapping& mapping,
 std::optional<double> MotionPaperAngleDeg(double vx_px, double vy_px);
 
 struct OrientationTrackConfig {
-  double tau_s = 0.2;  // circular EMA time constant (docs/ORIENTATION.md); 0 = no smoothing
-  double motion_weight = 0.0;             // weight of the motion direction when moving, [0, 1]
+  double tau_s = 0.2;          // circular EMA time constant (docs/ORIENTATION.md); 0 = no smoothing
+  double motion_weight = 0.0;  // weight of the motion direction when moving, [0, 1]
   double min_motion_heights_per_s = 0.3;  // moving: box centre speed > 0.3 box heights / s
 };
 

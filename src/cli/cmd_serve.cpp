@@ -20,7 +20,7 @@ void ServeMain(const ServeArgs& a) {
   if (a.run_for_s > 0) c.run_for_s = a.run_for_s;
   if (a.http_port >= 0) c.http.port = a.http_port;
   const service::ServeSummary s = service::RunService(c);
-  const nlohmann::json j = {
+  nlohmann::json j = {
       {"stop_reason", s.stop_reason},
       {"wall_s", s.wall_s},
       {"frames",
@@ -47,6 +47,7 @@ void ServeMain(const ServeArgs& a) {
        {{"received", s.reports.received},
         {"accepted", s.reports.accepted},
         {"rejected", s.reports.Rejected()}}}};
+  if (!s.v2x.is_null()) j["v2x"] = s.v2x;
   std::printf("%s\n", j.dump(2).c_str());
 }
 

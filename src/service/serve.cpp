@@ -14,12 +14,15 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/geo.h"
 #include "core/paths.h"
 #include "io/annotate.h"
 #include "service/fusion.h"
 #include "service/log_throttle.h"
 #include "service/pipeline.h"
 #include "site/site.h"
+#include "v2x/cam_receiver.h"
+#include "v2x/udp.h"
 
 namespace p2cws::service {
 namespace {
@@ -228,7 +231,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
   const Section top{path, "", root};
   top.CheckKeys({"rsu_id", "source", "site", "pipeline", "mqtt", "http", "vehicle_reports",
                  "runtime", "scripted_warnings", "vehicle_reports_file", "watchdog_progress_s",
-                 "status_period_s", "run_for_s", "description"});
+                 "status_period_s", "run_for_s", "description", "v2x"});
   top.Get("rsu_id", &c.rsu_id);
   if (c.rsu_id.empty() || c.rsu_id.find_first_of("/+# ") != std::string::npos) {
     top.Fail("rsu_id", "must be non-empty without '/', '+', '#' or spaces (it names MQTT topics)");
@@ -334,6 +337,31 @@ ServeConfig LoadServeConfig(const std::string& path) {
   vr.Positive("max_rate_hz", &c.vehicle_reports.max_rate_hz);
   vr.Positive("expiry_s", &c.vehicle_reports.expiry_s);
   vr.Get("max_vehicles", &c.vehicle_reports.max_vehicles);
+
+  const Section v2 = top.Sub("v2x");
+  v2.CheckKeys({"enabled", "forward_host", "forward_port", "station_id", "clock", "pcap",
+                "cam_listen_port", "cam_bind"});
+  c.v2x_enabled = static_cast<bool>(root["v2x"]);
+  v2.Get("enabled", &c.v2x_enabled);
+  v2.Get("forward_host", &c.v2x.udp_host);
+  int fport = 0;
+  v2.Get("forward_port", &fport);
+  if (fport < 0 || fport > 65535) v2.Fail("forward_port", "must be in [0, 65535]");
+  c.v2x.udp_port = static_cast<uint16_t>(fport);
+  v2.Get("station_id", &c.v2x.station_id);
+  std::string clock = "unsynchronised";
+  v2.Get("clock", &clock);
+  if (clock != "synchronised" && clock != "unsynchronised")
+    v2.Fail("clock", "must be synchronised or unsynchronised");
+  c.v2x_clock_synchronised = clock == "synchronised";
+  v2.Get("pcap", &c.v2x.pcap);
+  c.v2x.pcap = Resolve(path, c.v2x.pcap);
+  v2.Get("cam_listen_port", &c.cam_listen_port);
+  if (c.cam_listen_port < 0 || c.cam_listen_port > 65535)
+    v2.Fail("cam_listen_port", "must be in [0, 65535]");
+  v2.Get("cam_bind", &c.cam_bind);
+  if (c.v2x_enabled && c.v2x.udp_host.empty() && c.v2x.pcap.empty())
+    v2.Fail("forward_host", "give forward_host/forward_port or pcap (where the messages go)");
 
   const Section rt = top.Sub("runtime");
   rt.CheckKeys({"live", "publish_queue", "max_frames"});
@@ -535,6 +563,56 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
     pipeline->SetVehicleReports(&reports);
   }
 
+  // V2X out (DENM per conflict, CPM of the camera's objects) and CAMs in.
+  std::unique_ptr<V2xPublisher> v2x_out;
+  std::unique_ptr<v2x::UdpReceiver> cam_socket;
+  std::unique_ptr<v2x::CamReceiver> cam_receiver;
+  std::atomic<bool> cam_stop{false};
+  std::thread cam_thread;
+  std::atomic<int64_t> cams_submitted{0};
+  if (c.v2x_enabled) {
+    if (!site || !site->reference)
+      throw core::Error(c.path + ": v2x: needs `site:` with a reference_position (docs/SITE.md)");
+    V2xOutOptions o = c.v2x;
+    o.origin = *site->reference;
+    // Live frames carry UNIX time; offline ones the file's time from 0, started at "now".
+    o.utc_start_us = c.runtime.live ? 0 : UnixMillis() * 1000;
+    o.clock_synchronised = c.v2x_clock_synchronised;
+    v2x_out = std::make_unique<V2xPublisher>(o);
+    if (!c.v2x_clock_synchronised)
+      spdlog::warn("serve: v2x: the clock is not marked synchronised: no DENM/CPM is sent");
+    if (c.cam_listen_port > 0) {
+      cam_socket = std::make_unique<v2x::UdpReceiver>(c.cam_bind, c.cam_listen_port);
+      v2x::CamReceiverConfig cc;
+      cam_receiver = std::make_unique<v2x::CamReceiver>(cc, *site->reference);
+      // CAMs are GNSS-timed (UNIX time): the validator's clock in live mode.
+      cam_thread = std::thread([&] {
+        while (!cam_stop.load()) {
+          const auto d = cam_socket->Receive(100);
+          if (!d) continue;
+          const int64_t now_us = UnixMillis() * 1000;
+          const auto res = cam_receiver->Receive(d->bytes.data(), d->bytes.size(), now_us);
+          if (!res.report) continue;
+          const v2x::VehicleReport& v = *res.report;
+          io::VehicleReport r;
+          r.id = "its-" + std::to_string(v.station_id);
+          r.t_s = static_cast<double>(v.t_us) / 1e6;
+          r.position_m = v.position_m;
+          r.speed_mps = std::isfinite(v.speed_mps) ? v.speed_mps : 0.0;
+          r.heading_deg = std::isfinite(v.heading_deg) ? v.heading_deg : 0.0;
+          r.velocity_mps = core::DirectionFromHeadingDeg(r.heading_deg) * r.speed_mps;
+          if (std::isfinite(v.length_m) && std::isfinite(v.width_m) && v.length_m > 0 &&
+              v.width_m > 0) {
+            r.length_m = v.length_m;
+            r.width_m = v.width_m;
+            r.has_size = true;
+          }
+          if (reports.Submit(r, static_cast<double>(now_us) / 1e6).accepted) ++cams_submitted;
+        }
+      });
+    }
+  }
+
   std::unique_ptr<MqttLink> link;
   if (c.mqtt_enabled) {
     // OBU reports carry UNIX time (GNSS); the receiver clock is the system clock.
@@ -608,6 +686,8 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
       fanout.Emit(scripted[next_scripted++].msg, p);
     }
     for (const core::WarningEvent& e : p.result.warnings) fanout.Emit(FromEvent(e, run_tag), p);
+    if (v2x_out)
+      v2x_out->Tick(p.result.t_us, p.result.warnings, p.result.pedestrians, p.result.vehicles);
     if (producer) {
       for (auto& w : producer(p)) fanout.Emit(std::move(w), p);
     }
@@ -730,6 +810,20 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
   if (dash) dash->Stop();
   sigaction(SIGTERM, &old_term, nullptr);
   sigaction(SIGINT, &old_int, nullptr);
+  if (cam_thread.joinable()) {
+    cam_stop = true;
+    cam_thread.join();
+  }
+  if (v2x_out) {
+    summary.v2x = v2x_out->Stats();
+    if (cam_receiver) {
+      summary.v2x["cam_received"] = cam_receiver->stats().received;
+      summary.v2x["cam_accepted"] = cam_receiver->stats().accepted;
+      summary.v2x["cam_rejected"] = cam_receiver->stats().rejected_total();
+      summary.v2x["cam_reports_accepted"] = cams_submitted.load();
+    }
+    spdlog::info("serve: v2x {}", summary.v2x.dump());
+  }
   summary.reports = reports.Stats();
   summary.warnings_emitted = fanout.Emitted();
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

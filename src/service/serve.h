@@ -25,6 +25,7 @@
 #include "service/messages.h"
 #include "service/mqtt.h"
 #include "service/runtime.h"
+#include "service/v2x_out.h"
 
 namespace p2cws::service {
 
@@ -48,6 +49,14 @@ struct ServeConfig {
   double watchdog_progress_s = 5;    // WATCHDOG=1 only if a frame was processed this recently
   double status_period_s = 1;        // health -> MQTT status / systemd STATUS
   double run_for_s = 0;              // > 0: stop after this long (tests, soak)
+  // V2X (docs/V2X.md): the warning engine's conflicts as DENMs and the camera's objects as CPMs
+  // to the RSU's forwarder (UDP) and/or a pcap; CAMs received on a UDP port become vehicle
+  // reports in the same validator as the MQTT ones. Needs the site's reference_position.
+  bool v2x_enabled = false;
+  V2xOutOptions v2x;                    // forward host/port, station id, pcap (origin: the site's)
+  bool v2x_clock_synchronised = false;  // `clock: synchronised` only on a disciplined clock
+  int cam_listen_port = 0;              // 0: no CAM input
+  std::string cam_bind = "127.0.0.1";
 };
 
 // Throws core::Error "FILE: KEY: what is wrong".
@@ -59,6 +68,7 @@ struct ServeSummary {
   io::VideoSourceStats source;
   io::VehicleReportStats reports;
   int64_t warnings_emitted = 0;
+  nlohmann::json v2x;  // V2X output and CAM input counters (null when off)
   double wall_s = 0;
   std::string stop_reason;  // "signal" | "run_for_s" | "source ended"
 };

@@ -82,7 +82,10 @@ void V2xPublisher::Tick(int64_t t_us, const std::vector<core::WarningEvent>& eve
     o.position_m = v.position_m;
     objs.push_back(o);
   }
-  out_->Deliver(tx_->Tick(utc, v2x::ClockStatus::kSynchronised, hz, objs));
+  out_->Deliver(tx_->Tick(utc,
+                          options_.clock_synchronised ? v2x::ClockStatus::kSynchronised
+                                                      : v2x::ClockStatus::kUnsynchronised,
+                          hz, objs));
 }
 
 nlohmann::json V2xPublisher::Stats() const {

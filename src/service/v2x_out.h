@@ -35,6 +35,9 @@ struct V2xOutOptions {
   // UTC of t_us = 0. Default 2026-01-01T00:00:00Z: offline runs get realistic, reproducible
   // message times.
   int64_t utc_start_us = 1767225600000000;
+  // The clock is disciplined (GNSS / PTP): offline runs and tests say so; a live service only
+  // when its config does. Unsynchronised, nothing is sent (counted).
+  bool clock_synchronised = true;
 };
 
 class V2xPublisher {

@@ -11,6 +11,6 @@ pkg_check_modules(MOSQUITTO_TEST REQUIRED IMPORTED_TARGET libmosquitto)
 p2cws_add_test(test_mqtt SOURCES test_mqtt.cpp LIBS p2cws_live PkgConfig::MOSQUITTO_TEST)
 p2cws_add_test(test_runtime SOURCES test_runtime.cpp test_fusion.cpp LIBS p2cws_live)
 # `p2cws serve` as a process (needs the p2cws binary built) against mosquitto.
-p2cws_add_test(test_serve SOURCES test_serve.cpp LIBS p2cws_core PkgConfig::MOSQUITTO_TEST
+p2cws_add_test(test_serve SOURCES test_serve.cpp LIBS p2cws_core p2cws_site p2cws_v2x PkgConfig::MOSQUITTO_TEST
   nlohmann_json::nlohmann_json)
 add_dependencies(test_serve p2cws)

@@ -3,6 +3,7 @@
 // SIGTERM cancels the active warning and leaves "offline / shutdown"; SIGKILL leaves the last
 // will "offline / connection lost". Pipeline off (no models needed), demo video as the camera.
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <sys/wait.h>
@@ -15,10 +16,13 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "../v2x/v2x_samples.h"
 #include "common/mqtt_test_util.h"
 #include "common/rtsp_test_util.h"
 #include "common/run_cli.h"
 #include "core/paths.h"
+#include "site/site.h"
+#include "v2x/udp.h"
 
 namespace p2cws::service {
 namespace {
@@ -183,6 +187,11 @@ TEST(Serve, ConfigErrorsNameFileAndKeyAndExit2) {
            {"pipeline: {enabled: false}\n", "source: is required"},
            {"source: {uri: demo, read_timeout_s: -1}\n", "source.read_timeout_s: must be > 0"},
            {"source: {uri: demo}\nhttp: {port: [1]}\n", "http.port: has the wrong type"},
+           {"source: {uri: demo}\nv2x: {pcap: a.pcap, clock: gps}\n",
+            "v2x.clock: must be synchronised or unsynchronised"},
+           {"source: {uri: demo}\nv2x: {station_id: 5}\n", "v2x.forward_host: give forward_host"},
+           {"source: {uri: demo}\nv2x: {pcap: a.pcap, cam_listen_port: 70000}\n",
+            "v2x.cam_listen_port: must be in [0, 65535]"},
        }) {
     const std::string cfg = dir + "/bad-serve.yaml";
     std::ofstream(cfg) << c.yaml;
@@ -277,6 +286,96 @@ TEST(Serve, WatchdogOnlyWhileFramesProgress) {
   EXPECT_EQ(notify.Count("READY=1"), 1);
   EXPECT_EQ(serve.Signal(SIGTERM), 0);
   EXPECT_EQ(notify.Count("STOPPING=1"), 1);
+}
+
+// A free loopback UDP port (bound, read back, released).
+int FreeUdpPort() {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  (void)bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t n = sizeof a;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n);
+  close(fd);
+  return ntohs(a.sin_port);
+}
+
+// CAMs over UDP (GeoNetworking + BTP-B, port 2001) from a car on the site become vehicle
+// reports: the car appears in the MQTT object list at the position its CAM gave (through the
+// site's WGS84 reference), a garbage datagram is rejected and counted, and the counts in the
+// summary add up (every accepted CAM is one accepted vehicle report).
+TEST(Serve, CamsOverUdpBecomeVehiclesOnTheObjectList) {
+  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  ASSERT_NE(std::getenv("P2CWS_BIN"), nullptr) << "run through ctest";
+  const std::string src = P2CWS_SOURCE_DIR;
+  MosquittoBroker broker;
+  ASSERT_TRUE(broker.Start());
+  RecordingSubscriber sub(broker.port(), "p2cws/serve-cam/#", "rec-cam");
+  ASSERT_TRUE(WaitFor([&] { return sub.Subscribed() > 0; }, 5));
+  const int cam_port = FreeUdpPort();
+  const std::string dir = ::testing::TempDir();
+  const std::string cfg = dir + "/serve-cam.yaml";
+  std::ofstream(cfg) << "rsu_id: serve-cam\n"
+                     << "source: {uri: demo, loop: true, realtime: true}\n"
+                     << "site: " << src << "/sites/vtest.yaml\n"
+                     << "pipeline: {enabled: false}\nhttp: {enabled: false}\n"
+                     << "mqtt: {host: 127.0.0.1, port: " << broker.port() << "}\n"
+                     << "v2x: {pcap: " << dir << "/serve-cam.pcap, clock: synchronised, "
+                     << "cam_listen_port: " << cam_port << "}\n";
+  ServeProcess serve;
+  serve.Start(cfg);
+  const site::Site site = site::LoadSite(src + "/sites/vtest.yaml");
+  ASSERT_TRUE(site.reference.has_value());
+  const core::LocalTangentPlane plane(*site.reference);
+  v2x::UdpSender tx("127.0.0.1", static_cast<uint16_t>(cam_port));
+  // A car eastbound at 10 m/s along y = 1.75 m, one CAM per 100 ms, generated now.
+  cv::Point2d last_sent;
+  auto send_cam = [&](int k) {
+    const int64_t now_us = p2cws::testing::NowUnixMs() * 1000;
+    last_sent = {-40.0 + 1.0 * k, 1.75};
+    const core::GeoPosition g = plane.ToGeo(last_sent);
+    const v2x::Cam cam = v2x::testing::PassengerCarCam(
+        1001, now_us, static_cast<int32_t>(std::lround(g.lat_deg * 1e7)),
+        static_cast<int32_t>(std::lround(g.lon_deg * 1e7)), 1000, 900);
+    tx.Send(v2x::testing::CamDatagram(cam, now_us));
+  };
+  auto seen = [&]() -> std::optional<json> {  // the car in the newest list that has it
+    std::optional<json> last;
+    for (const auto& o : OnTopic(sub, "p2cws/serve-cam/objects"))
+      for (const auto& v : o["vehicles"])
+        if (v["id"] == "obu-its-1001") last = v;
+    return last;
+  };
+  int k = 0;
+  // Until the service listens (start-up takes a moment) and its object list shows the car.
+  while (!seen() && k < 100) {
+    send_cam(k++);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(seen().has_value()) << "no CAM vehicle on the object list after " << k << " CAMs";
+  for (int i = 0; i < 5; ++i, ++k) {
+    send_cam(k);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  const std::vector<uint8_t> garbage(40, 0xAB);
+  tx.Send(garbage);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // The newest object list holds the car within a few metres of its last CAM position (10 Hz
+  // lists, a car at 10 m/s: the list may be up to one CAM behind).
+  const auto v = seen();
+  ASSERT_TRUE(v.has_value());
+  EXPECT_NEAR((*v)["position_m"][0].get<double>(), last_sent.x, 2.5) << v->dump();
+  EXPECT_NEAR((*v)["position_m"][1].get<double>(), last_sent.y, 0.1) << v->dump();
+  EXPECT_EQ(serve.Signal(SIGTERM), 0);
+  std::ifstream out(serve.out_path);
+  const json summary = json::parse(out);
+  const json& x = summary["v2x"];
+  EXPECT_EQ(x["cam_rejected"], 1) << x.dump();
+  EXPECT_GE(x["cam_accepted"].get<int>(), 6) << x.dump();
+  EXPECT_EQ(x["cam_received"].get<int>(), x["cam_accepted"].get<int>() + 1) << x.dump();
+  EXPECT_EQ(x["cam_reports_accepted"], x["cam_accepted"]) << x.dump();
+  EXPECT_EQ(summary["vehicle_reports"]["accepted"], x["cam_accepted"]) << summary.dump();
 }
 
 }  // namespace
