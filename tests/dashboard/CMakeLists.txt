@@ -1,6 +1,15 @@
 # The dashboard in headless Debian Chromium (tests/dashboard/ui_test.mjs, playwright-core from
 # the npm cache that scripts/setup.sh fills). Needs the p2cws binary.
-set(P2CWS_UI_NODE_MODULES "$ENV{HOME}/.cache/p2cws/npm/ui-test/node_modules" CACHE PATH
+# The cache as scripts/setup.sh finds it: P2CWS_CACHE, else $XDG_CACHE_HOME/p2cws, else
+# $HOME/.cache/p2cws.
+if(DEFINED ENV{P2CWS_CACHE} AND NOT "$ENV{P2CWS_CACHE}" STREQUAL "")
+  set(_p2cws_ui_cache "$ENV{P2CWS_CACHE}")
+elseif(DEFINED ENV{XDG_CACHE_HOME} AND NOT "$ENV{XDG_CACHE_HOME}" STREQUAL "")
+  set(_p2cws_ui_cache "$ENV{XDG_CACHE_HOME}/p2cws")
+else()
+  set(_p2cws_ui_cache "$ENV{HOME}/.cache/p2cws")
+endif()
+set(P2CWS_UI_NODE_MODULES "${_p2cws_ui_cache}/npm/ui-test/node_modules" CACHE PATH
     "node_modules holding playwright-core for the dashboard test")
 find_program(P2CWS_NODE node)
 if(NOT P2CWS_NODE)
@@ -9,6 +18,8 @@ if(NOT P2CWS_NODE)
 endif()
 add_test(NAME dashboard_ui
   COMMAND ${CMAKE_COMMAND} -E env P2CWS_BIN=${CMAKE_BINARY_DIR}/p2cws
-          NODE_PATH=${P2CWS_UI_NODE_MODULES}
+          NODE_PATH=${P2CWS_UI_NODE_MODULES} P2CWS_DEMO_VIDEO_PATH=${P2CWS_DEMO_VIDEO}
           ${P2CWS_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/ui_test.mjs)
-set_tests_properties(dashboard_ui PROPERTIES TIMEOUT 180)
+# Exit 77: skipped by the one policy (tests/common/test_paths.h): the demo video is missing and
+# P2CWS_REQUIRE_DATA is not set (e.g. the sanitizer build, which points it at an absent path).
+set_tests_properties(dashboard_ui PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77)

@@ -68,13 +68,13 @@ class OnnxBuilder {
   std::string Init(const std::string& name, const std::vector<int64_t>& dims,
                    const std::vector<float>& v) {
     std::string raw(v.size() * 4, '\0');
-    std::memcpy(raw.data(), v.data(), raw.size());
+    if (!v.empty()) std::memcpy(raw.data(), v.data(), raw.size());  // an empty v has data() null
     return Tensor(name, dims, 1, raw);
   }
   std::string InitI64(const std::string& name, const std::vector<int64_t>& dims,
                       const std::vector<int64_t>& v) {
     std::string raw(v.size() * 8, '\0');
-    std::memcpy(raw.data(), v.data(), raw.size());
+    if (!v.empty()) std::memcpy(raw.data(), v.data(), raw.size());
     return Tensor(name, dims, 7, raw);
   }
   void Node(const std::string& op, const std::vector<std::string>& inputs,
