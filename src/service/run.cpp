@@ -1,8 +1,12 @@
 #include "service/run.h"
 
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 
+#include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -26,6 +30,21 @@ namespace p2cws::service {
 
 namespace {
 namespace fs = std::filesystem;
+
+// Nearest-rank percentile (q in (0, 1]; 1 = the maximum); 0 for no values.
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto rank = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())));
+  return v[std::clamp<size_t>(rank, 1, v.size()) - 1];
+}
+
+// Peak resident set size of this process, MiB (Linux reports ru_maxrss in KiB).
+double PeakRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
 
 // Opens an annotated-video writer: MP4 (mp4v) when the OpenCV build can, else MJPG AVI.
 cv::VideoWriter OpenVideoWriter(const std::string& dir, double fps, cv::Size size,
@@ -195,9 +214,18 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   int64_t n = 0, people = 0, poses = 0, ped_rows = 0, p_rows = 0;
   std::set<int> track_ids, ped_tracks, ped_tracks_p;
   const std::string video_id = fs::path(input).stem().string();
+  // Per-frame times (docs/PERFORMANCE.md): the whole Process() call and each stage's share.
+  std::vector<double> frame_ms;
+  std::array<std::vector<double>, kNumStages> stage_frame_ms;
   while ((a.max_frames < 0 || n < a.max_frames) && source->Read(&frame)) {
     if (replay) replay->FeedUntil(frame.t_us * 1e-6, reports.get());
+    const std::array<double, kNumStages> before = pipeline->Stats().total_ms;
+    const auto tp = std::chrono::steady_clock::now();
     core::FrameResult r = pipeline->Process(frame);
+    frame_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tp).count());
+    for (int s = 0; s < kNumStages; ++s)
+      stage_frame_ms[s].push_back(pipeline->Stats().total_ms[s] - before[s]);
     if (v2x_out) v2x_out->Tick(r.t_us, r.warnings, r.pedestrians, r.vehicles);
     for (const auto& e : r.warnings) {
       events->Write(warn::EventToJson(e));
@@ -250,6 +278,8 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
                             {"total_ms", st.total_ms[s]},
                             {"ms_per_call", st.calls[s] ? st.total_ms[s] / st.calls[s] : 0.0},
                             {"ms_per_frame", n ? st.total_ms[s] / n : 0.0},
+                            {"ms_per_frame_p50", Percentile(stage_frame_ms[s], 0.50)},
+                            {"ms_per_frame_p99", Percentile(stage_frame_ms[s], 0.99)},
                             {"failures", st.failures[s]}};
   }
   nlohmann::json outputs = {{"jsonl", a.out + "/frames.jsonl"},
@@ -287,6 +317,12 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
                             {"frames", n},
                             {"wall_s", wall_s},
                             {"fps", n / std::max(wall_s, 1e-9)},
+                            {"process_ms",
+                             {{"p50", Percentile(frame_ms, 0.50)},
+                              {"p99", Percentile(frame_ms, 0.99)},
+                              {"max", Percentile(frame_ms, 1.0)}}},
+                            {"pedestrians_per_s", ped_rows / std::max(wall_s, 1e-9)},
+                            {"peak_rss_mb", PeakRssMb()},
                             {"person_detections", people},
                             {"poses", poses},
                             {"confirmed_tracks", track_ids.size()},

@@ -79,6 +79,22 @@ TEST(RunCli, WritesVideoJsonlAndSummaryOnTheDemoVideo) {
   const auto summary = nlohmann::json::parse(std::ifstream(out + "/summary.json"));
   EXPECT_EQ(summary.at("frames"), 12);
   EXPECT_GT(summary.at("stages").at("detect").at("ms_per_call").get<double>(), 0);
+  // Per-frame percentiles: every frame's Process() time contains its detect time, so each order
+  // statistic of the first bounds the second's (fails if a stage's cumulative total were used);
+  // with 12 frames the nearest-rank p99 is the maximum, and a maximum is not below the mean.
+  const auto& det = summary.at("stages").at("detect");
+  const auto& proc = summary.at("process_ms");
+  EXPECT_LE(det.at("ms_per_frame_p50").get<double>(), det.at("ms_per_frame_p99").get<double>());
+  EXPECT_GE(det.at("ms_per_frame_p99").get<double>(), det.at("ms_per_frame").get<double>());
+  EXPECT_GE(proc.at("p50").get<double>(), det.at("ms_per_frame_p50").get<double>());
+  EXPECT_GE(proc.at("p99").get<double>(), det.at("ms_per_frame_p99").get<double>());
+  EXPECT_EQ(proc.at("p99").get<double>(), proc.at("max").get<double>());
+  EXPECT_LE(proc.at("p50").get<double>() * 12, summary.at("wall_s").get<double>() * 1000 * 2);
+  EXPECT_NEAR(summary.at("pedestrians_per_s").get<double>(),
+              summary.at("pedestrian_rows").get<double>() / summary.at("wall_s").get<double>(),
+              1e-9);
+  EXPECT_GT(summary.at("peak_rss_mb").get<double>(), 50);  // the models are loaded
+  EXPECT_LT(summary.at("peak_rss_mb").get<double>(), 8192);
   const std::string video = summary.at("outputs").at("video");
   EXPECT_GT(std::filesystem::file_size(video), 10000u);
 }

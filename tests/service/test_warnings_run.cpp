@@ -92,7 +92,9 @@ TEST(WarningsRun, ScriptedObuCarIsWarnedAboutRealPeopleOnTheCrosswalk) {
     EXPECT_EQ(std::count(k.begin(), k.end(), "new"), 1) << id;
     const auto cancels = std::count(k.begin(), k.end(), "cancel");
     EXPECT_LE(cancels, 1) << id;
-    if (cancels) EXPECT_EQ(k.back(), "cancel") << id;
+    if (cancels) {
+      EXPECT_EQ(k.back(), "cancel") << id;
+    }
   }
   const auto summary = nlohmann::json::parse(std::ifstream(out + "/summary.json"));
   EXPECT_EQ(summary["warnings"]["conflicts"].get<size_t>(), kinds.size());
@@ -111,7 +113,9 @@ TEST(WarningsRun, ScriptedObuCarIsWarnedAboutRealPeopleOnTheCrosswalk) {
     for (const auto& row : rows) {
       if (row.at("its.messageID") == "1") {
         actions.insert(row.at("its.sequenceNumber"));
-        if (row.at("denm.termination").empty()) EXPECT_EQ(row.at("its.causeCode"), "97");
+        if (row.at("denm.termination").empty()) {
+          EXPECT_EQ(row.at("its.causeCode"), "97");
+        }
       }
       if (row.at("its.messageID") == "14") ++cpms;
     }
