@@ -570,6 +570,21 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
   std::atomic<bool> cam_stop{false};
   std::thread cam_thread;
   std::atomic<int64_t> cams_submitted{0};
+  // Stops and joins the CAM thread on every way out, an exception included (a joinable
+  // std::thread destroyed would terminate the process).
+  struct JoinOnExit {
+    std::atomic<bool>* stop;
+    std::thread* thread;
+    JoinOnExit(std::atomic<bool>* s, std::thread* t) : stop(s), thread(t) {}
+    JoinOnExit(const JoinOnExit&) = delete;
+    JoinOnExit& operator=(const JoinOnExit&) = delete;
+    ~JoinOnExit() {
+      if (thread->joinable()) {
+        *stop = true;
+        thread->join();
+      }
+    }
+  } cam_join{&cam_stop, &cam_thread};
   if (c.v2x_enabled) {
     if (!site || !site->reference)
       throw core::Error(c.path + ": v2x: needs `site:` with a reference_position (docs/SITE.md)");
