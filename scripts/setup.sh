@@ -99,7 +99,9 @@ echo "cached in $PKG_DIR"
 
 # --- 2b. playwright-core (drives Debian's chromium in the dashboard test; no browser download) ---
 UI_NPM_DIR="$CACHE/npm/ui-test"
-PLAYWRIGHT_CORE_VERSION="1.64.1"
+# 1.61.1: the newest playwright-core that runs on Debian 12's Node.js 18 (1.62+ require Node 20
+# and refuse to start; found by a fresh-machine run). Drives Debian's Chromium 15x over CDP.
+PLAYWRIGHT_CORE_VERSION="1.61.1"
 if [ ! -f "$UI_NPM_DIR/node_modules/playwright-core/package.json" ] ||
    ! grep -q "\"version\": \"$PLAYWRIGHT_CORE_VERSION\"" "$UI_NPM_DIR/node_modules/playwright-core/package.json"; then
   step "npm playwright-core@$PLAYWRIGHT_CORE_VERSION (dashboard test)"
