@@ -14,6 +14,16 @@ import os from 'node:os';
 import path from 'node:path';
 import {createRequire} from 'node:module';
 
+const bin = process.env.P2CWS_BIN;
+if (!bin) { console.error('P2CWS_BIN not set'); process.exit(2); }
+// The camera is the demo video (`uri: demo`): the one skip/fail policy of the C++ tests.
+const demo = process.env.P2CWS_DEMO_VIDEO_PATH;
+if (demo && !fs.existsSync(demo)) {
+  const why = `demo video missing: ${demo} (scripts/setup.sh installs opencv-doc)`;
+  if (process.env.P2CWS_REQUIRE_DATA === '1') { console.error('FAIL ' + why); process.exit(1); }
+  console.log('SKIP ' + why); process.exit(77);
+}
+
 const require = createRequire(import.meta.url);
 const {chromium} = require('playwright-core');
 
@@ -24,15 +34,6 @@ function check(cond, what) {
 const freePort = () => new Promise(res => { const s = net.createServer(); s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => res(p)); }); });
 const sleep = ms => new Promise(r => setTimeout(r, ms));
 
-const bin = process.env.P2CWS_BIN;
-if (!bin) { console.error('P2CWS_BIN not set'); process.exit(2); }
-// The camera is the demo video (`uri: demo`): the one skip/fail policy of the C++ tests.
-const demo = process.env.P2CWS_DEMO_VIDEO_PATH;
-if (demo && !fs.existsSync(demo)) {
-  const why = `demo video missing: ${demo} (scripts/setup.sh installs opencv-doc)`;
-  if (process.env.P2CWS_REQUIRE_DATA === '1') { console.error('FAIL ' + why); process.exit(1); }
-  console.log('SKIP ' + why); process.exit(77);
-}
 const shots = process.argv[2] || null;
 const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'p2cws-ui-'));
 const sitePath = path.join(dir, 'site.yaml');
