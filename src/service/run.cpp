@@ -215,6 +215,7 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   std::set<int> track_ids, ped_tracks, ped_tracks_p;
   const std::string video_id = fs::path(input).stem().string();
   // Per-frame times (docs/PERFORMANCE.md): the whole Process() call and each stage's share.
+  int64_t last_t_us = 0;  // the last frame's time: the end-of-file V2X terminations
   std::vector<double> frame_ms;
   std::array<std::vector<double>, kNumStages> stage_frame_ms;
   while ((a.max_frames < 0 || n < a.max_frames) && source->Read(&frame)) {
@@ -227,6 +228,7 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
     for (int s = 0; s < kNumStages; ++s)
       stage_frame_ms[s].push_back(pipeline->Stats().total_ms[s] - before[s]);
     if (v2x_out) v2x_out->Tick(r.t_us, r.warnings, r.pedestrians, r.vehicles);
+    last_t_us = r.t_us;
     for (const auto& e : r.warnings) {
       events->Write(warn::EventToJson(e));
       ++event_counts[core::EventKindName(e.kind)];
@@ -267,6 +269,9 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   }
   video.release();
   if (csv) csv->Close();
+  // The file ended: a termination DENM for every conflict still broadcast (as a service does
+  // at shutdown), so the pcap never ends on a live warning.
+  if (v2x_out) v2x_out->TerminateActive(last_t_us);
   const double wall_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto& st = pipeline->Stats();

@@ -565,6 +565,7 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
 
   // V2X out (DENM per conflict, CPM of the camera's objects) and CAMs in.
   std::unique_ptr<V2xPublisher> v2x_out;
+  int64_t last_v2x_t_us = 0;  // written on the publisher thread, read after it has stopped
   std::unique_ptr<v2x::UdpReceiver> cam_socket;
   std::unique_ptr<v2x::CamReceiver> cam_receiver;
   std::atomic<bool> cam_stop{false};
@@ -701,8 +702,10 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
       fanout.Emit(scripted[next_scripted++].msg, p);
     }
     for (const core::WarningEvent& e : p.result.warnings) fanout.Emit(FromEvent(e, run_tag), p);
-    if (v2x_out)
+    if (v2x_out) {
       v2x_out->Tick(p.result.t_us, p.result.warnings, p.result.pedestrians, p.result.vehicles);
+      last_v2x_t_us = p.result.t_us;
+    }
     if (producer) {
       for (auto& w : producer(p)) fanout.Emit(std::move(w), p);
     }
@@ -830,6 +833,11 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
     cam_thread.join();
   }
   if (v2x_out) {
+    // The publisher thread has stopped: terminate what is still announced (like the MQTT
+    // cancels above), at the time base's "now" (live) or the last frame's time (offline).
+    const int64_t t_end = c.runtime.live ? UnixMillis() * 1000 : last_v2x_t_us;
+    const int n = v2x_out->TerminateActive(t_end);
+    if (n > 0) spdlog::info("serve: v2x: {} conflict(s) terminated at shutdown", n);
     summary.v2x = v2x_out->Stats();
     if (cam_receiver) {
       summary.v2x["cam_received"] = cam_receiver->stats().received;

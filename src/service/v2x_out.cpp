@@ -50,6 +50,10 @@ void V2xPublisher::Tick(int64_t t_us, const std::vector<core::WarningEvent>& eve
   for (const auto& e : events) {
     v2x::HazardEvent h;
     h.conflict_id = e.conflict_id + offset;
+    if (e.kind == core::EventKind::kCancel)
+      open_conflicts_.erase(h.conflict_id);
+    else
+      open_conflicts_.insert(h.conflict_id);
     h.kind = e.kind == core::EventKind::kNew      ? v2x::HazardEvent::Kind::kNew
              : e.kind == core::EventKind::kUpdate ? v2x::HazardEvent::Kind::kUpdate
                                                   : v2x::HazardEvent::Kind::kCancel;
@@ -88,6 +92,30 @@ void V2xPublisher::Tick(int64_t t_us, const std::vector<core::WarningEvent>& eve
                           hz, objs));
 }
 
+int V2xPublisher::TerminateActive(int64_t t_us) {
+  const int64_t utc = options_.utc_start_us + t_us;
+  std::vector<v2x::HazardEvent> hz;
+  for (const uint64_t id : open_conflicts_) {
+    v2x::HazardEvent h;
+    h.conflict_id = id;
+    h.kind = v2x::HazardEvent::Kind::kCancel;
+    h.t_us = utc;
+    hz.push_back(h);
+  }
+  open_conflicts_.clear();
+  if (hz.empty()) return 0;
+  // Conflicts never broadcast (advisories) or already expired are not terminated: count what
+  // the DENM service actually terminated.
+  const int64_t before = tx_->denm().stats().terminations;
+  out_->Deliver(tx_->Tick(utc,
+                          options_.clock_synchronised ? v2x::ClockStatus::kSynchronised
+                                                      : v2x::ClockStatus::kUnsynchronised,
+                          hz, {}));
+  const int64_t n = tx_->denm().stats().terminations - before;
+  terminated_at_shutdown_ += n;
+  return static_cast<int>(n);
+}
+
 nlohmann::json V2xPublisher::Stats() const {
   const auto& s = tx_->stats();
   return {{"denm_sent", s.denm_sent},
@@ -95,6 +123,7 @@ nlohmann::json V2xPublisher::Stats() const {
           {"suppressed_unsynchronised", s.suppressed_unsynchronised},
           {"encode_failures", s.encode_failures},
           {"udp_failures", out_->udp_failures()},
+          {"terminated_at_shutdown", terminated_at_shutdown_},
           {"pcap", options_.pcap}};
 }
 

@@ -13,6 +13,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -50,10 +51,16 @@ class V2xPublisher {
   void Tick(int64_t t_us, const std::vector<core::WarningEvent>& events,
             const std::vector<core::PedestrianResult>& pedestrians,
             const std::vector<core::GroundVehicle>& vehicles, uint64_t conflict_offset = 0);
+  // Shutdown: a termination DENM (at t_us) for every conflict that was broadcast and not yet
+  // cancelled, so receivers drop the warning now instead of at the end of its validity. Returns
+  // how many were terminated (also in Stats() as `terminated_at_shutdown`).
+  int TerminateActive(int64_t t_us);
   nlohmann::json Stats() const;
 
  private:
   V2xOutOptions options_;
+  std::set<uint64_t> open_conflicts_;  // conflict ids (with offset) seen and not cancelled
+  int64_t terminated_at_shutdown_ = 0;
   std::unique_ptr<v2x::V2xTransmitter> tx_;
   std::unique_ptr<v2x::V2xOutput> out_;
 };

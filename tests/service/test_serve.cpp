@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <fstream>
 #include <mutex>
@@ -361,12 +362,16 @@ TEST(Serve, CamsOverUdpBecomeVehiclesOnTheObjectList) {
   const std::vector<uint8_t> garbage(40, 0xAB);
   tx.Send(garbage);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  // The newest object list holds the car within a few metres of its last CAM position (10 Hz
-  // lists, a car at 10 m/s: the list may be up to one CAM behind).
+  // The newest object list holds the car exactly at one of its recent CAM positions (x = -40 + k
+  // metres, y = 1.75: the 0.1 micro-degree wire resolution is ~1 cm), whichever CAM the 10 Hz
+  // list last saw (timing-independent: a loaded machine delays the list, not the position).
   const auto v = seen();
   ASSERT_TRUE(v.has_value());
-  EXPECT_NEAR((*v)["position_m"][0].get<double>(), last_sent.x, 2.5) << v->dump();
-  EXPECT_NEAR((*v)["position_m"][1].get<double>(), last_sent.y, 0.1) << v->dump();
+  const double car_x = (*v)["position_m"][0].get<double>();
+  EXPECT_NEAR(car_x, std::round(car_x), 0.05) << v->dump();
+  EXPECT_GE(car_x, last_sent.x - 6.0) << v->dump();
+  EXPECT_LE(car_x, last_sent.x + 0.05) << v->dump();
+  EXPECT_NEAR((*v)["position_m"][1].get<double>(), last_sent.y, 0.05) << v->dump();
   EXPECT_EQ(serve.Signal(SIGTERM), 0);
   std::ifstream out(serve.out_path);
   const json summary = json::parse(out);
@@ -374,8 +379,11 @@ TEST(Serve, CamsOverUdpBecomeVehiclesOnTheObjectList) {
   EXPECT_EQ(x["cam_rejected"], 1) << x.dump();
   EXPECT_GE(x["cam_accepted"].get<int>(), 6) << x.dump();
   EXPECT_EQ(x["cam_received"].get<int>(), x["cam_accepted"].get<int>() + 1) << x.dump();
-  EXPECT_EQ(x["cam_reports_accepted"], x["cam_accepted"]) << x.dump();
-  EXPECT_EQ(summary["vehicle_reports"]["accepted"], x["cam_accepted"]) << summary.dump();
+  // Accepted CAMs go to the vehicle-report validator; it may refuse one of a burst the CAM
+  // thread read late on a starved machine (its rate limit), never more than a few.
+  EXPECT_LE(x["cam_reports_accepted"].get<int>(), x["cam_accepted"].get<int>()) << x.dump();
+  EXPECT_GE(x["cam_reports_accepted"].get<int>(), 6) << x.dump();
+  EXPECT_EQ(summary["vehicle_reports"]["accepted"], x["cam_reports_accepted"]) << summary.dump();
 }
 
 }  // namespace

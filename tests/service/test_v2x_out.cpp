@@ -81,7 +81,7 @@ TEST(V2xOut, ServeSendsDenmsAndCpmsOfTheLivePipeline) {
                        << "/sites/vtest.yaml, pose_variant: lite}\n"
                        << "mqtt: {enabled: false}\nhttp: {enabled: false}\n"
                        << "vehicle_reports_file: " << kSrc << "/sites/vtest-obu.jsonl\n"
-                       << "runtime: {max_frames: 230}\n"
+                       << "runtime: {max_frames: 140}\n"  // ends at 14 s, mid-conflict
                        << "v2x: {pcap: " << dir << "/" << name
                        << ".pcap, station_id: 77, clock: " << clock << "}\n";
     const auto r = testing::RunP2cws("serve --config " + cfg);
@@ -120,12 +120,16 @@ TEST(V2xOut, ServeSendsDenmsAndCpmsOfTheLivePipeline) {
   EXPECT_EQ(cpms, v["cpm_sent"].get<int>());
   // The OBU car meets people on cw1 at t = 11-15 s (WarningsRun above): at least one conflict
   // reaches warning level and is broadcast, repeated at 10 Hz, starting with a non-termination.
+  // The run stops at 14 s with conflicts still live: the service terminates them as it stops,
+  // so every actionID ends with a termination (and not as a stale warning).
   ASSERT_GE(actions.size(), 1u);
   for (const auto& [seq, terms] : actions) {
     EXPECT_FALSE(terms.front()) << "actionID " << seq;
     EXPECT_GE(terms.size(), 2u) << "actionID " << seq << " was not repeated";
+    EXPECT_TRUE(terms.back()) << "actionID " << seq << " left live at shutdown";
   }
-  EXPECT_GT(cpms, 100);  // 10 Hz for 23 s with people in view
+  EXPECT_GE(v["terminated_at_shutdown"].get<int>(), 1);
+  EXPECT_GE(cpms, 130);  // 10 Hz over 140 frames of 10 fps, people in view (here: all 140)
   // The same run on a clock not marked synchronised: nothing on the air, all of it counted.
   const nlohmann::json u = serve("serve-v2x-unsync", "unsynchronised");
   ASSERT_TRUE(u.contains("v2x")) << u.dump();
