@@ -12,6 +12,16 @@ function(p2cws_add_test name)
     PROPERTIES ENVIRONMENT "P2CWS_BIN=${CMAKE_BINARY_DIR}/p2cws")
 endfunction()
 
+# The cache folder as scripts/setup.sh finds it (P2CWS_CACHE, else $XDG_CACHE_HOME/p2cws, else
+# $HOME/.cache/p2cws): where the tests look for what setup.sh installed (tools/, dashboard/).
+if(DEFINED ENV{P2CWS_CACHE} AND NOT "$ENV{P2CWS_CACHE}" STREQUAL "")
+  set(P2CWS_TEST_CACHE_DIR "$ENV{P2CWS_CACHE}")
+elseif(DEFINED ENV{XDG_CACHE_HOME} AND NOT "$ENV{XDG_CACHE_HOME}" STREQUAL "")
+  set(P2CWS_TEST_CACHE_DIR "$ENV{XDG_CACHE_HOME}/p2cws")
+else()
+  set(P2CWS_TEST_CACHE_DIR "$ENV{HOME}/.cache/p2cws")
+endif()
+
 # P2CWS_ONLY_TESTS (developer option): a ;-list of test folders to build, e.g. "core;detect".
 set(P2CWS_ONLY_TESTS "" CACHE STRING "Build only these tests/ folders (empty: all)")
 file(GLOB P2CWS_TEST_DIRS LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)

@@ -1,15 +1,6 @@
 # The dashboard in headless Debian Chromium (tests/dashboard/ui_test.mjs, playwright-core from
 # the npm cache that scripts/setup.sh fills). Needs the p2cws binary.
-# The cache as scripts/setup.sh finds it: P2CWS_CACHE, else $XDG_CACHE_HOME/p2cws, else
-# $HOME/.cache/p2cws.
-if(DEFINED ENV{P2CWS_CACHE} AND NOT "$ENV{P2CWS_CACHE}" STREQUAL "")
-  set(_p2cws_ui_cache "$ENV{P2CWS_CACHE}")
-elseif(DEFINED ENV{XDG_CACHE_HOME} AND NOT "$ENV{XDG_CACHE_HOME}" STREQUAL "")
-  set(_p2cws_ui_cache "$ENV{XDG_CACHE_HOME}/p2cws")
-else()
-  set(_p2cws_ui_cache "$ENV{HOME}/.cache/p2cws")
-endif()
-set(P2CWS_UI_NODE_MODULES "${_p2cws_ui_cache}/npm/ui-test/node_modules" CACHE PATH
+set(P2CWS_UI_NODE_MODULES "${P2CWS_TEST_CACHE_DIR}/npm/ui-test/node_modules" CACHE PATH
     "node_modules holding playwright-core for the dashboard test")
 find_program(P2CWS_NODE node)
 if(NOT P2CWS_NODE)
