@@ -21,6 +21,9 @@ v2x::HazardLevel ToHazard(core::Level l) {
       return v2x::HazardLevel::kAdvisory;
   }
 }
+v2x::ClockStatus Clock(const V2xOutOptions& o) {
+  return o.clock_synchronised ? v2x::ClockStatus::kSynchronised : v2x::ClockStatus::kUnsynchronised;
+}
 double CompassDeg(const cv::Point2d& v) {
   if (v.x == 0 && v.y == 0) return v2x::kUnavailable;
   double h = std::atan2(v.x, v.y) * 180.0 / 3.14159265358979323846;
@@ -86,10 +89,7 @@ void V2xPublisher::Tick(int64_t t_us, const std::vector<core::WarningEvent>& eve
     o.position_m = v.position_m;
     objs.push_back(o);
   }
-  out_->Deliver(tx_->Tick(utc,
-                          options_.clock_synchronised ? v2x::ClockStatus::kSynchronised
-                                                      : v2x::ClockStatus::kUnsynchronised,
-                          hz, objs));
+  out_->Deliver(tx_->Tick(utc, Clock(options_), hz, objs));
 }
 
 int V2xPublisher::TerminateActive(int64_t t_us) {
@@ -107,10 +107,7 @@ int V2xPublisher::TerminateActive(int64_t t_us) {
   // Conflicts never broadcast (advisories) or already expired are not terminated: count what
   // the DENM service actually terminated.
   const int64_t before = tx_->denm().stats().terminations;
-  out_->Deliver(tx_->Tick(utc,
-                          options_.clock_synchronised ? v2x::ClockStatus::kSynchronised
-                                                      : v2x::ClockStatus::kUnsynchronised,
-                          hz, {}));
+  out_->Deliver(tx_->Tick(utc, Clock(options_), hz, {}));
   const int64_t n = tx_->denm().stats().terminations - before;
   terminated_at_shutdown_ += n;
   return static_cast<int>(n);
