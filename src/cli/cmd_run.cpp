@@ -71,6 +71,10 @@ CommandRegistrar reg("run", [](CLI::App& app) {
                   "Intention model file (default: intent.model of the site, else the best-nostate "
                   "model setup trains)");
   cmd->add_flag("--no-intent", a->no_intent, "Features only, no intention model");
+  cmd->add_flag("--sequential", a->sequential,
+                "One pipeline thread (detection, then pose, per frame). Default: the next "
+                "frame's detection and a share of the pose crops run on a second thread, with "
+                "the same results (docs/PERFORMANCE.md)");
   cmd->add_option("--vehicle-reports", a->vehicle_reports,
                   "Recorded OBU vehicle reports (JSON Lines: id, t_s, x_m/y_m or lat/lon, "
                   "speed_mps, heading_deg), replayed in video time into the warning engine and "

@@ -48,6 +48,8 @@ void ServeMain(const ServeArgs& a) {
         {"accepted", s.reports.accepted},
         {"rejected", s.reports.Rejected()}}}};
   if (!s.v2x.is_null()) j["v2x"] = s.v2x;
+  if (!s.pipeline.is_null()) j["pipeline"] = s.pipeline;
+  j["peak_rss_mb"] = s.peak_rss_mb;
   std::printf("%s\n", j.dump(2).c_str());
 }
 

@@ -201,7 +201,15 @@ std::vector<RawDetection> KeepMappable(std::vector<RawDetection> raw,
 class CenterNetDetector : public Detector {
  public:
   explicit CenterNetDetector(DetectorConfig c) : config_(std::move(c)) {
-    if (config_.model_path.empty()) config_.model_path = core::ModelDir() + "/centernet.onnx";
+    // Default model: the conversion for the configured input size (setup converts 512, 384
+    // and 320 from the same weights; docs/MODELS.md).
+    if (config_.model_path.empty()) {
+      const bool square = config_.input_width == config_.input_height;
+      config_.model_path =
+          core::ModelDir() + (square && config_.input_width != 512
+                                  ? "/centernet-" + std::to_string(config_.input_width) + ".onnx"
+                                  : "/centernet.onnx");
+    }
     RequireFile(config_.model_path, "CenterNet model");
     labels_ = config_.labels.empty() ? CocoLabels() : config_.labels;
     nn::ModelOptions o;

@@ -1,6 +1,7 @@
-add_library(p2cws_service pipeline.cpp run.cpp extract.cpp orientation_track_eval.cpp v2x_out.cpp)
+add_library(p2cws_service pipeline.cpp detect_ahead.cpp run.cpp extract.cpp orientation_track_eval.cpp v2x_out.cpp)
 target_link_libraries(p2cws_service PUBLIC p2cws_core p2cws_detect p2cws_pose p2cws_site
-  p2cws_analysis p2cws_features p2cws_io p2cws_warn p2cws_v2x PRIVATE yaml-cpp spdlog::spdlog)
+  p2cws_analysis p2cws_features p2cws_io p2cws_warn p2cws_v2x Threads::Threads PRIVATE yaml-cpp
+  spdlog::spdlog)
 if(TARGET p2cws_track)
   target_link_libraries(p2cws_service PUBLIC p2cws_track)
   target_compile_definitions(p2cws_service PUBLIC P2CWS_HAVE_TRACK)

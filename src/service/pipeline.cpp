@@ -6,12 +6,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <mutex>
 #include <numeric>
 #include <opencv2/core/utility.hpp>
 #include <set>
 
 #include "analysis/orientation.h"
 #include "core/error.h"
+#include "core/geometry2d.h"
 #include "core/paths.h"
 #include "features/feature_vector.h"
 #ifdef P2CWS_HAVE_TRACK
@@ -68,6 +71,10 @@ void LoadSchedule(const YAML::Node& node, const std::string& where, ScheduleConf
       s->max_poses_per_frame = v.as<int>();
     else if (key == "pose_rate_hz")
       s->pose_rate_hz = v.as<double>();
+    else if (key == "pose_far_rate_hz")
+      s->pose_far_rate_hz = v.as<double>();
+    else if (key == "pose_near_crosswalk_m")
+      s->pose_near_crosswalk_m = v.as<double>();
     else
       return false;
     return true;
@@ -77,6 +84,12 @@ void LoadSchedule(const YAML::Node& node, const std::string& where, ScheduleConf
   if (s->max_poses_per_frame < 0) throw core::Error(where + ".max_poses_per_frame: must be >= 0");
   if (!(s->pose_rate_hz >= 0 && s->pose_rate_hz <= 1000)) {
     throw core::Error(where + ".pose_rate_hz: must be in [0, 1000] Hz");
+  }
+  if (!(s->pose_far_rate_hz <= 1000) || std::isnan(s->pose_far_rate_hz)) {
+    throw core::Error(where + ".pose_far_rate_hz: must be <= 1000 Hz (< 0: as pose_rate_hz)");
+  }
+  if (!(s->pose_near_crosswalk_m >= 0 && s->pose_near_crosswalk_m <= 1000)) {
+    throw core::Error(where + ".pose_near_crosswalk_m: must be in [0, 1000] m");
   }
 }
 
@@ -284,6 +297,7 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config,
                                            std::unique_ptr<detect::Detector> detector) {
   std::unique_ptr<Pipeline> p(new Pipeline());
   p->config_ = config;
+  p->pose_work_ = std::make_unique<PoseWork>();
   // Threads are the service's: set once here, never inside a stage. OpenCV's pool (the opencv
   // backend, image operations) and each XNNPACK model's own pool get the same count.
   detect::DetectorConfig dc = config.detector;
@@ -374,21 +388,21 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config,
   return p;
 }
 
-bool Pipeline::DetectStep(const core::Frame& frame, core::FrameResult* r) {
+Pipeline::DetectOutcome Pipeline::Detect(const core::Frame& frame, int64_t sequence) {
+  DetectOutcome d;
+  if (frame.image_bgr.empty()) return d;
   // The pipeline's own counter: a live source's frame numbers skip when frames are dropped.
-  if (frame_counter_ % config_.schedule.detect_every_n_frames != 0) return false;
+  if (sequence % config_.schedule.detect_every_n_frames != 0) return d;
+  d.ran = true;
   const double t0 = NowMs();
-  bool ok = true;
   try {
-    r->detections = detector_->Detect(frame.image_bgr);
+    d.detections = detector_->Detect(frame.image_bgr);
+    d.ok = true;
   } catch (const std::exception& e) {
-    ok = false;
-    ++stats_.failures[kStageDetect];
-    spdlog::warn("frame {}: detector failed: {}", frame.index, e.what());
+    d.error = e.what();
   }
-  stats_.total_ms[kStageDetect] += NowMs() - t0;
-  ++stats_.calls[kStageDetect];
-  return ok;
+  d.ms = NowMs() - t0;
+  return d;
 }
 
 void Pipeline::TrackStep(const core::Frame& frame, bool detected, core::FrameResult* r) {
@@ -425,65 +439,163 @@ bool Pipeline::SceneTrack(const core::Track& t) const {
 #endif
 }
 
+// The crops of the frame being finished: Finish() opens the list, it and the helper thread
+// (HelpPose) take jobs from it under `mu`, Finish() closes it when every job has returned.
+struct Pipeline::PoseWork {
+  std::mutex mu;
+  std::condition_variable cv;
+  int64_t open_sequence = -1;    // the frame whose crops are open, -1: none
+  int64_t passed_sequence = -1;  // the newest frame whose pose phase has ended
+  const cv::Mat* image = nullptr;
+  std::vector<PoseJob>* jobs = nullptr;
+  size_t next = 0;     // the next job to take
+  size_t running = 0;  // jobs taken and not yet returned
+  bool stop = false;
+};
+
+void Pipeline::EnablePoseHelper() {
+  if (pose_ && !pose_helper_) {
+    pose::PoseConfig pc = config_.pose;
+    if (config_.threads > 0) pc.num_threads = config_.threads;
+    pose_helper_ = pose::PoseEstimator::Create(pc);
+  }
+}
+
+void Pipeline::StopHelpers() {
+  std::lock_guard<std::mutex> lock(pose_work_->mu);
+  pose_work_->stop = true;
+  pose_work_->cv.notify_all();
+}
+
+void Pipeline::HelpPose(int64_t sequence) {
+  if (!pose_helper_) return;
+  {
+    std::unique_lock<std::mutex> lock(pose_work_->mu);
+    pose_work_->cv.wait(lock, [&] {
+      return pose_work_->stop || pose_work_->open_sequence == sequence ||
+             pose_work_->passed_sequence >= sequence;
+    });
+    if (pose_work_->stop || pose_work_->open_sequence != sequence) return;
+  }
+  RunPoseJobs(pose_helper_.get(), true);
+}
+
+void Pipeline::RunPoseJobs(pose::PoseEstimator* estimator, bool helper) {
+  PoseWork& w = *pose_work_;
+  std::unique_lock<std::mutex> lock(w.mu);
+  while (w.jobs != nullptr && w.next < w.jobs->size()) {
+    PoseJob& job = (*w.jobs)[w.next++];
+    const cv::Mat& image = *w.image;
+    ++w.running;
+    lock.unlock();
+    const double t0 = NowMs();
+    try {
+      job.pose = estimator->Estimate(image, job.box);
+    } catch (const std::exception& e) {
+      job.error = e.what();
+      if (job.error.empty()) job.error = "unknown error";
+    }
+    job.ms = NowMs() - t0;
+    job.by_helper = helper;
+    lock.lock();
+    --w.running;
+    w.cv.notify_all();
+  }
+}
+
+bool Pipeline::NearCrosswalk(const core::BoxTlwhPx& box) const {
+  if (!config_.site || !config_.site->ground) return true;
+  const cv::Point2d foot = config_.site->ground->ToM(analysis::FootPointPx(box));
+  bool any = false;
+  for (const auto& c : config_.site->crosswalks) {
+    if (c.polygon_m.size() < 3) continue;
+    any = true;
+    if (core::DistancePointPolygon(foot, c.polygon_m) <= config_.schedule.pose_near_crosswalk_m)
+      return true;
+  }
+  return !any;
+}
+
 void Pipeline::PoseStep(const core::Frame& frame, bool tracked, core::FrameResult* r) {
-  if (!pose_) return;
-  std::vector<core::BoxTlwhPx> people;
-  std::vector<int> ids, det_index;
+  const int64_t sequence = frame_counter_;
+  std::vector<PoseJob> jobs;
   auto wanted = [&](core::ObjectClass c, const core::BoxTlwhPx& b) {
     return c == core::ObjectClass::kPerson && b.h >= config_.schedule.pose_min_box_height_px;
   };
-  if (tracked) {
+  if (pose_ && tracked) {
     // Rate limit per track; half a frame of slack so 15 Hz on a 30 fps source is every
     // second frame, not every third.
-    const double period_us =
-        config_.schedule.pose_rate_hz > 0 ? 1e6 / config_.schedule.pose_rate_hz : 0;
+    const ScheduleConfig& sc = config_.schedule;
+    const double far_hz = sc.pose_far_rate_hz < 0 ? sc.pose_rate_hz : sc.pose_far_rate_hz;
     const double slack_us = config_.source_fps > 0 ? 0.5e6 / config_.source_fps : 0;
     for (const auto& t : r->tracks) {
       if (!SceneTrack(t) || !wanted(t.cls, t.box)) continue;
+      const bool far = far_hz != sc.pose_rate_hz && !NearCrosswalk(t.box);
+      const double hz = far ? far_hz : sc.pose_rate_hz;
+      const double period_us = hz > 0 ? 1e6 / hz : 0;
       const auto last = last_pose_t_us_.find(t.id);
       if (period_us > 0 && last != last_pose_t_us_.end() &&
           frame.t_us - last->second + slack_us < period_us) {
         ++stats_.poses_skipped_rate;
         continue;
       }
-      people.push_back(t.box);
-      ids.push_back(t.id);
-      det_index.push_back(-1);
+      PoseJob job;
+      job.box = t.box;
+      job.track_id = t.id;
+      job.far = far;
+      jobs.push_back(std::move(job));
     }
-  } else {
+  } else if (pose_) {
     for (size_t i = 0; i < r->detections.size(); ++i) {
       const auto& d = r->detections[i];
       if (wanted(d.cls, d.box)) {
-        people.push_back(d.box);
-        ids.push_back(-1);
-        det_index.push_back(static_cast<int>(i));
+        PoseJob job;
+        job.box = d.box;
+        job.detection_index = static_cast<int>(i);
+        jobs.push_back(std::move(job));
       }
     }
   }
-  std::vector<size_t> order(people.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return people[a].h > people[b].h; });
-  for (size_t k = 0; k < order.size(); ++k) {
-    if (static_cast<int>(k) >= config_.schedule.max_poses_per_frame) {
-      stats_.poses_skipped_budget += static_cast<int64_t>(order.size() - k);
-      break;
-    }
-    const size_t i = order[k];
-    const double t0 = NowMs();
-    try {
-      auto pose = pose_->Estimate(frame.image_bgr, people[i]);
-      if (ids[i] >= 0) last_pose_t_us_[ids[i]] = frame.t_us;
-      if (pose) {
-        pose->track_id = ids[i];
-        pose->detection_index = det_index[i];
-        r->poses.push_back(std::move(*pose));
-      }
-    } catch (const std::exception& e) {
+  // Largest (nearest) first within the budget.
+  std::stable_sort(jobs.begin(), jobs.end(),
+                   [](const PoseJob& a, const PoseJob& b) { return a.box.h > b.box.h; });
+  const auto budget = static_cast<size_t>(config_.schedule.max_poses_per_frame);
+  if (jobs.size() > budget) {
+    stats_.poses_skipped_budget += static_cast<int64_t>(jobs.size() - budget);
+    jobs.resize(budget);
+  }
+  PoseWork& w = *pose_work_;
+  {
+    std::lock_guard<std::mutex> lock(w.mu);
+    w.image = &frame.image_bgr;
+    w.jobs = &jobs;
+    w.next = 0;
+    w.open_sequence = sequence;
+    w.cv.notify_all();
+  }
+  if (pose_) RunPoseJobs(pose_.get(), false);
+  {
+    std::unique_lock<std::mutex> lock(w.mu);
+    w.cv.wait(lock, [&] { return w.running == 0; });
+    w.jobs = nullptr;
+    w.image = nullptr;
+    w.open_sequence = -1;
+    w.passed_sequence = sequence;
+    w.cv.notify_all();
+  }
+  for (PoseJob& job : jobs) {
+    if (job.track_id >= 0 && job.error.empty()) last_pose_t_us_[job.track_id] = frame.t_us;
+    if (!job.error.empty()) {
       ++stats_.failures[kStagePose];
-      spdlog::warn("frame {}: pose failed: {}", frame.index, e.what());
+      spdlog::warn("frame {}: pose failed: {}", frame.index, job.error);
+    } else if (job.pose) {
+      job.pose->track_id = job.track_id;
+      job.pose->detection_index = job.detection_index;
+      r->poses.push_back(std::move(*job.pose));
     }
-    stats_.total_ms[kStagePose] += NowMs() - t0;
+    stats_.poses_far += job.far;
+    stats_.poses_by_helper += job.by_helper;
+    stats_.total_ms[kStagePose] += job.ms;
     ++stats_.calls[kStagePose];
   }
 }
@@ -762,6 +874,10 @@ void Pipeline::RetireTracks(const core::FrameResult& r) {
 }
 
 core::FrameResult Pipeline::Process(const core::Frame& frame) {
+  return Finish(frame, Detect(frame, frame_counter_));
+}
+
+core::FrameResult Pipeline::Finish(const core::Frame& frame, DetectOutcome detected) {
   core::FrameResult r;
   r.frame_index = frame.index;
   r.t_us = frame.t_us;
@@ -770,8 +886,17 @@ core::FrameResult Pipeline::Process(const core::Frame& frame) {
     ++stats_.failures[kStageDetect];
     return r;
   }
-  const bool detected = DetectStep(frame, &r);
-  TrackStep(frame, detected, &r);
+  if (detected.ran) {
+    if (detected.ok) {
+      r.detections = std::move(detected.detections);
+    } else {
+      ++stats_.failures[kStageDetect];
+      spdlog::warn("frame {}: detector failed: {}", frame.index, detected.error);
+    }
+    stats_.total_ms[kStageDetect] += detected.ms;
+    ++stats_.calls[kStageDetect];
+  }
+  TrackStep(frame, detected.ran && detected.ok, &r);
   const bool tracked = tracking_ != nullptr;
   PoseStep(frame, tracked, &r);
   SceneStep(frame, &r);

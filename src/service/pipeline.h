@@ -7,8 +7,16 @@
 //
 // Schedule: the detector runs on every n-th frame the pipeline is given (its own counter, not
 // the source's frame numbers: a live source drops frames); between detector frames, and on a
-// frame where the detector fails, the tracker predicts. Poses at most pose_rate_hz per track,
-// largest boxes first within max_poses_per_frame.
+// frame where the detector fails, the tracker predicts. Poses at most pose_rate_hz per track
+// (pose_far_rate_hz for a pedestrian whose foot point is more than pose_near_crosswalk_m from
+// every crosswalk), largest boxes first within max_poses_per_frame.
+//
+// Two cores (service/detect_ahead.h): Process() is Detect() then Finish(). Detect() touches
+// only the detector, so a second thread may run it for the next frame while Finish() runs for
+// this one; with EnablePoseHelper(), that thread then takes pose crops of the frame being
+// finished (HelpPose) from the same work list as Finish(). The results are those of Process(),
+// bit for bit, in any interleaving: each crop's result lands in its own slot and is merged in
+// the fixed order.
 //
 // Scene and intention (with a site, `PipelineConfig::site`): for every pedestrian track that
 // the tracker reports (confirmed, and updated at the last detector frame), the F_t values of
@@ -20,7 +28,8 @@
 // Config (YAML, every key optional; sites/vtest.yaml and docs/SITE.md):
 //   detector: {...}  pose: {...}  tracker: {...}
 //   schedule:  {detect_every_n_frames: 1, pose: true, pose_min_box_height_px: 24,
-//               max_poses_per_frame: 32, pose_rate_hz: 15}
+//               max_poses_per_frame: 32, pose_rate_hz: 15, pose_far_rate_hz: (= pose_rate_hz),
+//               pose_near_crosswalk_m: 5}
 //   features:  {mode: pcnc|metric, pose_scale: 1.0, pose_offset_m: [x, y, z],
 //               min_speed_dt_s: 0.5, orientation_tau_s: 0.2, orientation_motion_weight: 0}
 //   intent:    {enabled: true, model: FILE, threads: 1, smoothing_tau_s: 0.3,
@@ -36,6 +45,7 @@
 #include <array>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <unordered_map>
 
@@ -68,6 +78,11 @@ struct ScheduleConfig {
   // Per tracked pedestrian, at most this many poses per second (the paper samples features at
   // 15 Hz); 0 = every frame. Untracked detections get a pose on every frame.
   double pose_rate_hz = 15;
+  // Pedestrians farther than pose_near_crosswalk_m (ground plane, metres) from every crosswalk
+  // are posed at most at this rate; < 0: the same as pose_rate_hz, 0: every frame. Needs a site
+  // with a ground plane and crosswalks; without, everyone counts as near.
+  double pose_far_rate_hz = -1;
+  double pose_near_crosswalk_m = 5;
 };
 
 struct SceneConfig {
@@ -148,6 +163,8 @@ struct PipelineStats {
   std::array<int64_t, kNumStages> failures{};  // frames / crops on which the stage threw
   int64_t poses_skipped_budget = 0;
   int64_t poses_skipped_rate = 0;  // tracked pedestrians whose last pose is newer than the rate
+  int64_t poses_far = 0;           // pose crops run for pedestrians away from every crosswalk
+  int64_t poses_by_helper = 0;     // pose crops run by the helper thread (HelpPose)
   int64_t detector_frames_predicted =
       0;                              // frames where the tracker predicted (schedule or failure)
   int64_t pedestrian_rows = 0;        // pedestrian feature rows computed
@@ -169,6 +186,30 @@ class Pipeline {
   ~Pipeline();
 
   core::FrameResult Process(const core::Frame& frame);
+
+  // Process() in two parts, for running detection on another thread (service/detect_ahead.h).
+  // `sequence` is the frame's number among the non-empty frames given to the pipeline (0, 1,
+  // ...; Process() uses its own counter): it decides whether the detector is due. Detect() uses
+  // only the detector and may run concurrently with Finish() of an earlier frame; never two
+  // Detect() at once. Finish() takes the frames' outcomes in sequence order.
+  struct DetectOutcome {
+    bool ran = false;  // the schedule asked for the detector
+    bool ok = false;   // it returned (false: it threw; `error` says why)
+    std::vector<core::Detection> detections;
+    std::string error;
+    double ms = 0;
+  };
+  DetectOutcome Detect(const core::Frame& frame, int64_t sequence);
+  core::FrameResult Finish(const core::Frame& frame, DetectOutcome detected);
+  // A second pose estimator for HelpPose() (same config). Call before the first frame.
+  void EnablePoseHelper();
+  // From the helper thread: waits until Finish() of the frame with this `sequence` opens its
+  // pose crops (or has passed them), then runs crops from the shared list until none is left.
+  // Returns at once if the pose stage is off or Stop() was called.
+  void HelpPose(int64_t sequence);
+  void StopHelpers();
+  // The sequence number the next non-empty frame will get.
+  int64_t NextSequence() const { return frame_counter_; }
   const PipelineStats& Stats() const { return stats_; }
   const PipelineConfig& Config() const { return config_; }
   // The feature mode in use ("" without a site) and the intention horizons (empty without).
@@ -189,9 +230,23 @@ class Pipeline {
     core::FeatureValues pose_values{};       // last valid pose columns
     std::array<cv::Point2d, 2> heels_rel{};  // heels relative to the box (x / w, y / h)
   };
-  bool DetectStep(const core::Frame& frame, core::FrameResult* r);
+  struct PoseJob {
+    core::BoxTlwhPx box;
+    int track_id = -1;
+    int detection_index = -1;
+    bool far = false;
+    // Filled by whichever thread ran it:
+    std::optional<core::Pose3D> pose;
+    std::string error;  // non-empty: the estimator threw
+    double ms = 0;
+    bool by_helper = false;
+  };
+  struct PoseWork;  // the crops of the frame being finished, shared with HelpPose()
   void TrackStep(const core::Frame& frame, bool detected, core::FrameResult* r);
   void PoseStep(const core::Frame& frame, bool tracked, core::FrameResult* r);
+  // Runs jobs from the open list with `estimator` until none is left.
+  void RunPoseJobs(pose::PoseEstimator* estimator, bool helper);
+  bool NearCrosswalk(const core::BoxTlwhPx& box) const;
   void SceneStep(const core::Frame& frame, core::FrameResult* r);
   void IntentStep(core::FrameResult* r);
   void WarnStep(core::FrameResult* r);
@@ -202,6 +257,8 @@ class Pipeline {
   PipelineConfig config_;
   std::unique_ptr<detect::Detector> detector_;
   std::unique_ptr<pose::PoseEstimator> pose_;
+  std::unique_ptr<pose::PoseEstimator> pose_helper_;
+  std::unique_ptr<PoseWork> pose_work_;
   std::unique_ptr<TrackingImpl> tracking_;
   std::unique_ptr<analysis::PcncExtractor> pcnc_;
   std::unique_ptr<analysis::MetricExtractor> metric_;

@@ -22,6 +22,8 @@
 #include "io/jsonl_writer.h"
 #include "io/vehicle_report.h"
 #include "io/video_source.h"
+#include "service/detect_ahead.h"
+#include "service/messages.h"
 #include "service/pipeline.h"
 #include "service/v2x_out.h"
 #include "warn/event_json.h"
@@ -37,13 +39,6 @@ double Percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
   const auto rank = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())));
   return v[std::clamp<size_t>(rank, 1, v.size()) - 1];
-}
-
-// Peak resident set size of this process, MiB (Linux reports ru_maxrss in KiB).
-double PeakRssMb() {
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);
-  return static_cast<double>(u.ru_maxrss) / 1024.0;
 }
 
 // Opens an annotated-video writer: MP4 (mp4v) when the OpenCV build can, else MJPG AVI.
@@ -117,6 +112,12 @@ nlohmann::json CheckSite(const std::string& site_path, const std::string& image,
     }
   }
   return j;
+}
+
+double PeakRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;  // Linux reports ru_maxrss in KiB
 }
 
 nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
@@ -218,15 +219,8 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   int64_t last_t_us = 0;  // the last frame's time: the end-of-file V2X terminations
   std::vector<double> frame_ms;
   std::array<std::vector<double>, kNumStages> stage_frame_ms;
-  while ((a.max_frames < 0 || n < a.max_frames) && source->Read(&frame)) {
-    if (replay) replay->FeedUntil(frame.t_us * 1e-6, reports.get());
-    const std::array<double, kNumStages> before = pipeline->Stats().total_ms;
-    const auto tp = std::chrono::steady_clock::now();
-    core::FrameResult r = pipeline->Process(frame);
-    frame_ms.push_back(
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tp).count());
-    for (int s = 0; s < kNumStages; ++s)
-      stage_frame_ms[s].push_back(pipeline->Stats().total_ms[s] - before[s]);
+  // One frame's result: outputs, counters, progress.
+  auto handle = [&](const core::Frame& frame, const core::FrameResult& r) {
     if (v2x_out) v2x_out->Tick(r.t_us, r.warnings, r.pedestrians, r.vehicles);
     last_t_us = r.t_us;
     for (const auto& e : r.warnings) {
@@ -266,6 +260,44 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       progress(n, total, n / std::max(s, 1e-9));
     }
+  };
+  auto feed = [&](const core::Frame& f) {
+    if (replay) replay->FeedUntil(f.t_us * 1e-6, reports.get());
+  };
+  // Per-frame times: frame-to-decision (read -> result) and each stage's share of the frame.
+  auto timed = [&](int64_t start_us, const std::array<double, kNumStages>& before) {
+    frame_ms.push_back(static_cast<double>(SteadyMicros() - start_us) / 1e3);
+    for (int s = 0; s < kNumStages; ++s)
+      stage_frame_ms[s].push_back(pipeline->Stats().total_ms[s] - before[s]);
+  };
+  int64_t read = 0;
+  if (a.sequential) {
+    while ((a.max_frames < 0 || read < a.max_frames) && source->Read(&frame)) {
+      ++read;
+      const int64_t start_us = SteadyMicros();
+      feed(frame);
+      const std::array<double, kNumStages> before = pipeline->Stats().total_ms;
+      core::FrameResult r = pipeline->Process(frame);
+      timed(start_us, before);
+      handle(frame, r);
+    }
+  } else {
+    // Two threads (service/detect_ahead.h): the next frame's detection runs while this one is
+    // finished; the same results as Process() in the same order.
+    DetectAhead ahead(pipeline.get());
+    auto next = [&] {
+      const std::array<double, kNumStages> before = pipeline->Stats().total_ms;
+      DetectAhead::Result out = ahead.Next(feed);
+      timed(out.pushed_steady_us, before);
+      handle(out.frame, out.result);
+    };
+    while ((a.max_frames < 0 || read < a.max_frames) && source->Read(&frame)) {
+      ++read;
+      ahead.Push(std::move(frame));
+      frame = core::Frame();
+      if (ahead.Pending() > 1) next();
+    }
+    while (ahead.Pending() > 0) next();
   }
   video.release();
   if (csv) csv->Close();
@@ -338,6 +370,9 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
                             {"pedestrians_pose_held", st.pedestrians_pose_held},
                             {"poses_skipped_budget", st.poses_skipped_budget},
                             {"poses_skipped_rate", st.poses_skipped_rate},
+                            {"poses_far_from_crosswalks", st.poses_far},
+                            {"poses_by_helper_thread", st.poses_by_helper},
+                            {"pipeline_threads", a.sequential ? 1 : 2},
                             {"frames_tracker_predicted", st.detector_frames_predicted},
                             {"tracks_freed", st.tracks_freed},
                             {"decode_failures", ss.decode_failures},

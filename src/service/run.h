@@ -36,6 +36,10 @@ struct RunOptions {
   std::string pose_variant;
   int threads = 0;
   bool no_video = false, no_pose = false, no_track = false;
+  // One thread, Pipeline::Process() per frame. Default: two (service/detect_ahead.h): the next
+  // frame's detection, and then a share of this frame's pose crops, on a helper thread; the
+  // results are the same.
+  bool sequential = false;
 };
 
 // `progress(done, total, fps)` after every frame (total -1 when unknown).
@@ -44,6 +48,9 @@ using RunProgress = std::function<void(int64_t, int64_t, double)>;
 // Runs and returns summary.json's object. Throws core::Error for bad options, config, site,
 // model or input (before the first frame).
 nlohmann::json RunVideo(const RunOptions& options, const RunProgress& progress = {});
+
+// Peak resident set size of this process, MiB.
+double PeakRssMb();
 
 // The site's regions, roads, crosswalks and entrances as an annotation overlay.
 io::SiteOverlay MakeSiteOverlay(const site::Site& site);

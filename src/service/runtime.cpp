@@ -33,6 +33,13 @@ double Rate(const std::deque<int64_t>& times, double window_s) {
 std::unique_ptr<Runtime> Runtime::Start(const RuntimeConfig& config,
                                         std::unique_ptr<io::VideoSource> source, ProcessFn process,
                                         std::vector<SinkFn> sinks) {
+  return Start(config, std::move(source), std::move(process), std::move(sinks), std::nullopt);
+}
+
+std::unique_ptr<Runtime> Runtime::Start(const RuntimeConfig& config,
+                                        std::unique_ptr<io::VideoSource> source, ProcessFn process,
+                                        std::vector<SinkFn> sinks,
+                                        std::optional<StagedProcess> staged) {
   if (!source) throw core::Error("runtime: no video source");
   if (!process) throw core::Error("runtime: no process function");
   if (config.publish_queue == 0) throw core::Error("runtime: 'publish_queue' must be >= 1");
@@ -43,10 +50,32 @@ std::unique_ptr<Runtime> Runtime::Start(const RuntimeConfig& config,
   rt->source_ = std::move(source);
   rt->process_ = std::move(process);
   rt->sinks_ = std::move(sinks);
+  rt->staged_ = std::move(staged);
+  if (rt->staged_ && rt->staged_->set_notify) {
+    rt->staged_->set_notify([r = rt.get()] {
+      std::lock_guard<std::mutex> lock(r->mu_);
+      r->cv_.notify_all();
+    });
+  }
   rt->stats_.running = true;
   rt->publisher_ = std::thread([r = rt.get()] { r->PublishLoop(); });
-  rt->worker_ = std::thread([r = rt.get()] { r->WorkerLoop(); });
+  if (rt->staged_)
+    rt->worker_ = std::thread([r = rt.get()] { r->StagedWorkerLoop(); });
+  else
+    rt->worker_ = std::thread([r = rt.get()] { r->WorkerLoop(); });
   rt->capture_ = std::thread([r = rt.get()] { r->CaptureLoop(); });
+  return rt;
+}
+
+std::unique_ptr<Runtime> Runtime::Start(const RuntimeConfig& config,
+                                        std::unique_ptr<io::VideoSource> source,
+                                        StagedProcess staged, std::vector<SinkFn> sinks) {
+  if (!staged.start || !staged.pending || !staged.ready || !staged.finish)
+    throw core::Error("runtime: incomplete staged process");
+  // A placeholder process function passes Start()'s checks; the staged worker never calls it.
+  auto rt = Start(
+      config, std::move(source), [](const core::Frame&) { return core::FrameResult(); },
+      std::move(sinks), std::move(staged));
   return rt;
 }
 
@@ -104,21 +133,76 @@ void Runtime::WorkerLoop() {
       ++stats_.process_failures;
       continue;
     }
-    ++stats_.frames_processed;
-    stats_.last_processed_steady_us = p.done_steady_us;
-    done_times_us_.push_back(p.done_steady_us);
-    TrimWindow(&done_times_us_, p.done_steady_us, config_.fps_window_s);
-    latencies_ms_.push_back(static_cast<double>(p.done_steady_us - frame.arrival_steady_us) / 1e3);
-    if (latencies_ms_.size() > config_.latency_window) latencies_ms_.pop_front();
     p.frame = std::move(frame);
-    if (!config_.live) {
-      cv_.wait(lock, [&] { return queue_.size() < config_.publish_queue || stop_; });
-    } else if (queue_.size() >= config_.publish_queue) {
-      queue_.pop_front();
-      ++stats_.dropped_publish;
+    Done(std::move(p), &lock);
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  worker_done_ = true;
+  cv_.notify_all();
+}
+
+void Runtime::Done(ProcessedFrame p, std::unique_lock<std::mutex>* lock) {
+  ++stats_.frames_processed;
+  stats_.last_processed_steady_us = p.done_steady_us;
+  done_times_us_.push_back(p.done_steady_us);
+  TrimWindow(&done_times_us_, p.done_steady_us, config_.fps_window_s);
+  latencies_ms_.push_back(static_cast<double>(p.done_steady_us - p.frame.arrival_steady_us) /
+                          1e3);
+  if (latencies_ms_.size() > config_.latency_window) latencies_ms_.pop_front();
+  if (!config_.live) {
+    cv_.wait(*lock, [&] { return queue_.size() < config_.publish_queue || stop_; });
+  } else if (queue_.size() >= config_.publish_queue) {
+    queue_.pop_front();
+    ++stats_.dropped_publish;
+  }
+  queue_.push_back(std::move(p));
+  cv_.notify_all();
+}
+
+void Runtime::StagedWorkerLoop() {
+  StagedProcess& sp = *staged_;
+  while (true) {
+    std::optional<core::Frame> frame;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      bool start = false, finish = false;
+      cv_.wait(lock, [&] {
+        const size_t pending = sp.pending();
+        start = slot_.has_value() && pending < 2;
+        finish = pending >= 2 ||
+                 (pending > 0 && (sp.ready() || (capture_done_ && !slot_) || stop_));
+        return start || finish || (pending == 0 && !slot_ && (capture_done_ || stop_));
+      });
+      if (!start && !finish) break;  // capture finished (or stopped) and nothing left
+      if (start) {
+        frame = std::move(*slot_);
+        slot_.reset();
+        cv_.notify_all();
+      }
     }
-    queue_.push_back(std::move(p));
-    cv_.notify_all();
+    if (frame) {
+      const int64_t index = frame->index;
+      try {
+        sp.start(std::move(*frame));
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mu_);
+        ++stats_.process_failures;
+        if (auto n = Throttle().Allow("process"); n >= 0)
+          spdlog::warn("runtime: frame {} failed: {}{}", index, e.what(), Suppressed(n));
+      }
+      continue;
+    }
+    try {
+      ProcessedFrame p = sp.finish();
+      p.done_steady_us = SteadyMicros();
+      std::unique_lock<std::mutex> lock(mu_);
+      Done(std::move(p), &lock);
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(mu_);
+      ++stats_.process_failures;
+      if (auto n = Throttle().Allow("process"); n >= 0)
+        spdlog::warn("runtime: finishing a frame failed: {}{}", e.what(), Suppressed(n));
+    }
   }
   std::lock_guard<std::mutex> lock(mu_);
   worker_done_ = true;

@@ -19,6 +19,13 @@
 //                     queue; results are exactly those of calling process() on every frame in
 //                     order (files, tests).
 //
+// Staged  : Start(config, source, StagedProcess, sinks) instead of a process function: the
+//            worker starts a frame (e.g. its detection on a second thread, DetectAhead) and
+//            finishes the oldest started frame; with at most two started, it starts the next
+//            frame while the one before is being detected, and finishes a frame as soon as it is
+//            ready when no new frame has come (a slow camera adds no waiting). Live, a frame
+//            still replaces the one in the slot while two are in the pipeline.
+//
 // Example
 //   auto rt = Runtime::Start(cfg, std::move(source),
 //                            [&](const core::Frame& f) { return pipeline->Process(f); },
@@ -70,6 +77,18 @@ struct RuntimeStats {
   bool running = false;
 };
 
+// A process function in two parts (see "Staged" above). Called on the worker thread only,
+// except `ready`, which the worker calls under the runtime's lock (it must not call back).
+struct StagedProcess {
+  std::function<void(core::Frame)> start;        // begin work on a frame
+  std::function<size_t()> pending;               // started, not yet finished
+  std::function<bool()> ready;                   // the oldest started frame can finish now
+  std::function<ProcessedFrame()> finish;        // finish the oldest: its frame and result
+  // The runtime gives this function to the stage at Start(): call it whenever `ready` may have
+  // turned true (from any thread; it takes the runtime's lock).
+  std::function<void(std::function<void()>)> set_notify;
+};
+
 class Runtime {
  public:
   using ProcessFn = std::function<core::FrameResult(const core::Frame&)>;
@@ -78,6 +97,9 @@ class Runtime {
   static std::unique_ptr<Runtime> Start(const RuntimeConfig& config,
                                         std::unique_ptr<io::VideoSource> source, ProcessFn process,
                                         std::vector<SinkFn> sinks);
+  static std::unique_ptr<Runtime> Start(const RuntimeConfig& config,
+                                        std::unique_ptr<io::VideoSource> source,
+                                        StagedProcess staged, std::vector<SinkFn> sinks);
   ~Runtime();
 
   // Stops the source, lets the worker and publisher finish what they hold, joins. Idempotent.
@@ -94,13 +116,21 @@ class Runtime {
 
  private:
   Runtime() = default;
+  static std::unique_ptr<Runtime> Start(const RuntimeConfig& config,
+                                        std::unique_ptr<io::VideoSource> source, ProcessFn process,
+                                        std::vector<SinkFn> sinks,
+                                        std::optional<StagedProcess> staged);
   void CaptureLoop();
   void WorkerLoop();
+  void StagedWorkerLoop();
+  // Counts a processed frame and queues it for the publisher (lock held).
+  void Done(ProcessedFrame p, std::unique_lock<std::mutex>* lock);
   void PublishLoop();
 
   RuntimeConfig config_;
   std::unique_ptr<io::VideoSource> source_;
   ProcessFn process_;
+  std::optional<StagedProcess> staged_;
   std::vector<SinkFn> sinks_;
 
   mutable std::mutex mu_;

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <csignal>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -17,9 +18,11 @@
 #include "core/geo.h"
 #include "core/paths.h"
 #include "io/annotate.h"
+#include "service/detect_ahead.h"
 #include "service/fusion.h"
 #include "service/log_throttle.h"
 #include "service/pipeline.h"
+#include "service/run.h"
 #include "site/site.h"
 #include "v2x/cam_receiver.h"
 #include "v2x/udp.h"
@@ -364,7 +367,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
     v2.Fail("forward_host", "give forward_host/forward_port or pcap (where the messages go)");
 
   const Section rt = top.Sub("runtime");
-  rt.CheckKeys({"live", "publish_queue", "max_frames"});
+  rt.CheckKeys({"live", "publish_queue", "max_frames", "pipeline_threads"});
   // A file that is not paced in real time is an offline run: drop nothing.
   const bool is_stream =
       c.source.uri.find("://") != std::string::npos || c.source.uri.rfind("cam:", 0) == 0;
@@ -372,6 +375,9 @@ ServeConfig LoadServeConfig(const std::string& path) {
   rt.Get("live", &c.runtime.live);
   rt.Get("publish_queue", &c.runtime.publish_queue);
   rt.Get("max_frames", &c.runtime.max_frames);
+  rt.Get("pipeline_threads", &c.pipeline_threads);
+  if (c.pipeline_threads != 1 && c.pipeline_threads != 2)
+    rt.Fail("pipeline_threads", "must be 1 or 2");
   return c;
 }
 
@@ -676,15 +682,24 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
   const int64_t wall_origin_us = UnixMillis() * 1000;
   const int64_t steady_origin_us = SteadyMicros();
   const std::string run_tag = std::to_string(UnixMillis());
-  auto process = [&](const core::Frame& f_in) -> core::FrameResult {
+  // Frames reach the pipeline in the site's time base; OBU reports recorded in file time are
+  // fed up to each frame's file time just before the frame is finished.
+  auto restamp = [&](const core::Frame& f_in) {
     core::Frame f = f_in;  // shares the image
     if (c.runtime.live) f.t_us = wall_origin_us + (f_in.arrival_steady_us - steady_origin_us);
-    const double shift_s = static_cast<double>(f.t_us - f_in.t_us) / 1e6;
-    while (next_replay < replay.size() && replay[next_replay].t_s <= f_in.t_us / 1e6) {
+    return f;
+  };
+  auto feed = [&](int64_t file_t_us, int64_t site_t_us) {
+    const double shift_s = static_cast<double>(site_t_us - file_t_us) / 1e6;
+    while (next_replay < replay.size() && replay[next_replay].t_s <= file_t_us / 1e6) {
       io::VehicleReport r = replay[next_replay++];
       r.t_s += shift_s;
       reports.Submit(r, r.t_s);  // received when it was sent: the file was recorded at 10 Hz
     }
+  };
+  auto process = [&](const core::Frame& f_in) -> core::FrameResult {
+    const core::Frame f = restamp(f_in);
+    feed(f_in.t_us, f.t_us);
     if (pipeline) {
       core::FrameResult r = pipeline->Process(f);
       std::lock_guard<std::mutex> lock(pstats_mu);
@@ -696,6 +711,50 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
     r.t_us = f.t_us;
     return r;
   };
+  // Two pipeline threads (runtime.pipeline_threads: 2): the worker starts a frame's detection
+  // on DetectAhead's thread and finishes the frame before it meanwhile.
+  std::unique_ptr<DetectAhead> ahead;
+  std::map<int64_t, int64_t> file_t_us;  // frame index -> its file time, while in the pipeline
+  StagedProcess staged;
+  if (pipeline && c.pipeline_threads == 2) {
+    ahead = std::make_unique<DetectAhead>(pipeline.get());
+    staged.start = [&](core::Frame f_in) {
+      file_t_us[f_in.index] = f_in.t_us;
+      ahead->Push(restamp(f_in));
+    };
+    staged.pending = [&] { return ahead->Pending(); };
+    staged.ready = [&] { return ahead->FrontReady(); };
+    staged.set_notify = [&](std::function<void()> notify) {
+      ahead->SetOnDetected(std::move(notify));
+    };
+    staged.finish = [&] {
+      DetectAhead::Result out = ahead->Next([&](const core::Frame& f) {
+        const auto it = file_t_us.find(f.index);
+        feed(it != file_t_us.end() ? it->second : f.t_us, f.t_us);
+      });
+      // The sinks see the frame as it came (file time), as with Process() above.
+      const auto it = file_t_us.find(out.frame.index);
+      if (it != file_t_us.end()) {
+        out.frame.t_us = it->second;
+        file_t_us.erase(it);
+      }
+      {
+        std::lock_guard<std::mutex> lock(pstats_mu);
+        pstats = pipeline->Stats();
+      }
+      ProcessedFrame p;
+      p.frame = std::move(out.frame);
+      p.result = std::move(out.result);
+      return p;
+    };
+  }
+  // The runtime's threads call into `ahead`: stop them before `ahead` goes, on every way out.
+  struct StopRuntimeFirst {
+    std::unique_ptr<Runtime>* rt;
+    ~StopRuntimeFirst() {
+      if (*rt) (*rt)->Stop();
+    }
+  } stop_runtime_first{&runtime};
   auto outputs = [&](const ProcessedFrame& p) {
     const double t_s = static_cast<double>(p.frame.t_us) / 1e6;
     while (next_scripted < scripted.size() && scripted[next_scripted].t_s <= t_s) {
@@ -753,7 +812,8 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
   sigaction(SIGTERM, &sa, &old_term);
   sigaction(SIGINT, &sa, &old_int);
 
-  runtime = Runtime::Start(c.runtime, std::move(source), process, {outputs});
+  runtime = ahead ? Runtime::Start(c.runtime, std::move(source), std::move(staged), {outputs})
+                  : Runtime::Start(c.runtime, std::move(source), process, {outputs});
   rt_ptr = runtime.get();
   spdlog::info("serve: running ({} mode){}", c.runtime.live ? "live" : "offline",
                c.run_for_s > 0 ? fmt::format(", for {} s", c.run_for_s) : "");
@@ -850,6 +910,23 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
   summary.reports = reports.Stats();
   summary.warnings_emitted = fanout.Emitted();
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  summary.peak_rss_mb = PeakRssMb();
+  if (pipeline) {
+    const PipelineStats& ps = pipeline->Stats();  // the runtime has stopped: no writer left
+    const double frames = std::max<double>(1.0, static_cast<double>(ps.frames));
+    nlohmann::json stages = nlohmann::json::object();
+    for (int k = 0; k < kNumStages; ++k) stages[StageName(k)] = ps.total_ms[k] / frames;
+    summary.pipeline = {
+        {"threads", c.pipeline_threads},
+        {"frames", ps.frames},
+        {"pedestrian_rows", ps.pedestrian_rows},
+        {"pedestrians_per_s", static_cast<double>(ps.pedestrian_rows) / summary.wall_s},
+        {"poses", ps.calls[kStagePose]},
+        {"poses_by_helper_thread", ps.poses_by_helper},
+        {"poses_far_from_crosswalks", ps.poses_far},
+        {"poses_skipped_rate", ps.poses_skipped_rate},
+        {"stage_ms_per_frame", stages}};
+  }
   return summary;
 }
 

@@ -44,6 +44,9 @@ struct ServeConfig {
   DashboardConfig http;
   io::VehicleReportConfig vehicle_reports;
   RuntimeConfig runtime;
+  // 2: the next frame's detection (and a share of the pose crops) on a second thread
+  // (service/detect_ahead.h); 1: Pipeline::Process() on the worker alone. Same results.
+  int pipeline_threads = 2;
   std::string scripted_warnings;     // JSON Lines of warnings replayed by source time (demo/test)
   std::string vehicle_reports_file;  // recorded OBU reports replayed by source time (demo/test)
   double watchdog_progress_s = 5;    // WATCHDOG=1 only if a frame was processed this recently
@@ -68,7 +71,9 @@ struct ServeSummary {
   io::VideoSourceStats source;
   io::VehicleReportStats reports;
   int64_t warnings_emitted = 0;
-  nlohmann::json v2x;  // V2X output and CAM input counters (null when off)
+  nlohmann::json v2x;       // V2X output and CAM input counters (null when off)
+  nlohmann::json pipeline;  // pipeline counters and stage times (null when off)
+  double peak_rss_mb = 0;
   double wall_s = 0;
   std::string stop_reason;  // "signal" | "run_for_s" | "source ended"
 };

@@ -11,6 +11,7 @@
 
 #include "common/test_paths.h"
 #include "core/error.h"
+#include "core/geometry2d.h"
 #include "io/json.h"
 #include "service/pipeline.h"
 #include "track/tracker.h"
@@ -95,6 +96,53 @@ TEST(Pipeline, PoseRateIsLimitedPerTrack) {
     for (size_t i = 1; i < fr.size(); ++i) EXPECT_GE(fr[i] - fr[i - 1], 2) << "track " << id;
   }
   EXPECT_GT(p->Stats().poses_skipped_rate, 0);
+}
+
+// pose_far_rate_hz: on the demo site, pedestrians whose foot point is more than 3 m from cw1
+// get a pose at most every 0.5 s (2 Hz), those near it on every frame (15 Hz on 10 fps).
+TEST(Pipeline, PoseRateIsLowerAwayFromTheCrosswalk) {
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  PipelineConfig c = LoadRunConfig(std::string(P2CWS_SOURCE_DIR) + "/sites/vtest.yaml", "");
+  c.source_fps = 10;
+  c.pose.variant = "lite";
+  c.pose.min_pose_score = 0;  // every crop gives a pose: a pose in the result = a crop run
+  c.intent.enabled = false;
+  c.schedule.pose_far_rate_hz = 2;
+  c.schedule.pose_near_crosswalk_m = 3;
+  auto p = Pipeline::Create(c);
+  const core::Polygon2d& cw = c.site->crosswalks.at(0).polygon_m;
+  std::map<int, int64_t> last_far_pose;  // track id -> frame of its last pose while far
+  int near_poses = 0, far_poses = 0, near_skipped = 0;
+  cv::VideoCapture cap(core::DemoVideo());
+  cv::Mat img;
+  for (int i = 0; i < 200 && cap.read(img); ++i) {
+    const auto r = p->Process({img.clone(), i, static_cast<int64_t>(i) * 100000});
+    std::set<int> posed;
+    for (const auto& pose : r.poses) posed.insert(pose.track_id);
+    for (const auto& t : r.tracks) {
+      if (!track::IsReported(t) || t.cls != core::ObjectClass::kPerson || t.box.h < 24) continue;
+      const cv::Point2d foot_px(t.box.x + t.box.w / 2, t.box.y + t.box.h);
+      const double d = core::DistancePointPolygon(c.site->ground->ToM(foot_px), cw);
+      if (d <= 3) {
+        if (posed.count(t.id)) ++near_poses; else ++near_skipped;
+      } else if (posed.count(t.id)) {
+        ++far_poses;
+        const auto it = last_far_pose.find(t.id);
+        if (it != last_far_pose.end()) EXPECT_GE(i - it->second, 5) << "track " << t.id;
+        last_far_pose[t.id] = i;
+      }
+    }
+  }
+  // Near the crosswalk every reported pedestrian is posed on every frame (the budget of 32 is
+  // never reached in vtest); a far one whose last pose was taken while near may be posed again
+  // within 0.5 s once, so only "far after far" gaps are checked above.
+  EXPECT_GT(near_poses, 20);
+  EXPECT_EQ(near_skipped, 0);
+  EXPECT_GT(far_poses, 20);
+  EXPECT_EQ(p->Stats().poses_far, far_poses);
+  // Steady state 4 of 5 far frames are skipped (fewer around a track's first and last pose).
+  EXPECT_GT(p->Stats().poses_skipped_rate, 3 * far_poses);
 }
 
 TEST(Pipeline, BadFrameIsCountedAndSkipped) {
