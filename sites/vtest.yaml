@@ -57,7 +57,8 @@ lanes:
 
 detector:
   kind: centernet            # centernet | yolo-darknet | yolo-onnx
-  input_size: 512            # network input, pixels (CenterNet's native size)
+  input_size: 512            # network input, pixels (CenterNet's native size); 384 / 320 are
+                             # 0.5x / 0.35x the time, lose people < 40 px (docs/PERFORMANCE.md)
   score_threshold: 0.2       # class confidence, [0,1]; 0.2-0.35 only feed the tracker's low-score pass
   nms_iou_threshold: 0.5     # per-class NMS, IoU
   max_detections: 100        # per frame
@@ -73,6 +74,8 @@ schedule:
   pose_min_box_height_px: 24 # smaller people are too few pixels for a pose
   max_poses_per_frame: 32    # largest (nearest) first when there are more
   pose_rate_hz: 15           # per tracked pedestrian (the paper's 15 Hz); 0 = every frame
+  # pose_far_rate_hz: 5      # for pedestrians farther than pose_near_crosswalk_m (5 m) from
+                             # every crosswalk; default: pose_rate_hz
 
 # Tracker (src/track/tracker.h documents every key). Score gates are set for CenterNet, whose
 # person scores are lower than the MOT15 detections the tracker's own defaults were tuned on.

@@ -9,7 +9,7 @@
 # warnings included), the runtime's `latency_ms`.
 #
 #   tools/bench_live.sh [SECONDS=60] [OUT=out/bench-live] [POSE=lite] [PIPELINE_THREADS=2]
-#                       [DETECTOR_INPUT=512] [DETECTOR_RESIZE=stretch]
+#                       [DETECTOR_INPUT=512] [DETECTOR_RESIZE=stretch] [POSE_FAR_RATE_HZ=]
 #
 # Prints serve's JSON summary and one line: captured / processed FPS, dropped, latency p50 /
 # p99, pedestrians analysed per second, peak RSS. Everything stays on this machine.
@@ -20,6 +20,7 @@ POSE=${3:-lite}
 PT=${4:-2}
 DET=${5:-512}
 RESIZE=${6:-stretch}
+FAR=${7:-}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BIN=${P2CWS_BIN:-$ROOT/build/p2cws}
 SRC=${P2CWS_DEMO_VIDEO:-/usr/share/doc/opencv-doc/examples/data/vtest.avi}
@@ -37,11 +38,13 @@ if [ ! -s "$VIDEO" ]; then
 fi
 python3 "$ROOT/tools/scale_site.py" "$ROOT/sites/vtest.yaml" 1920 1080 "$OUT/site-1080p.yaml"
 # The site file carries the pipeline sections too (serve's pipeline.config): set the detector.
-python3 - "$OUT/site-1080p.yaml" "$DET" "$RESIZE" <<'PY'
+python3 - "$OUT/site-1080p.yaml" "$DET" "$RESIZE" "$FAR" <<'PY'
 import sys, yaml
-path, size, resize = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+path, size, resize, far = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4]
 site = yaml.safe_load(open(path))
 site.setdefault("detector", {}).update({"input_size": size, "resize": resize})
+if far:
+    site.setdefault("schedule", {})["pose_far_rate_hz"] = float(far)
 open(path, "w").write(yaml.safe_dump(site, sort_keys=False, default_flow_style=None, width=100))
 PY
 cat > "$OUT/service.yaml" <<YAML
@@ -64,7 +67,7 @@ import json, sys
 s = json.load(open(sys.argv[1]))
 f, p = s["frames"], s.get("pipeline") or {}
 w = s["wall_s"]
-print(f"1080p30 live, pose {sys.argv[2]}, detector {sys.argv[4]} {sys.argv[5]}, pipeline threads "
+print(f"1080p30 live, pose {sys.argv[2]} (far {p.get('poses_far_from_crosswalks', 0)} crops), detector {sys.argv[4]} {sys.argv[5]}, pipeline threads "
       f"{sys.argv[3]}: {w:.0f} s, captured {f['captured'] / w:.1f} fps, processed "
       f"{f['processed'] / w:.1f} fps, dropped at capture {f['dropped_capture']} "
       f"({100 * f['dropped_capture'] / max(1, f['captured']):.0f} %), glass-to-decision p50 "
