@@ -18,8 +18,9 @@ source:
 pipeline:
   enabled: true                   # false: camera + MQTT + dashboard only (e.g. to calibrate the site)
   config: sites/vtest.yaml        # detector / pose / schedule / tracker sections
-  pose_variant: lite              # lite | full | heavy
-  threads: 2
+  pose_variant: lite              # lite | full | heavy (lite meets 1080p30, docs/PERFORMANCE.md)
+  threads: 1                      # inference threads per model: 1 on a 2-core unit (two pipeline
+                                  # threads below use both cores; 2 per model was slower)
 
 mqtt:
   enabled: true
@@ -58,3 +59,6 @@ vehicle_reports:                  # OBU reports on p2cws/<rsu_id>/vehicle_report
 
 watchdog_progress_s: 5            # systemd WATCHDOG=1 only while a frame was processed this recently
 status_period_s: 1                # health -> MQTT status / systemd STATUS
+
+runtime:
+  pipeline_threads: 2             # 2: next frame's detection beside this frame's pose etc.; 1: one thread

@@ -39,8 +39,8 @@ namespace p2cws::detect {
 
 struct DetectorConfig {
   std::string kind = "centernet";  // centernet | yolo-darknet | yolo-onnx
-  std::string model_path;  // .onnx, or the Darknet .cfg; empty: <model dir>/centernet.onnx
-                           // (input 384 / 320: centernet-384.onnx / centernet-320.onnx)
+  std::string model_path;          // .onnx, or the Darknet .cfg; empty: <model dir>/centernet.onnx
+                                   // (input 384 / 320: centernet-384.onnx / centernet-320.onnx)
   std::string weights_path;        // Darknet .weights (yolo-darknet only)
   int input_width = 512;           // network input, pixels (CenterNet native: 512x512)
   int input_height = 512;

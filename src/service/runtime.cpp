@@ -146,8 +146,7 @@ void Runtime::Done(ProcessedFrame p, std::unique_lock<std::mutex>* lock) {
   stats_.last_processed_steady_us = p.done_steady_us;
   done_times_us_.push_back(p.done_steady_us);
   TrimWindow(&done_times_us_, p.done_steady_us, config_.fps_window_s);
-  latencies_ms_.push_back(static_cast<double>(p.done_steady_us - p.frame.arrival_steady_us) /
-                          1e3);
+  latencies_ms_.push_back(static_cast<double>(p.done_steady_us - p.frame.arrival_steady_us) / 1e3);
   if (latencies_ms_.size() > config_.latency_window) latencies_ms_.pop_front();
   if (!config_.live) {
     cv_.wait(*lock, [&] { return queue_.size() < config_.publish_queue || stop_; });
@@ -169,8 +168,8 @@ void Runtime::StagedWorkerLoop() {
       cv_.wait(lock, [&] {
         const size_t pending = sp.pending();
         start = slot_.has_value() && pending < 2;
-        finish = pending >= 2 ||
-                 (pending > 0 && (sp.ready() || (capture_done_ && !slot_) || stop_));
+        finish =
+            pending >= 2 || (pending > 0 && (sp.ready() || (capture_done_ && !slot_) || stop_));
         return start || finish || (pending == 0 && !slot_ && (capture_done_ || stop_));
       });
       if (!start && !finish) break;  // capture finished (or stopped) and nothing left

@@ -80,10 +80,10 @@ struct RuntimeStats {
 // A process function in two parts (see "Staged" above). Called on the worker thread only,
 // except `ready`, which the worker calls under the runtime's lock (it must not call back).
 struct StagedProcess {
-  std::function<void(core::Frame)> start;        // begin work on a frame
-  std::function<size_t()> pending;               // started, not yet finished
-  std::function<bool()> ready;                   // the oldest started frame can finish now
-  std::function<ProcessedFrame()> finish;        // finish the oldest: its frame and result
+  std::function<void(core::Frame)> start;  // begin work on a frame
+  std::function<size_t()> pending;         // started, not yet finished
+  std::function<bool()> ready;             // the oldest started frame can finish now
+  std::function<ProcessedFrame()> finish;  // finish the oldest: its frame and result
   // The runtime gives this function to the stage at Start(): call it whenever `ready` may have
   // turned true (from any thread; it takes the runtime's lock).
   std::function<void(std::function<void()>)> set_notify;

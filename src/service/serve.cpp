@@ -684,9 +684,8 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
   const std::string run_tag = std::to_string(UnixMillis());
   // Frames reach the pipeline in the site's time base; OBU reports recorded in file time are
   // fed up to each frame's file time just before the frame is finished.
-  auto restamp = [&](const core::Frame& f_in) {
-    core::Frame f = f_in;  // shares the image
-    if (c.runtime.live) f.t_us = wall_origin_us + (f_in.arrival_steady_us - steady_origin_us);
+  auto restamp = [&](core::Frame f) {  // a copy shares the image
+    if (c.runtime.live) f.t_us = wall_origin_us + (f.arrival_steady_us - steady_origin_us);
     return f;
   };
   auto feed = [&](int64_t file_t_us, int64_t site_t_us) {
@@ -720,7 +719,7 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
     ahead = std::make_unique<DetectAhead>(pipeline.get());
     staged.start = [&](core::Frame f_in) {
       file_t_us[f_in.index] = f_in.t_us;
-      ahead->Push(restamp(f_in));
+      ahead->Push(restamp(std::move(f_in)));
     };
     staged.pending = [&] { return ahead->Pending(); };
     staged.ready = [&] { return ahead->FrontReady(); };

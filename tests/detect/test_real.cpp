@@ -171,12 +171,21 @@ TEST(CenterNetConfig, BackendAndResizeAreChecked) {
   c.resize = "crop";
   EXPECT_THROW(Detector::Create(c), core::Error);
   c.resize = "stretch";
-  c.input_width = c.input_height = 384;  // the 512 file with a 384 config
+  c.input_width = c.input_height = 384;
+  c.model_path = testing::Model("centernet.onnx");  // the 512 file with a 384 config
   try {
     Detector::Create(c);
     FAIL() << "no error";
   } catch (const core::Error& e) {
     EXPECT_NE(std::string(e.what()).find("input_size"), std::string::npos) << e.what();
+  }
+  // Without a model path, a 384 / 320 input loads the conversion for that size.
+  for (int size : {384, 320}) {
+    const std::string file = testing::Model("centernet-" + std::to_string(size) + ".onnx");
+    P2CWS_REQUIRE_MODEL(file);
+    c.model_path.clear();
+    c.input_width = c.input_height = size;
+    EXPECT_NO_THROW(Detector::Create(c)) << size;
   }
 }
 

@@ -56,6 +56,7 @@ class ReplayDetector : public detect::Detector {
 
 std::vector<std::string> Sequential(Pipeline* p, const std::vector<core::Frame>& frames) {
   std::vector<std::string> out;
+  out.reserve(frames.size());
   for (const auto& f : frames) out.push_back(io::ToJson(p->Process(f)).dump());
   return out;
 }

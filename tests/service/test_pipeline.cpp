@@ -125,7 +125,10 @@ TEST(Pipeline, PoseRateIsLowerAwayFromTheCrosswalk) {
       const cv::Point2d foot_px(t.box.x + t.box.w / 2, t.box.y + t.box.h);
       const double d = core::DistancePointPolygon(c.site->ground->ToM(foot_px), cw);
       if (d <= 3) {
-        if (posed.count(t.id)) ++near_poses; else ++near_skipped;
+        if (posed.count(t.id))
+          ++near_poses;
+        else
+          ++near_skipped;
       } else if (posed.count(t.id)) {
         ++far_poses;
         const auto it = last_far_pose.find(t.id);

@@ -193,6 +193,8 @@ TEST(Serve, ConfigErrorsNameFileAndKeyAndExit2) {
            {"source: {uri: demo}\nv2x: {station_id: 5}\n", "v2x.forward_host: give forward_host"},
            {"source: {uri: demo}\nv2x: {pcap: a.pcap, cam_listen_port: 70000}\n",
             "v2x.cam_listen_port: must be in [0, 65535]"},
+           {"source: {uri: demo}\nruntime: {pipeline_threads: 3}\n",
+            "runtime.pipeline_threads: must be 1 or 2"},
        }) {
     const std::string cfg = dir + "/bad-serve.yaml";
     std::ofstream(cfg) << c.yaml;
