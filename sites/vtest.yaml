@@ -70,6 +70,7 @@ pose:
 
 schedule:
   detect_every_n_frames: 1   # frames; the tracker predicts in between
+  # detect_every_n_frames_max: 3  # live sources: grow the interval up to this under load
   pose: true
   pose_min_box_height_px: 24 # smaller people are too few pixels for a pose
   max_poses_per_frame: 32    # largest (nearest) first when there are more

@@ -10,6 +10,7 @@
 #
 #   tools/bench_live.sh [SECONDS=60] [OUT=out/bench-live] [POSE=lite] [PIPELINE_THREADS=2]
 #                       [DETECTOR_INPUT=512] [DETECTOR_RESIZE=stretch] [POSE_FAR_RATE_HZ=]
+#                       [DETECT_EVERY_N_FRAMES_MAX=] (the adaptive detect interval)
 #
 # Prints serve's JSON summary and one line: captured / processed FPS, dropped, latency p50 /
 # p99, pedestrians analysed per second, peak RSS. Everything stays on this machine.
@@ -21,6 +22,7 @@ PT=${4:-2}
 DET=${5:-512}
 RESIZE=${6:-stretch}
 FAR=${7:-}
+KMAX=${8:-}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BIN=${P2CWS_BIN:-$ROOT/build/p2cws}
 SRC=${P2CWS_DEMO_VIDEO:-/usr/share/doc/opencv-doc/examples/data/vtest.avi}
@@ -38,13 +40,15 @@ if [ ! -s "$VIDEO" ]; then
 fi
 python3 "$ROOT/tools/scale_site.py" "$ROOT/sites/vtest.yaml" 1920 1080 "$OUT/site-1080p.yaml"
 # The site file carries the pipeline sections too (serve's pipeline.config): set the detector.
-python3 - "$OUT/site-1080p.yaml" "$DET" "$RESIZE" "$FAR" <<'PY'
+python3 - "$OUT/site-1080p.yaml" "$DET" "$RESIZE" "$FAR" "$KMAX" <<'PY'
 import sys, yaml
-path, size, resize, far = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4]
+path, size, resize, far, kmax = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5]
 site = yaml.safe_load(open(path))
 site.setdefault("detector", {}).update({"input_size": size, "resize": resize})
 if far:
     site.setdefault("schedule", {})["pose_far_rate_hz"] = float(far)
+if kmax:
+    site.setdefault("schedule", {})["detect_every_n_frames_max"] = int(kmax)
 open(path, "w").write(yaml.safe_dump(site, sort_keys=False, default_flow_style=None, width=100))
 PY
 cat > "$OUT/service.yaml" <<YAML
@@ -73,6 +77,7 @@ print(f"1080p30 live, pose {sys.argv[2]} (far {p.get('poses_far_from_crosswalks'
       f"({100 * f['dropped_capture'] / max(1, f['captured']):.0f} %), glass-to-decision p50 "
       f"{s['latency_ms']['p50']:.1f} / p99 {s['latency_ms']['p99']:.1f} ms, pedestrians analysed "
       f"{p.get('pedestrians_per_s', 0):.0f}/s ({p.get('pedestrian_rows', 0) / max(1, f['processed']):.1f} "
-      f"per frame), peak RSS {s['peak_rss_mb']:.0f} MiB, stages ms/frame "
+      f"per frame), detector interval {p.get('detect_interval', 1)} (max seen "
+      f"{p.get('detect_interval_max_seen', 1)}), peak RSS {s['peak_rss_mb']:.0f} MiB, stages ms/frame "
       + ", ".join(f"{k} {v:.1f}" for k, v in p.get("stage_ms_per_frame", {}).items() if v >= 0.05))
 PY

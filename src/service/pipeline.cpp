@@ -63,6 +63,8 @@ void LoadSchedule(const YAML::Node& node, const std::string& where, ScheduleConf
   ForKeys(node, where, [&](const std::string& key, const YAML::Node& v, const std::string&) {
     if (key == "detect_every_n_frames")
       s->detect_every_n_frames = v.as<int>();
+    else if (key == "detect_every_n_frames_max")
+      s->detect_every_n_frames_max = v.as<int>();
     else if (key == "pose")
       s->pose = v.as<bool>();
     else if (key == "pose_min_box_height_px")
@@ -81,6 +83,12 @@ void LoadSchedule(const YAML::Node& node, const std::string& where, ScheduleConf
   });
   if (s->detect_every_n_frames < 1)
     throw core::Error(where + ".detect_every_n_frames: must be >= 1");
+  if (s->detect_every_n_frames_max != 0 &&
+      (s->detect_every_n_frames_max < s->detect_every_n_frames ||
+       s->detect_every_n_frames_max > 30))
+    throw core::Error(where +
+                      ".detect_every_n_frames_max: must be 0 (fixed) or in "
+                      "[detect_every_n_frames, 30]");
   if (s->max_poses_per_frame < 0) throw core::Error(where + ".max_poses_per_frame: must be >= 0");
   if (!(s->pose_rate_hz >= 0 && s->pose_rate_hz <= 1000)) {
     throw core::Error(where + ".pose_rate_hz: must be in [0, 1000] Hz");
@@ -298,6 +306,9 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config,
   std::unique_ptr<Pipeline> p(new Pipeline());
   p->config_ = config;
   p->pose_work_ = std::make_unique<PoseWork>();
+  p->detect_interval_ = config.schedule.detect_every_n_frames;
+  p->stats_.detect_interval = p->stats_.detect_interval_max_seen =
+      config.schedule.detect_every_n_frames;
   // Threads are the service's: set once here, never inside a stage. OpenCV's pool (the opencv
   // backend, image operations) and each XNNPACK model's own pool get the same count.
   detect::DetectorConfig dc = config.detector;
@@ -392,7 +403,7 @@ Pipeline::DetectOutcome Pipeline::Detect(const core::Frame& frame, int64_t seque
   DetectOutcome d;
   if (frame.image_bgr.empty()) return d;
   // The pipeline's own counter: a live source's frame numbers skip when frames are dropped.
-  if (sequence % config_.schedule.detect_every_n_frames != 0) return d;
+  if (sequence % detect_interval_.load(std::memory_order_relaxed) != 0) return d;
   d.ran = true;
   const double t0 = NowMs();
   try {
@@ -896,6 +907,7 @@ core::FrameResult Pipeline::Finish(const core::Frame& frame, DetectOutcome detec
     stats_.total_ms[kStageDetect] += detected.ms;
     ++stats_.calls[kStageDetect];
   }
+  const double t0 = NowMs();
   TrackStep(frame, detected.ran && detected.ok, &r);
   const bool tracked = tracking_ != nullptr;
   PoseStep(frame, tracked, &r);
@@ -904,7 +916,50 @@ core::FrameResult Pipeline::Finish(const core::Frame& frame, DetectOutcome detec
   WarnStep(&r);
   RetireTracks(r);
   ++frame_counter_;
+  AdaptDetectInterval(detected.ran && detected.ok ? detected.ms : -1, NowMs() - t0);
   return r;
+}
+
+int NextDetectInterval(double detect_ms, double rest_ms, double period_ms, bool two_threads, int k,
+                       int k_min, int k_max) {
+  auto cost = [&](int n) {
+    const double d = detect_ms / n;
+    return two_threads ? std::max(d, 0.5 * (d + rest_ms)) : d + rest_ms;
+  };
+  k = std::clamp(k, k_min, k_max);
+  if (cost(k) > 0.9 * period_ms) {
+    for (int n = k + 1; n <= k_max; ++n)
+      if (cost(n) <= 0.9 * period_ms) return n;
+    return k_max;
+  }
+  if (k > k_min && cost(k - 1) <= 0.7 * period_ms) return k - 1;
+  return k;
+}
+
+void Pipeline::AdaptDetectInterval(double detect_ms, double rest_ms) {
+  const ScheduleConfig& sc = config_.schedule;
+  if (!config_.live || sc.detect_every_n_frames_max <= sc.detect_every_n_frames ||
+      !(config_.source_fps > 0))
+    return;
+  // Exponential averages over about ten frames; the first value starts them.
+  constexpr double kAlpha = 0.1;
+  if (detect_ms >= 0)
+    detect_ema_ms_ =
+        detect_ema_ms_ < 0 ? detect_ms : detect_ema_ms_ + kAlpha * (detect_ms - detect_ema_ms_);
+  rest_ema_ms_ = rest_ema_ms_ < 0 ? rest_ms : rest_ema_ms_ + kAlpha * (rest_ms - rest_ema_ms_);
+  if (detect_ema_ms_ < 0) return;
+  const int k = NextDetectInterval(detect_ema_ms_, rest_ema_ms_, 1000.0 / config_.source_fps,
+                                   pose_helper_ != nullptr, detect_interval_.load(),
+                                   sc.detect_every_n_frames, sc.detect_every_n_frames_max);
+  if (k != detect_interval_.load()) {
+    spdlog::info(
+        "pipeline: detector every {} frame(s) (detect {:.1f} ms, rest {:.1f} ms per frame, "
+        "source period {:.1f} ms)",
+        k, detect_ema_ms_, rest_ema_ms_, 1000.0 / config_.source_fps);
+    detect_interval_ = k;
+  }
+  stats_.detect_interval = k;
+  stats_.detect_interval_max_seen = std::max(stats_.detect_interval_max_seen, k);
 }
 
 }  // namespace p2cws::service

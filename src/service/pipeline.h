@@ -27,7 +27,8 @@
 //
 // Config (YAML, every key optional; sites/vtest.yaml and docs/SITE.md):
 //   detector: {...}  pose: {...}  tracker: {...}
-//   schedule:  {detect_every_n_frames: 1, pose: true, pose_min_box_height_px: 24,
+//   schedule:  {detect_every_n_frames: 1, detect_every_n_frames_max: 0 (live: adaptive),
+//               pose: true, pose_min_box_height_px: 24,
 //               max_poses_per_frame: 32, pose_rate_hz: 15, pose_far_rate_hz: (= pose_rate_hz),
 //               pose_near_crosswalk_m: 5}
 //   features:  {mode: pcnc|metric, pose_scale: 1.0, pose_offset_m: [x, y, z],
@@ -43,6 +44,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <map>
 #include <memory>
 #include <optional>
@@ -72,6 +74,11 @@ namespace p2cws::service {
 
 struct ScheduleConfig {
   int detect_every_n_frames = 1;
+  // Live sources only (PipelineConfig::live): when a frame's estimated compute time exceeds 90 %
+  // of the source's frame period, the detector interval grows up to this (the tracker predicts
+  // in between), and shrinks back one step when the smaller interval fits in 70 %.
+  // 0 (default): the interval stays detect_every_n_frames.
+  int detect_every_n_frames_max = 0;
   bool pose = true;
   float pose_min_box_height_px = 24;
   int max_poses_per_frame = 32;
@@ -135,7 +142,18 @@ struct PipelineConfig {
   WarnStageConfig warn;
   // Inference threads for OpenCV DNN, set once by Create() (0: OpenCV's default).
   int threads = 0;
+  // A live source (serve's live mode): the adaptive detect interval may act. Offline runs keep
+  // a fixed schedule, so their results do not depend on the machine's speed.
+  bool live = false;
 };
+
+// The adaptive detect interval (ScheduleConfig::detect_every_n_frames_max): given the
+// detector's time per call, the rest of a frame's time, the source's frame period (ms) and
+// the interval now, the next interval in [k_min, k_max]. A frame costs detect / k + rest on one
+// thread; with two (DetectAhead) max(detect / k, (detect / k + rest) / 2). Over 90 % of the
+// period: the smallest k that fits (k_max if none); under: k - 1 if that fits in 70 %.
+int NextDetectInterval(double detect_ms, double rest_ms, double period_ms, bool two_threads, int k,
+                       int k_min, int k_max);
 
 // Reads a run config or a site file (a site file holds these sections beside its own keys);
 // errors name the file and key. Empty path: defaults. A file with `image_size_px` is a site
@@ -174,6 +192,8 @@ struct PipelineStats {
   int64_t warn_ticks = 0;             // frames the warning engine decided on
   int64_t obu_vehicles = 0;           // OBU vehicle observations given to the engine
   int64_t obu_fused = 0;              // ... of which replaced a camera vehicle track
+  int detect_interval = 1;            // the detector's interval now (adaptive when live)
+  int detect_interval_max_seen = 1;
 };
 
 class Pipeline {
@@ -247,6 +267,8 @@ class Pipeline {
   // Runs jobs from the open list with `estimator` until none is left.
   void RunPoseJobs(pose::PoseEstimator* estimator, bool helper);
   bool NearCrosswalk(const core::BoxTlwhPx& box) const;
+  // After each frame (live, adaptive schedule): detect_ms < 0 when the detector did not run.
+  void AdaptDetectInterval(double detect_ms, double rest_ms);
   void SceneStep(const core::Frame& frame, core::FrameResult* r);
   void IntentStep(core::FrameResult* r);
   void WarnStep(core::FrameResult* r);
@@ -259,6 +281,8 @@ class Pipeline {
   std::unique_ptr<pose::PoseEstimator> pose_;
   std::unique_ptr<pose::PoseEstimator> pose_helper_;
   std::unique_ptr<PoseWork> pose_work_;
+  std::atomic<int> detect_interval_{1};  // read by Detect() (maybe another thread)
+  double detect_ema_ms_ = -1, rest_ema_ms_ = -1;
   std::unique_ptr<TrackingImpl> tracking_;
   std::unique_ptr<analysis::PcncExtractor> pcnc_;
   std::unique_ptr<analysis::MetricExtractor> metric_;

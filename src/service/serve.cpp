@@ -565,6 +565,7 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
     if (!c.pose_variant.empty()) pc.pose.variant = c.pose_variant;
     if (c.threads > 0) pc.detector.num_threads = pc.pose.num_threads = c.threads;
     pc.source_fps = source->Fps();
+    pc.live = c.runtime.live;  // the adaptive detect interval acts only on a live source
     pipeline = Pipeline::Create(pc);
     pipeline->SetVehicleReports(&reports);
   }
@@ -924,6 +925,9 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
         {"poses_by_helper_thread", ps.poses_by_helper},
         {"poses_far_from_crosswalks", ps.poses_far},
         {"poses_skipped_rate", ps.poses_skipped_rate},
+        {"frames_tracker_predicted", ps.detector_frames_predicted},
+        {"detect_interval", ps.detect_interval},
+        {"detect_interval_max_seen", ps.detect_interval_max_seen},
         {"stage_ms_per_frame", stages}};
   }
   return summary;

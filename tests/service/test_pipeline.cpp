@@ -4,10 +4,12 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <chrono>
 #include <fstream>
 #include <map>
 #include <opencv2/videoio.hpp>
 #include <set>
+#include <thread>
 
 #include "common/test_paths.h"
 #include "core/error.h"
@@ -132,7 +134,9 @@ TEST(Pipeline, PoseRateIsLowerAwayFromTheCrosswalk) {
       } else if (posed.count(t.id)) {
         ++far_poses;
         const auto it = last_far_pose.find(t.id);
-        if (it != last_far_pose.end()) EXPECT_GE(i - it->second, 5) << "track " << t.id;
+        if (it != last_far_pose.end()) {
+          EXPECT_GE(i - it->second, 5) << "track " << t.id;
+        }
         last_far_pose[t.id] = i;
       }
     }
@@ -146,6 +150,67 @@ TEST(Pipeline, PoseRateIsLowerAwayFromTheCrosswalk) {
   EXPECT_EQ(p->Stats().poses_far, far_poses);
   // Steady state 4 of 5 far frames are skipped (fewer around a track's first and last pose).
   EXPECT_GT(p->Stats().poses_skipped_rate, 3 * far_poses);
+}
+
+// The adaptive detect interval, by hand: a 30 fps source (33.3 ms; 90 % = 30 ms, 70 % = 23.3).
+TEST(DetectInterval, SmallestIntervalThatFitsThenBackOneStepWithHysteresis) {
+  const double period = 1000.0 / 30;
+  // One thread, detect 40 + rest 20: k=1 60, k=2 40, k=3 33.3, k=4 30 (fits 30.0).
+  EXPECT_EQ(NextDetectInterval(40, 20, period, false, 1, 1, 6), 4);
+  EXPECT_EQ(NextDetectInterval(40, 20, period, false, 1, 1, 3), 3);  // capped
+  // Two threads: k=1 max(40, 30) = 40; k=2 max(20, 20) = 20 fits.
+  EXPECT_EQ(NextDetectInterval(40, 20, period, true, 1, 1, 6), 2);
+  // At k=2 with two threads (20 ms): k=1 would cost 40 > 23.3: stay.
+  EXPECT_EQ(NextDetectInterval(40, 20, period, true, 2, 1, 6), 2);
+  // The load fell (detect 30, rest 10): k=1 costs max(30, 20) = 30 > 23.3 (70 %): stay at 2;
+  // detect 20: k=1 costs 20 <= 23.3: back to 1.
+  EXPECT_EQ(NextDetectInterval(30, 10, period, true, 2, 1, 6), 2);
+  EXPECT_EQ(NextDetectInterval(20, 10, period, true, 2, 1, 6), 1);
+  // Never below the configured interval, never above the maximum.
+  EXPECT_EQ(NextDetectInterval(1, 1, period, false, 1, 2, 4), 2);
+  EXPECT_EQ(NextDetectInterval(500, 100, period, false, 2, 2, 4), 4);
+}
+
+// A detector that takes 60 ms on a 30 fps live source: the interval grows (the tracker predicts
+// in between); the same pipeline offline, or live without a maximum, detects on every frame.
+class SlowDetector : public detect::Detector {
+ public:
+  std::vector<core::Detection> Detect(const cv::Mat&) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(60));
+    ++calls;
+    core::Detection d;
+    d.box = {100.f + 3.f * calls, 100.f, 40.f, 100.f};
+    d.cls = core::ObjectClass::kPerson;
+    d.score = 0.9f;
+    return {d};
+  }
+  std::string Name() const override { return "slow"; }
+  int calls = 0;
+};
+
+TEST(DetectInterval, GrowsOnALiveSourceWhenTheDetectorIsTooSlow) {
+  const cv::Mat img(120, 160, CV_8UC3, cv::Scalar(0, 0, 0));
+  for (const bool live : {true, false}) {
+    PipelineConfig c;
+    c.schedule.pose = false;
+    c.schedule.detect_every_n_frames_max = 4;
+    c.source_fps = 30;
+    c.live = live;
+    auto det = std::make_unique<SlowDetector>();
+    SlowDetector* raw = det.get();
+    auto p = Pipeline::Create(c, std::move(det));
+    for (int k = 0; k < 24; ++k) p->Process({img, k, k * 33333});
+    if (live) {
+      // 60 ms alone is 1.8 periods: k=2 costs 30 ms (at the 90 % line), so 2 or 3.
+      EXPECT_GE(p->Stats().detect_interval, 2);
+      EXPECT_LE(p->Stats().detect_interval, 4);
+      EXPECT_LE(raw->calls, 14);
+      EXPECT_EQ(p->Stats().detector_frames_predicted, 24 - raw->calls);
+    } else {
+      EXPECT_EQ(raw->calls, 24);
+      EXPECT_EQ(p->Stats().detect_interval, 1);
+    }
+  }
 }
 
 TEST(Pipeline, BadFrameIsCountedAndSkipped) {
