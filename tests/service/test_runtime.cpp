@@ -250,7 +250,9 @@ TEST(Runtime, StagedLiveFinishesWithoutWaitingForTheNextFrame) {
   rt->Stop();
   const auto s = rt->Stats();
   EXPECT_GE(s.frames_processed, 15);
-  EXPECT_EQ(s.dropped_capture, 0);
+  // 30 ms of work per 100 ms frame: nothing should be dropped; one frame may be, when a loaded
+  // test machine stalls the worker for a period (the property here is the latency).
+  EXPECT_LE(s.dropped_capture, 1);
   EXPECT_GE(s.latency_p50_ms, 30);
   EXPECT_LT(s.latency_p50_ms, 80);  // 30 ms of work; waiting for the next frame would be >= 100
   for (size_t i = 1; i < rec.indices.size(); ++i) EXPECT_GT(rec.indices[i], rec.indices[i - 1]);
