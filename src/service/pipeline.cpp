@@ -941,8 +941,10 @@ void Pipeline::AdaptDetectInterval(double detect_ms, double rest_ms) {
   if (!config_.live || sc.detect_every_n_frames_max <= sc.detect_every_n_frames ||
       !(config_.source_fps > 0))
     return;
-  // Exponential averages over about ten frames; the first value starts them.
+  // Exponential averages over about ten frames; the first value starts them. The detector's
+  // first call is left out: it includes the model's warm-up (200+ ms measured at 1080p30).
   constexpr double kAlpha = 0.1;
+  if (detect_ms >= 0 && detect_samples_++ == 0) detect_ms = -1;
   if (detect_ms >= 0)
     detect_ema_ms_ =
         detect_ema_ms_ < 0 ? detect_ms : detect_ema_ms_ + kAlpha * (detect_ms - detect_ema_ms_);

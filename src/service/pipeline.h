@@ -283,6 +283,7 @@ class Pipeline {
   std::unique_ptr<PoseWork> pose_work_;
   std::atomic<int> detect_interval_{1};  // read by Detect() (maybe another thread)
   double detect_ema_ms_ = -1, rest_ema_ms_ = -1;
+  int64_t detect_samples_ = 0;  // detector calls seen by AdaptDetectInterval
   std::unique_ptr<TrackingImpl> tracking_;
   std::unique_ptr<analysis::PcncExtractor> pcnc_;
   std::unique_ptr<analysis::MetricExtractor> metric_;
