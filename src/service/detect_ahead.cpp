@@ -1,18 +1,11 @@
 #include "service/detect_ahead.h"
 
-#include <chrono>
 #include <utility>
 
 #include "core/error.h"
+#include "service/messages.h"
 
 namespace p2cws::service {
-namespace {
-int64_t SteadyUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-}  // namespace
 
 DetectAhead::DetectAhead(Pipeline* pipeline, bool pose_helper) : pipeline_(pipeline) {
   if (pipeline_ == nullptr) throw core::Error("DetectAhead: no pipeline");
@@ -33,7 +26,7 @@ DetectAhead::~DetectAhead() {
 
 void DetectAhead::Push(core::Frame frame) {
   auto e = std::make_shared<Entry>();
-  e->pushed_steady_us = SteadyUs();
+  e->pushed_steady_us = SteadyMicros();
   if (!frame.image_bgr.empty()) e->sequence = next_sequence_++;
   e->frame = std::move(frame);
   {

@@ -8,7 +8,6 @@
 #include <cmath>
 #include <condition_variable>
 #include <mutex>
-#include <numeric>
 #include <opencv2/core/utility.hpp>
 #include <set>
 
@@ -465,11 +464,8 @@ struct Pipeline::PoseWork {
 };
 
 void Pipeline::EnablePoseHelper() {
-  if (pose_ && !pose_helper_) {
-    pose::PoseConfig pc = config_.pose;
-    if (config_.threads > 0) pc.num_threads = config_.threads;
-    pose_helper_ = pose::PoseEstimator::Create(pc);
-  }
+  // The same model, backend and threads as the caller's estimator.
+  if (pose_ && !pose_helper_) pose_helper_ = pose::PoseEstimator::Create(pose_->Config());
 }
 
 void Pipeline::StopHelpers() {
@@ -943,12 +939,10 @@ void Pipeline::AdaptDetectInterval(double detect_ms, double rest_ms) {
     return;
   // Exponential averages over about ten frames; the first value starts them. The detector's
   // first call is left out: it includes the model's warm-up (200+ ms measured at 1080p30).
-  constexpr double kAlpha = 0.1;
+  auto average = [](double* avg, double x) { *avg = *avg < 0 ? x : *avg + 0.1 * (x - *avg); };
   if (detect_ms >= 0 && detect_samples_++ == 0) detect_ms = -1;
-  if (detect_ms >= 0)
-    detect_ema_ms_ =
-        detect_ema_ms_ < 0 ? detect_ms : detect_ema_ms_ + kAlpha * (detect_ms - detect_ema_ms_);
-  rest_ema_ms_ = rest_ema_ms_ < 0 ? rest_ms : rest_ema_ms_ + kAlpha * (rest_ms - rest_ema_ms_);
+  if (detect_ms >= 0) average(&detect_ema_ms_, detect_ms);
+  average(&rest_ema_ms_, rest_ms);
   if (detect_ema_ms_ < 0) return;
   const int k = NextDetectInterval(detect_ema_ms_, rest_ema_ms_, 1000.0 / config_.source_fps,
                                    pose_helper_ != nullptr, detect_interval_.load(),

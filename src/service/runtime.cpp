@@ -41,7 +41,7 @@ std::unique_ptr<Runtime> Runtime::Start(const RuntimeConfig& config,
                                         std::vector<SinkFn> sinks,
                                         std::optional<StagedProcess> staged) {
   if (!source) throw core::Error("runtime: no video source");
-  if (!process) throw core::Error("runtime: no process function");
+  if (!process && !staged) throw core::Error("runtime: no process function");
   if (config.publish_queue == 0) throw core::Error("runtime: 'publish_queue' must be >= 1");
   if (config.latency_window == 0) throw core::Error("runtime: 'latency_window' must be >= 1");
   if (!(config.fps_window_s > 0)) throw core::Error("runtime: 'fps_window_s' must be > 0");
@@ -72,11 +72,7 @@ std::unique_ptr<Runtime> Runtime::Start(const RuntimeConfig& config,
                                         StagedProcess staged, std::vector<SinkFn> sinks) {
   if (!staged.start || !staged.pending || !staged.ready || !staged.finish)
     throw core::Error("runtime: incomplete staged process");
-  // A placeholder process function passes Start()'s checks; the staged worker never calls it.
-  auto rt = Start(
-      config, std::move(source), [](const core::Frame&) { return core::FrameResult(); },
-      std::move(sinks), std::move(staged));
-  return rt;
+  return Start(config, std::move(source), nullptr, std::move(sinks), std::move(staged));
 }
 
 Runtime::~Runtime() { Stop(); }

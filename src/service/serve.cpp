@@ -728,16 +728,15 @@ ServeSummary RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningPr
       ahead->SetOnDetected(std::move(notify));
     };
     staged.finish = [&] {
+      int64_t file_t = 0;
       DetectAhead::Result out = ahead->Next([&](const core::Frame& f) {
         const auto it = file_t_us.find(f.index);
-        feed(it != file_t_us.end() ? it->second : f.t_us, f.t_us);
+        file_t = it != file_t_us.end() ? it->second : f.t_us;
+        if (it != file_t_us.end()) file_t_us.erase(it);
+        feed(file_t, f.t_us);
       });
       // The sinks see the frame as it came (file time), as with Process() above.
-      const auto it = file_t_us.find(out.frame.index);
-      if (it != file_t_us.end()) {
-        out.frame.t_us = it->second;
-        file_t_us.erase(it);
-      }
+      out.frame.t_us = file_t;
       {
         std::lock_guard<std::mutex> lock(pstats_mu);
         pstats = pipeline->Stats();
