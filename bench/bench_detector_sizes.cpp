@@ -1,5 +1,5 @@
-// CenterNet input size and resize mode against recall: 512 / 384 / 320, stretched (the TF.js
-// model's own preprocessing) or letterboxed, on the real frames the tests use, with boxes drawn
+// CenterNet input size and resize mode against recall: 512 / 384 / 320 square and the
+// aspect-matched 512x384 / 512x288, stretched (the TF.js model's own preprocessing) or letterboxed, on the real frames the tests use, with boxes drawn
 // by hand. Prints a Markdown table (docs/PERFORMANCE.md); asserts nothing.
 //
 //   bench_detector_sizes [--threshold 0.3] [--reps 5] [--backend xnnpack] [--draw DIR]
@@ -145,23 +145,25 @@ int main(int argc, char** argv) {
     }
   }
   struct Config {
-    int size;
+    int width, height;
     std::string resize;
     std::unique_ptr<detect::Detector> det;
     std::vector<double> ms, cpu;
   };
   std::vector<Config> configs;
-  for (int size : {512, 384, 320}) {
+  // Square sizes, then the aspect-matched conversions 512x384 (4:3, vtest's 768x576) and 512x288
+  // (16:9, cw_example_1's 1920x1080; pose_example's 860x480 is close to it).
+  const std::pair<int, int> sizes[] = {{512, 512}, {384, 384}, {320, 320}, {512, 384}, {512, 288}};
+  for (const auto& [w, h] : sizes) {
     for (const char* resize : {"stretch", "letterbox"}) {
       detect::DetectorConfig c;
-      c.input_width = c.input_height = size;
+      c.input_width = w;
+      c.input_height = h;
       c.resize = resize;
       c.backend = backend;
       c.num_threads = 1;
       c.score_threshold = threshold;
-      if (size != 512)
-        c.model_path = core::ModelDir() + "/centernet-" + std::to_string(size) + ".onnx";
-      configs.push_back({size, resize, detect::Detector::Create(c), {}});
+      configs.push_back({w, h, resize, detect::Detector::Create(c), {}, {}});
     }
   }
   std::map<std::pair<size_t, size_t>, Score> scores;  // (config, frame)
@@ -180,7 +182,8 @@ int main(int argc, char** argv) {
               d.cls == core::ObjectClass::kPerson ? cv::Scalar(0, 0, 255) : cv::Scalar(255, 0, 0),
               1);
         }
-        cv::imwrite(draw + "/" + std::to_string(configs[c].size) + "_" + configs[c].resize + "_" +
+        cv::imwrite(draw + "/" + std::to_string(configs[c].width) + "x" +
+                        std::to_string(configs[c].height) + "_" + configs[c].resize + "_" +
                         std::to_string(f) + ".png",
                     img);
       }
@@ -213,7 +216,8 @@ int main(int argc, char** argv) {
     auto ms = configs[c].ms, cpu = configs[c].cpu;
     std::sort(ms.begin(), ms.end());
     std::sort(cpu.begin(), cpu.end());
-    std::printf("| %d | %s | %.1f / %.1f |", configs[c].size, configs[c].resize.c_str(),
+    std::printf("| %dx%d | %s | %.1f / %.1f |", configs[c].width, configs[c].height,
+                configs[c].resize.c_str(),
                 cpu[cpu.size() / 2], ms[ms.size() / 2]);
     int p = 0, pf = 0, v = 0, vf = 0;
     for (size_t f = 0; f < frames.size(); ++f) {

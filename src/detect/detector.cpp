@@ -63,6 +63,22 @@ std::optional<core::ObjectClass> MapLabel(const std::string& label) {
 
 // --- Config -----------------------------------------------------------------------------------
 
+namespace {
+
+// `input_size: 512` (square) or `input_size: [512, 384]` (width, height).
+void ReadInputSize(const YAML::Node& v, const std::string& at, DetectorConfig* c) {
+  if (!v.IsSequence()) {
+    c->input_width = c->input_height = v.as<int>();
+    return;
+  }
+  const auto wh = v.as<std::vector<int>>();
+  if (wh.size() != 2) throw core::Error(at + ": expected one size or [width, height]");
+  c->input_width = wh[0];
+  c->input_height = wh[1];
+}
+
+}  // namespace
+
 void LoadDetectorConfig(const YAML::Node& node, const std::string& where, DetectorConfig* c) {
   if (!node || node.IsNull()) return;
   if (!node.IsMap()) throw core::Error(where + ": expected a map of detector settings");
@@ -78,7 +94,7 @@ void LoadDetectorConfig(const YAML::Node& node, const std::string& where, Detect
       else if (key == "weights")
         c->weights_path = v.as<std::string>();
       else if (key == "input_size")
-        c->input_width = c->input_height = v.as<int>();
+        ReadInputSize(v, at, c);
       else if (key == "input_width")
         c->input_width = v.as<int>();
       else if (key == "input_height")
@@ -202,13 +218,10 @@ class CenterNetDetector : public Detector {
  public:
   explicit CenterNetDetector(DetectorConfig c) : config_(std::move(c)) {
     // Default model: the conversion for the configured input size (setup converts 512, 384
-    // and 320 from the same weights; docs/MODELS.md).
+    // and 320 square and the aspect-matched 512x384 and 512x288 from the same weights;
+    // docs/MODELS.md).
     if (config_.model_path.empty()) {
-      const bool square = config_.input_width == config_.input_height;
-      config_.model_path =
-          core::ModelDir() + (square && config_.input_width != 512
-                                  ? "/centernet-" + std::to_string(config_.input_width) + ".onnx"
-                                  : "/centernet.onnx");
+      config_.model_path = DefaultCenterNetPath(config_.input_width, config_.input_height);
     }
     RequireFile(config_.model_path, "CenterNet model");
     labels_ = config_.labels.empty() ? CocoLabels() : config_.labels;
@@ -541,6 +554,14 @@ std::unique_ptr<Detector> Detector::Create(const DetectorConfig& config) {
   if (config.num_threads > 0 && config.kind != "centernet") cv::setNumThreads(config.num_threads);
   if (config.kind == "centernet") return std::make_unique<CenterNetDetector>(config);
   return std::make_unique<YoloDetector>(config);
+}
+
+std::string DefaultCenterNetPath(int input_width, int input_height) {
+  const std::string dir = core::ModelDir();
+  if (input_width == 512 && input_height == 512) return dir + "/centernet.onnx";
+  if (input_width == input_height) return dir + "/centernet-" + std::to_string(input_width) + ".onnx";
+  return dir + "/centernet-" + std::to_string(input_width) + "x" + std::to_string(input_height) +
+         ".onnx";
 }
 
 }  // namespace p2cws::detect

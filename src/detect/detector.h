@@ -22,6 +22,9 @@
 // Example config (YAML, `detector:` section of a run config):
 //   detector: {kind: centernet, model: models/cache/centernet.onnx, input_size: 512,
 //              score_threshold: 0.3, nms_iou_threshold: 0.5, backend: auto, resize: stretch}
+//   input_size: [512, 384] (width, height) with no model loads centernet-512x384.onnx, the
+//   aspect-matched conversion for 4:3 cameras ([512, 288] for 16:9): the 512 model's horizontal
+//   resolution without stretching at 75 % (56 %) of its cost.
 #pragma once
 
 #include <memory>
@@ -39,8 +42,7 @@ namespace p2cws::detect {
 
 struct DetectorConfig {
   std::string kind = "centernet";  // centernet | yolo-darknet | yolo-onnx
-  std::string model_path;          // .onnx, or the Darknet .cfg; empty: <model dir>/centernet.onnx
-                                   // (input 384 / 320: centernet-384.onnx / centernet-320.onnx)
+  std::string model_path;          // .onnx, or the Darknet .cfg; empty: DefaultCenterNetPath()
   std::string weights_path;        // Darknet .weights (yolo-darknet only)
   int input_width = 512;           // network input, pixels (CenterNet native: 512x512)
   int input_height = 512;
@@ -66,6 +68,12 @@ class Detector {
   virtual std::vector<core::Detection> Detect(const cv::Mat& image_bgr) = 0;
   virtual std::string Name() const = 0;
 };
+
+// The converted CenterNet that setup writes for an input size (width, height), in
+// core::ModelDir(): 512x512 -> centernet.onnx, other squares -> centernet-<size>.onnx (384,
+// 320), others -> centernet-<width>x<height>.onnx (512x384 for 4:3 cameras, 512x288 for 16:9).
+// The file may not exist (Create() says so).
+std::string DefaultCenterNetPath(int input_width, int input_height);
 
 // --- Decoding helpers (exposed for tests) -----------------------------------------------------
 

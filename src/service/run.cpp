@@ -12,12 +12,12 @@
 #include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/videoio.hpp>
 #include <set>
 
 #include "core/error.h"
 #include "core/paths.h"
 #include "features/feature_csv.h"
+#include "io/annotated_video.h"
 #include "io/json.h"
 #include "io/jsonl_writer.h"
 #include "io/vehicle_report.h"
@@ -41,18 +41,6 @@ double Percentile(std::vector<double> v, double q) {
   return v[std::clamp<size_t>(rank, 1, v.size()) - 1];
 }
 
-// Opens an annotated-video writer: MP4 (mp4v) when the OpenCV build can, else MJPG AVI.
-cv::VideoWriter OpenVideoWriter(const std::string& dir, double fps, cv::Size size,
-                                std::string* path) {
-  cv::VideoWriter w;
-  *path = dir + "/annotated.mp4";
-  w.open(*path, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
-  if (w.isOpened()) return w;
-  *path = dir + "/annotated.avi";
-  w.open(*path, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps, size);
-  if (!w.isOpened()) throw core::Error("run: cannot create an annotated video in '" + dir + "'");
-  return w;
-}
 }  // namespace
 
 io::SiteOverlay MakeSiteOverlay(const site::Site& site) {
@@ -173,10 +161,6 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
     co.t_us = true;
     csv = std::make_unique<features::FeatureCsvWriter>(a.out + "/features.csv", co);
   }
-  std::string video_path;
-  cv::VideoWriter video;
-  if (!a.no_video)
-    video = OpenVideoWriter(a.out, source->Fps(), {source->Width(), source->Height()}, &video_path);
   std::unique_ptr<V2xPublisher> v2x_out;
   if (!a.pcap.empty()) {
     if (!pipeline->WarningsActive() || !cfg.site->reference)
@@ -191,11 +175,17 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   std::unique_ptr<io::JsonlWriter> events;
   if (pipeline->WarningsActive())
     events = std::make_unique<io::JsonlWriter>(a.out + "/events.jsonl");
-  io::Annotator annotator;
-  if (cfg.site) annotator.SetOverlay(MakeSiteOverlay(*cfg.site));
-  if (cfg.site && cfg.site->ground) {
-    const site::GroundPlane g = *cfg.site->ground;
-    annotator.SetGroundToImage([g](const cv::Point2d& m) { return g.ToPx(m); });
+  // The annotated video is drawn and encoded on its own thread (io/annotated_video.h).
+  std::unique_ptr<io::AnnotatedVideoWriter> video;
+  if (!a.no_video) {
+    io::Annotator annotator;
+    if (cfg.site) annotator.SetOverlay(MakeSiteOverlay(*cfg.site));
+    if (cfg.site && cfg.site->ground) {
+      const site::GroundPlane g = *cfg.site->ground;
+      annotator.SetGroundToImage([g](const cv::Point2d& m) { return g.ToPx(m); });
+    }
+    video = std::make_unique<io::AnnotatedVideoWriter>(
+        a.out, source->Fps(), cv::Size(source->Width(), source->Height()), std::move(annotator));
   }
   std::map<std::string, int64_t> event_counts;
   std::map<uint64_t, core::Level> conflict_max_level;
@@ -246,15 +236,13 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
                    p.features, p.has_pose, p.in_road ? 1 : 0, p.t_us);
     }
     jsonl.Write(io::ToJson(r));
-    if (video.isOpened()) {
+    if (video) {
       char status[160];
       std::snprintf(status, sizeof(status),
                     "frame %lld  %zu detections  %zu tracks  %zu poses  %zu pedestrians",
                     static_cast<long long>(frame.index), r.detections.size(), r.tracks.size(),
                     r.poses.size(), r.pedestrians.size());
-      cv::Mat canvas = frame.image_bgr.clone();
-      annotator.Draw(r, status, &canvas);
-      video.write(canvas);
+      video->Submit(frame.image_bgr.clone(), r, status);
     }
     if (progress) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -299,7 +287,7 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
     }
     while (ahead.Pending() > 0) next();
   }
-  video.release();
+  if (video) video->Close();
   if (csv) csv->Close();
   // The file ended: a termination DENM for every conflict still broadcast (as a service does
   // at shutdown), so the pcap never ends on a live warning.
@@ -320,7 +308,7 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
                             {"failures", st.failures[s]}};
   }
   nlohmann::json outputs = {{"jsonl", a.out + "/frames.jsonl"},
-                            {"video", video_path},
+                            {"video", video ? video->Path() : std::string()},
                             {"summary", a.out + "/summary.json"}};
   if (csv) outputs["features"] = a.out + "/features.csv";
   if (events) outputs["events"] = a.out + "/events.jsonl";

@@ -7,8 +7,10 @@
 #include <filesystem>
 #include <fstream>
 #include <opencv2/core.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "core/error.h"
+#include "core/paths.h"
 #include "detect/detector.h"
 
 namespace p2cws::detect {
@@ -195,6 +197,29 @@ TEST_P(TinyYoloOnnx, DecodesKnownBoxes) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Layouts, TinyYoloOnnx, ::testing::Values("v5", "v8"));
+
+TEST(DetectorConfig, InputSizeIsOneSizeOrWidthAndHeight) {
+  DetectorConfig c;
+  LoadDetectorConfig(YAML::Load("{input_size: 384}"), "site.yaml: detector", &c);
+  EXPECT_EQ(c.input_width, 384);
+  EXPECT_EQ(c.input_height, 384);
+  LoadDetectorConfig(YAML::Load("{input_size: [512, 288]}"), "site.yaml: detector", &c);
+  EXPECT_EQ(c.input_width, 512);  // width first
+  EXPECT_EQ(c.input_height, 288);
+  try {
+    LoadDetectorConfig(YAML::Load("{input_size: [512]}"), "site.yaml: detector", &c);
+    FAIL() << "no error";
+  } catch (const core::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("site.yaml: detector.input_size"), std::string::npos)
+        << e.what();
+  }
+  // The file setup converts for each size (models/manifest).
+  const std::string dir = core::ModelDir();
+  EXPECT_EQ(DefaultCenterNetPath(512, 512), dir + "/centernet.onnx");
+  EXPECT_EQ(DefaultCenterNetPath(384, 384), dir + "/centernet-384.onnx");
+  EXPECT_EQ(DefaultCenterNetPath(512, 384), dir + "/centernet-512x384.onnx");
+  EXPECT_EQ(DefaultCenterNetPath(512, 288), dir + "/centernet-512x288.onnx");
+}
 
 TEST(DetectorCreate, BadInputIsAClearError) {
   DetectorConfig c;

@@ -58,15 +58,12 @@ const core::BoxTlwhPx kVtest200Vehicles[] = {{652, 43, 72, 53}, {733, 50, 35, 42
 // two weak false persons (a sign post and a stone, scores ~0.3) are allowed; above 0.5 only the
 // seven people remain (they score 0.55-0.65). The van is reported as car and as truck (NMS is
 // per class), so three vehicle boxes at most.
-TEST(CenterNetReal, FindsTheSevenPeopleAndTwoVehiclesOnVtestFrame200) {
-  const std::string video = core::DemoVideo();
-  P2CWS_REQUIRE_VIDEO(video);
-  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
-  cv::VideoCapture cap(video);
+void ExpectTheSevenPeopleAndTwoVehiclesOnVtestFrame200(const DetectorConfig& config) {
+  cv::VideoCapture cap(core::DemoVideo());
   ASSERT_TRUE(cap.isOpened());
   cv::Mat frame;
   for (int i = 0; i <= 200; ++i) ASSERT_TRUE(cap.read(frame)) << "frame " << i;
-  auto dets = MakeCenterNet()->Detect(frame);
+  auto dets = Detector::Create(config)->Detect(frame);
   int persons = 0, confident_persons = 0, vehicles = 0;
   for (const auto& d : dets) {
     persons += d.cls == core::ObjectClass::kPerson;
@@ -93,6 +90,24 @@ TEST(CenterNetReal, FindsTheSevenPeopleAndTwoVehiclesOnVtestFrame200) {
   EXPECT_LE(persons, 9);
   EXPECT_GE(vehicles, 2);
   EXPECT_LE(vehicles, 3);
+}
+
+TEST(CenterNetReal, FindsTheSevenPeopleAndTwoVehiclesOnVtestFrame200) {
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  ExpectTheSevenPeopleAndTwoVehiclesOnVtestFrame200(DetectorConfig());
+}
+
+// The aspect-matched 512x384 conversion (4:3, vtest's 768x576: the 512 model's horizontal
+// resolution, nothing stretched) loaded by its size alone, with no model path: the same people
+// and vehicles.
+TEST(CenterNetReal, AspectMatched512x384FindsTheSameOnVtestFrame200) {
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet-512x384.onnx"));
+  DetectorConfig c;
+  c.input_width = 512;
+  c.input_height = 384;
+  ExpectTheSevenPeopleAndTwoVehiclesOnVtestFrame200(c);
 }
 
 TEST(CenterNetReal, EmptyAndPeoplelessImages) {

@@ -1,4 +1,4 @@
-p2cws_add_test(test_io SOURCES test_vehicle_report.cpp LIBS p2cws_io)
+p2cws_add_test(test_io SOURCES test_vehicle_report.cpp test_annotated_video.cpp LIBS p2cws_io)
 # Against a local RTSP server (tools/rtsp_test_server.py) and the demo video.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MOSQUITTO_IO_TEST REQUIRED IMPORTED_TARGET libmosquitto)
