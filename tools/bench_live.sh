@@ -9,7 +9,8 @@
 # warnings included), the runtime's `latency_ms`.
 #
 #   tools/bench_live.sh [SECONDS=60] [OUT=out/bench-live] [POSE=lite] [PIPELINE_THREADS=2]
-#                       [DETECTOR_INPUT=512] [DETECTOR_RESIZE=stretch] [POSE_FAR_RATE_HZ=]
+#                       [DETECTOR_INPUT=512 | WxH, e.g. 512x288] [DETECTOR_RESIZE=stretch]
+#                       [POSE_FAR_RATE_HZ=]
 #                       [DETECT_EVERY_N_FRAMES_MAX=] (the adaptive detect interval)
 #
 # Prints serve's JSON summary and one line: captured / processed FPS, dropped, latency p50 /
@@ -42,7 +43,9 @@ python3 "$ROOT/tools/scale_site.py" "$ROOT/sites/vtest.yaml" 1920 1080 "$OUT/sit
 # The site file carries the pipeline sections too (serve's pipeline.config): set the detector.
 python3 - "$OUT/site-1080p.yaml" "$DET" "$RESIZE" "$FAR" "$KMAX" <<'PY'
 import sys, yaml
-path, size, resize, far, kmax = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5]
+path, size, resize, far, kmax = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5]
+# 512 (square) or WxH, e.g. 512x288: the aspect-matched conversion for 16:9 (models/manifest)
+size = [int(v) for v in size.split("x")] if "x" in size else int(size)
 site = yaml.safe_load(open(path))
 site.setdefault("detector", {}).update({"input_size": size, "resize": resize})
 if far:
