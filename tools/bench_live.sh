@@ -12,6 +12,12 @@
 #                       [DETECTOR_INPUT=512 | WxH, e.g. 512x288] [DETECTOR_RESIZE=stretch]
 #                       [POSE_FAR_RATE_HZ=]
 #                       [DETECT_EVERY_N_FRAMES_MAX=] (the adaptive detect interval)
+#                       [SOURCE=file | rtsp]
+#
+# SOURCE=rtsp serves the same H.264 over RTSP from 127.0.0.1 (tools/rtsp_test_server.py
+# --passthrough: packets only, no encoding on this machine, paced at the file's timestamps) and
+# serve reads rtsp://127.0.0.1:PORT/cam, as from a camera on the network; the file source
+# decodes the same stream on the capture thread without the network.
 #
 # Prints serve's JSON summary and one line: captured / processed FPS, dropped, latency p50 /
 # p99, pedestrians analysed per second, peak RSS. Everything stays on this machine.
@@ -24,6 +30,7 @@ DET=${5:-512}
 RESIZE=${6:-stretch}
 FAR=${7:-}
 KMAX=${8:-}
+SOURCE=${9:-file}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 BIN=${P2CWS_BIN:-$ROOT/build/p2cws}
 SRC=${P2CWS_DEMO_VIDEO:-/usr/share/doc/opencv-doc/examples/data/vtest.avi}
@@ -54,9 +61,24 @@ if kmax:
     site.setdefault("schedule", {})["detect_every_n_frames_max"] = int(kmax)
 open(path, "w").write(yaml.safe_dump(site, sort_keys=False, default_flow_style=None, width=100))
 PY
+URI=$VIDEO
+SERVER_PID=
+if [ "$SOURCE" = rtsp ]; then
+  PORT=$((20000 + RANDOM % 20000))
+  /usr/bin/python3 "$ROOT/tools/rtsp_test_server.py" --port "$PORT" --file "$VIDEO" --passthrough \
+    > "$OUT/rtsp.log" 2>&1 &
+  SERVER_PID=$!
+  trap 'kill "$SERVER_PID" 2> /dev/null || true' EXIT
+  for _ in $(seq 50); do grep -q READY "$OUT/rtsp.log" && break; sleep 0.1; done
+  grep -q READY "$OUT/rtsp.log" || { echo "bench_live: RTSP server did not start:" >&2; cat "$OUT/rtsp.log" >&2; exit 1; }
+  URI=rtsp://127.0.0.1:$PORT/cam
+elif [ "$SOURCE" != file ]; then
+  echo "bench_live: SOURCE must be file or rtsp, not '$SOURCE'" >&2
+  exit 2
+fi
 cat > "$OUT/service.yaml" <<YAML
 rsu_id: bench-live
-source: {uri: $VIDEO, realtime: true}
+source: {uri: $URI, realtime: true}
 site: $OUT/site-1080p.yaml
 pipeline: {enabled: true, config: $OUT/site-1080p.yaml, pose_variant: $POSE}
 http: {enabled: false}
@@ -69,12 +91,18 @@ YAML
   exit 1
 }
 cat "$OUT/summary.json"
-python3 - "$OUT/summary.json" "$POSE" "$PT" "$DET" "$RESIZE" <<'PY'
+if [ -n "$SERVER_PID" ]; then
+  # The stand-in camera shares the cores: say how much of them it took.
+  ticks=$(awk '{print $14 + $15}' "/proc/$SERVER_PID/stat" 2> /dev/null || echo 0)
+  echo "bench_live: the RTSP server used $(awk -v t="$ticks" -v hz="$(getconf CLK_TCK)" \
+    -v s="$SECS" 'BEGIN { printf "%.1f", 100 * t / hz / s }') % of one core" >&2
+fi
+python3 - "$OUT/summary.json" "$POSE" "$PT" "$DET" "$RESIZE" "$SOURCE" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
 f, p = s["frames"], s.get("pipeline") or {}
 w = s["wall_s"]
-print(f"1080p30 live, pose {sys.argv[2]} (far {p.get('poses_far_from_crosswalks', 0)} crops), detector {sys.argv[4]} {sys.argv[5]}, pipeline threads "
+print(f"1080p30 live from {sys.argv[6]}, pose {sys.argv[2]} (far {p.get('poses_far_from_crosswalks', 0)} crops), detector {sys.argv[4]} {sys.argv[5]}, pipeline threads "
       f"{sys.argv[3]}: {w:.0f} s, captured {f['captured'] / w:.1f} fps, processed "
       f"{f['processed'] / w:.1f} fps, dropped at capture {f['dropped_capture']} "
       f"({100 * f['dropped_capture'] / max(1, f['captured']):.0f} %), glass-to-decision p50 "

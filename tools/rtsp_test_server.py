@@ -6,6 +6,9 @@ video file decoded and re-encoded, as MJPEG over RTP at rtsp://127.0.0.1:PORT/ca
   tools/rtsp_test_server.py --port 8554                 # moving test pattern, 10 fps, 320x240
   tools/rtsp_test_server.py --port 8554 --file vtest.avi
   tools/rtsp_test_server.py --port 8554 --frozen        # the same image forever (frozen camera)
+  tools/rtsp_test_server.py --port 8554 --file cam.mp4 --passthrough
+                     # the file's own H.264 as RTP/H.264, no decoding or re-encoding here (paced
+                     # at its timestamps, as a camera sends it: tools/bench_live.sh ... rtsp)
 
 Binds to 127.0.0.1 only. Prints "READY" on stdout once listening. Stop it with SIGTERM / SIGKILL.
 """
@@ -28,7 +31,11 @@ def main():
     ap.add_argument("--width", type=int, default=320)
     ap.add_argument("--height", type=int, default=240)
     ap.add_argument("--frozen", action="store_true", help="serve one still image forever")
+    ap.add_argument("--passthrough", action="store_true",
+                    help="with --file (MP4, H.264): send its H.264 as it is (RTP/H.264)")
     a = ap.parse_args()
+    if a.passthrough and not a.file:
+        ap.error("--passthrough needs --file")
 
     Gst.init(None)
     caps = f"video/x-raw,width={a.width},height={a.height},framerate={a.fps}/1"
@@ -43,6 +50,10 @@ def main():
     # RTP/JPEG carries 4:2:0 only.
     launch = (f"( {src} ! videoconvert ! video/x-raw,format=I420 ! jpegenc quality=80 ! "
               f"rtpjpegpay name=pay0 pt=26 )")
+    if a.passthrough:
+        # SPS/PPS before every key frame, so that a client can start mid-stream.
+        launch = (f"( filesrc location={a.file} ! qtdemux ! h264parse config-interval=-1 ! "
+                  f"rtph264pay name=pay0 pt=96 config-interval=-1 )")
 
     server = GstRtspServer.RTSPServer()
     server.set_address("127.0.0.1")
