@@ -1,6 +1,7 @@
 // CenterNet input size and resize mode against recall: 512 / 384 / 320 square and the
-// aspect-matched 512x384 / 512x288, stretched (the TF.js model's own preprocessing) or letterboxed, on the real frames the tests use, with boxes drawn
-// by hand. Prints a Markdown table (docs/PERFORMANCE.md); asserts nothing.
+// aspect-matched 512x384 / 512x288, stretched (the TF.js model's own preprocessing) or letterboxed,
+// on the real frames the tests use, with boxes drawn by hand. Prints a Markdown table
+// (docs/PERFORMANCE.md); asserts nothing.
 //
 //   bench_detector_sizes [--threshold 0.3] [--reps 5] [--backend xnnpack] [--draw DIR]
 //
@@ -217,8 +218,7 @@ int main(int argc, char** argv) {
     std::sort(ms.begin(), ms.end());
     std::sort(cpu.begin(), cpu.end());
     std::printf("| %dx%d | %s | %.1f / %.1f |", configs[c].width, configs[c].height,
-                configs[c].resize.c_str(),
-                cpu[cpu.size() / 2], ms[ms.size() / 2]);
+                configs[c].resize.c_str(), cpu[cpu.size() / 2], ms[ms.size() / 2]);
     int p = 0, pf = 0, v = 0, vf = 0;
     for (size_t f = 0; f < frames.size(); ++f) {
       const Score& s = scores[{c, f}];

@@ -559,7 +559,8 @@ std::unique_ptr<Detector> Detector::Create(const DetectorConfig& config) {
 std::string DefaultCenterNetPath(int input_width, int input_height) {
   const std::string dir = core::ModelDir();
   if (input_width == 512 && input_height == 512) return dir + "/centernet.onnx";
-  if (input_width == input_height) return dir + "/centernet-" + std::to_string(input_width) + ".onnx";
+  if (input_width == input_height)
+    return dir + "/centernet-" + std::to_string(input_width) + ".onnx";
   return dir + "/centernet-" + std::to_string(input_width) + "x" + std::to_string(input_height) +
          ".onnx";
 }

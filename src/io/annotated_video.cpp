@@ -74,8 +74,8 @@ void AnnotatedVideoWriter::Loop() {
       ok = false;
       std::lock_guard<std::mutex> lock(mu_);
       if (failures_ == 0) {
-        spdlog::warn("annotated video {}: frame {} not written: {}", path_,
-                     item.result.frame_index, e.what());
+        spdlog::warn("annotated video {}: frame {} not written: {}", path_, item.result.frame_index,
+                     e.what());
       }
     }
     std::lock_guard<std::mutex> lock(mu_);

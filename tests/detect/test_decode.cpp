@@ -1,13 +1,13 @@
 // Decoding logic of the detectors on hand-made tensors and self-written tiny networks.
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <yaml-cpp/yaml.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/core.hpp>
-#include <yaml-cpp/yaml.h>
 
 #include "core/error.h"
 #include "core/paths.h"

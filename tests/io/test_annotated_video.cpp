@@ -29,8 +29,9 @@ cv::Mat Image(int i) {
   cv::Mat m(120, 160, CV_8UC3);
   for (int y = 0; y < m.rows; ++y)
     for (int x = 0; x < m.cols; ++x)
-      m.at<cv::Vec3b>(y, x) = cv::Vec3b(static_cast<uchar>((x + 7 * i) % 256),
-                                        static_cast<uchar>((y * 2) % 256), static_cast<uchar>(i * 9));
+      m.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(static_cast<uchar>((x + 7 * i) % 256), static_cast<uchar>((y * 2) % 256),
+                    static_cast<uchar>(i * 9));
   return m;
 }
 
