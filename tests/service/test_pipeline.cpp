@@ -380,6 +380,26 @@ TEST(Pipeline, ZeroPoseBudgetEstimatesNothing) {
   EXPECT_EQ(p->Stats().calls[kStagePose], 0);
 }
 
+// configs/realtime-2core.yaml layered over the demo site (`p2cws run --site --config`): its two
+// keys change, the site's other detector and pose keys stay.
+TEST(PipelineConfig, Realtime2CorePresetChangesOnlyItsKeys) {
+  const std::string root = P2CWS_SOURCE_DIR;
+  const PipelineConfig site = LoadRunConfig(root + "/sites/vtest.yaml", "");
+  const PipelineConfig fast =
+      LoadRunConfig(root + "/sites/vtest.yaml", root + "/configs/realtime-2core.yaml");
+  EXPECT_EQ(fast.detector.input_width, 512);
+  EXPECT_EQ(fast.detector.input_height, 384);
+  EXPECT_EQ(fast.pose.variant, "lite");
+  EXPECT_EQ(site.pose.variant, "full");
+  EXPECT_EQ(site.detector.input_height, 512);
+  EXPECT_FLOAT_EQ(fast.detector.score_threshold, site.detector.score_threshold);
+  EXPECT_FLOAT_EQ(fast.detector.score_threshold, 0.2f);  // the site's, not the default 0.3
+  EXPECT_FLOAT_EQ(fast.pose.roi_scale, site.pose.roi_scale);
+  EXPECT_EQ(fast.schedule.detect_every_n_frames, 1);  // detection on every frame
+  ASSERT_TRUE(fast.site);
+  EXPECT_EQ(fast.site->crosswalks.size(), site.site->crosswalks.size());
+}
+
 TEST(PipelineConfig, ErrorsNameFileAndKey) {
   const std::string path = ::testing::TempDir() + "/p2cws_bad_config.yaml";
   { std::ofstream(path) << "detector:\n  score_treshold: 0.4\n"; }
