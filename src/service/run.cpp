@@ -287,7 +287,13 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
     }
     while (ahead.Pending() > 0) next();
   }
-  if (video) video->Close();
+  if (video) {
+    video->Close();
+    if (video->Failures() > 0) {
+      spdlog::warn("annotated video {}: {} of {} frames could not be drawn or encoded",
+                   video->Path(), video->Failures(), video->Failures() + video->Written());
+    }
+  }
   if (csv) csv->Close();
   // The file ended: a termination DENM for every conflict still broadcast (as a service does
   // at shutdown), so the pcap never ends on a live warning.
@@ -364,6 +370,8 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
                             {"frames_tracker_predicted", st.detector_frames_predicted},
                             {"tracks_freed", st.tracks_freed},
                             {"decode_failures", ss.decode_failures},
+                            {"video_frames_written", video ? video->Written() : 0},
+                            {"video_frames_failed", video ? video->Failures() : 0},
                             {"warnings", warnings},
                             {"v2x", v2x_out ? v2x_out->Stats() : nlohmann::json(nullptr)},
                             {"stages", stages},

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "common/run_cli.h"
 #include "common/test_paths.h"
@@ -97,6 +98,13 @@ TEST(RunCli, WritesVideoJsonlAndSummaryOnTheDemoVideo) {
   EXPECT_LT(summary.at("peak_rss_mb").get<double>(), 8192);
   const std::string video = summary.at("outputs").at("video");
   EXPECT_GT(std::filesystem::file_size(video), 10000u);
+  // Every frame reached the annotated video (drawn and encoded on the writer thread).
+  EXPECT_EQ(summary.at("video_frames_written"), 12);
+  EXPECT_EQ(summary.at("video_frames_failed"), 0);
+  cv::VideoCapture cap(video);
+  int decoded = 0;
+  for (cv::Mat f; cap.read(f);) ++decoded;
+  EXPECT_EQ(decoded, 12);
 }
 
 TEST(BadInput, MissingVideoIsAClearError) {
