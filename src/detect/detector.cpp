@@ -222,6 +222,15 @@ class CenterNetDetector : public Detector {
     // docs/MODELS.md).
     if (config_.model_path.empty()) {
       config_.model_path = DefaultCenterNetPath(config_.input_width, config_.input_height);
+      if (!core::FileExists(config_.model_path)) {
+        throw core::Error("detector: no converted CenterNet for a " +
+                          std::to_string(config_.input_width) + "x" +
+                          std::to_string(config_.input_height) + " input ('" + config_.model_path +
+                          "' not found): setup converts 512, 384, 320, [512, 384] and "
+                          "[512, 288]; for another size set detector.model to a conversion "
+                          "(tools/tfjs2onnx.py --input-size H,W), or run scripts/setup.sh if "
+                          "the models are not installed");
+      }
     }
     RequireFile(config_.model_path, "CenterNet model");
     labels_ = config_.labels.empty() ? CocoLabels() : config_.labels;

@@ -219,6 +219,19 @@ TEST(DetectorConfig, InputSizeIsOneSizeOrWidthAndHeight) {
   EXPECT_EQ(DefaultCenterNetPath(384, 384), dir + "/centernet-384.onnx");
   EXPECT_EQ(DefaultCenterNetPath(512, 384), dir + "/centernet-512x384.onnx");
   EXPECT_EQ(DefaultCenterNetPath(512, 288), dir + "/centernet-512x288.onnx");
+  // A size setup does not convert: the error says which sizes exist and how to get another.
+  DetectorConfig odd;
+  odd.input_width = 640;
+  odd.input_height = 480;
+  try {
+    Detector::Create(odd);
+    FAIL() << "no error";
+  } catch (const core::Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("640x480"), std::string::npos) << m;
+    EXPECT_NE(m.find("[512, 384]"), std::string::npos) << m;
+    EXPECT_NE(m.find("detector.model"), std::string::npos) << m;
+  }
 }
 
 TEST(DetectorCreate, BadInputIsAClearError) {
