@@ -99,10 +99,11 @@ TEST(AnnotatedVideoWriter, SameVideoAsDrawingOnTheCallersThreadInOrder) {
 }
 
 TEST(AnnotatedVideoWriter, AFrameThatCannotBeDrawnIsCountedAndTheRestGoOut) {
+  // A float image: the encoder refuses it (OpenCV asserts 8-bit depth), the writer counts it.
   const std::string dir = TempDir("bad");
   AnnotatedVideoWriter w(dir, 10.0, {160, 120}, Annotator());
   w.Submit(Image(0), Result(0), "ok");
-  w.Submit(cv::Mat(120, 160, CV_32FC2), Result(1), "not a BGR image");  // Draw refuses it
+  w.Submit(cv::Mat(120, 160, CV_32FC2), Result(1), "not a BGR image");  // not 8-bit: refused
   w.Submit(Image(2), Result(2), "ok");
   const std::string path = w.Path();
   w.Close();
