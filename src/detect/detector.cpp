@@ -231,8 +231,9 @@ class CenterNetDetector : public Detector {
                           "(tools/tfjs2onnx.py --input-size H,W), or run scripts/setup.sh if "
                           "the models are not installed");
       }
+    } else {
+      RequireFile(config_.model_path, "CenterNet model");
     }
-    RequireFile(config_.model_path, "CenterNet model");
     labels_ = config_.labels.empty() ? CocoLabels() : config_.labels;
     nn::ModelOptions o;
     o.num_threads = config_.num_threads;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <exception>
+#include <string>
 #include <utility>
 
 #include "core/error.h"
@@ -66,20 +67,20 @@ void AnnotatedVideoWriter::Loop() {
       queue_.pop_front();
       changed_.notify_all();  // a blocked Submit() may go on
     }
-    bool ok = true;
+    std::string error;
     try {
       annotator_.Draw(item.result, item.status, &item.image);
       writer_.write(item.image);
     } catch (const std::exception& e) {
-      ok = false;
-      std::lock_guard<std::mutex> lock(mu_);
-      if (failures_ == 0) {
-        spdlog::warn("annotated video {}: frame {} not written: {}", path_, item.result.frame_index,
-                     e.what());
-      }
+      error = e.what();
     }
     std::lock_guard<std::mutex> lock(mu_);
-    (ok ? written_ : failures_)++;
+    if (error.empty()) {
+      ++written_;
+    } else if (failures_++ == 0) {
+      spdlog::warn("annotated video {}: frame {} not written: {}", path_, item.result.frame_index,
+                   error);
+    }
   }
 }
 
