@@ -4,9 +4,11 @@
 #include <xnnpack.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <opencv2/core/utils/logger.hpp>
@@ -14,6 +16,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "nn/pointwise.h"
 
 namespace p2cws::nn {
 
@@ -137,7 +140,7 @@ class XnnpackModel : public Model {
                           " threads");
     }
     try {
-      Build();
+      Build(o.own_pointwise);
     } catch (...) {
       Release();
       throw;
@@ -150,6 +153,10 @@ class XnnpackModel : public Model {
 
   void Run() override {
     for (const Step& s : steps_) {
+      if (s.pointwise) {
+        RunPointwise(*s.pointwise);
+        continue;
+      }
       const xnn_status st =
           s.runtime ? xnn_invoke_runtime(s.runtime) : xnn_run_operator(s.copy, pool_);
       if (st != xnn_status_success) {
@@ -158,15 +165,106 @@ class XnnpackModel : public Model {
     }
   }
 
+  int PointwiseSteps() const override { return static_cast<int>(pointwise_.size()); }
+  int FusedAdds() const override {
+    return static_cast<int>(std::count_if(pointwise_.begin(), pointwise_.end(),
+                                          [](const auto& p) { return p->residual != nullptr; }));
+  }
+
   const float* Output(int index) const override {
     return buffers_.at(graph_.outputs.at(index))->get();
   }
 
  private:
-  struct Step {
-    xnn_runtime_t runtime = nullptr;  // a segment, or
-    xnn_operator_t copy = nullptr;    // one piece of a concatenation
+  // A 1x1 convolution run by nn::PointwiseWeights, with the residual Add it feeds when fused.
+  struct PointwiseStep {
+    PointwiseWeights weights;
+    const float* x = nullptr;
+    const float* residual = nullptr;  // null: no Add fused
+    float* y = nullptr;
+    size_t pixels = 0;
+    float out_min = 0, out_max = 0;
   };
+  struct Step {
+    xnn_runtime_t runtime = nullptr;           // a segment, or
+    xnn_operator_t copy = nullptr;             // one piece of a concatenation, or
+    const PointwiseStep* pointwise = nullptr;  // a 1x1 convolution of ours
+  };
+  // How Build treats each node.
+  enum class Role { kXnnpack, kConcat, kPointwise, kAbsorbed };
+  struct PointwisePlan {
+    size_t conv = 0;  // the Conv node
+    uint32_t x = 0;   // its input
+    uint32_t residual = kNoValue;
+    uint32_t y = 0;  // the Conv's output, or the fused Add's
+    float out_min = 0, out_max = 0;
+  };
+
+  static void PointwiseTask(void* context, size_t begin, size_t count) {
+    const auto* s = static_cast<const PointwiseStep*>(context);
+    s->weights.Run(s->x, s->residual, s->y, begin, begin + count, s->out_min, s->out_max);
+  }
+
+  void RunPointwise(const PointwiseStep& s) {
+    const size_t threads = pool_ ? pthreadpool_get_threads_count(pool_) : 1;
+    if (threads <= 1 || s.pixels < 16) {
+      s.weights.Run(s.x, s.residual, s.y, 0, s.pixels, s.out_min, s.out_max);
+      return;
+    }
+    // About four pieces per thread, each a multiple of the kernel's 16-row step.
+    const size_t tile = std::max<size_t>(16, (s.pixels / (4 * threads) + 15) / 16 * 16);
+    pthreadpool_parallelize_1d_tile_1d(pool_, &XnnpackModel::PointwiseTask,
+                                       const_cast<PointwiseStep*>(&s), s.pixels, tile, 0);
+  }
+
+  static bool IsPointwise(const NhwcNode& n) {
+    return n.kind == OpKind::kConv && n.kernel_h == 1 && n.kernel_w == 1 && n.stride_h == 1 &&
+           n.stride_w == 1 && n.dilation_h == 1 && n.dilation_w == 1 && n.groups == 1 &&
+           n.pad_top == 0 && n.pad_right == 0 && n.pad_bottom == 0 && n.pad_left == 0;
+  }
+
+  // Which 1x1 convolutions run on our kernels, and which Adds fold into them: an unclamped
+  // convolution whose only consumer is an Add of a same-shape run-time value. The fused step
+  // runs at the Add's place (the residual is ready there; the convolution's input was ready
+  // before), and the convolution's own output is never materialised.
+  std::vector<Role> PlanPointwise(bool enabled, std::map<size_t, PointwisePlan>* plans) const {
+    std::vector<Role> role(graph_.nodes.size(), Role::kXnnpack);
+    for (size_t i = 0; i < graph_.nodes.size(); ++i) {
+      if (!graph_.nodes[i].dead && graph_.nodes[i].kind == OpKind::kConcat) role[i] = Role::kConcat;
+    }
+    if (!enabled) return role;
+    for (size_t i = 0; i < graph_.nodes.size(); ++i) {
+      const NhwcNode& n = graph_.nodes[i];
+      if (n.dead || !IsPointwise(n) || role[i] != Role::kXnnpack) continue;
+      PointwisePlan p;
+      p.conv = i;
+      p.x = n.inputs[0];
+      p.y = n.output;
+      p.out_min = n.out_min;
+      p.out_max = n.out_max;
+      size_t at = i;
+      const auto consumers = graph_.Consumers(n.output);
+      const bool unclamped = std::isinf(n.out_min) && n.out_min < 0 && std::isinf(n.out_max);
+      if (unclamped && consumers.size() == 1 && !graph_.values[n.output].graph_output) {
+        const NhwcNode& add = graph_.nodes[consumers[0].first];
+        const uint32_t other = add.inputs.size() == 2 ? add.inputs[1 - consumers[0].second] : 0;
+        if (add.kind == OpKind::kAdd && add.inputs.size() == 2 && other != n.output &&
+            !graph_.values[other].IsStatic() &&
+            graph_.values[other].shape == graph_.values[n.output].shape &&
+            role[consumers[0].first] == Role::kXnnpack) {
+          at = consumers[0].first;
+          p.residual = other;
+          p.y = add.output;
+          p.out_min = add.out_min;
+          p.out_max = add.out_max;
+          role[i] = Role::kAbsorbed;
+        }
+      }
+      role[at] = Role::kPointwise;
+      (*plans)[at] = p;
+    }
+    return role;
+  }
 
   [[noreturn]] void Fail(const NhwcNode& n, const char* what, xnn_status st) const {
     throw core::Error(path_ + ": XNNPACK rejects node '" + n.name + "' (" + OpKindName(n.kind) +
@@ -183,16 +281,19 @@ class XnnpackModel : public Model {
     pool_ = nullptr;
   }
 
-  // Concat nodes cut the node list into segments, each one XNNPACK runtime; values that cross a
-  // cut (and the graph's input and outputs) live in buffers owned here, set up once.
-  void Build() {
+  // Host steps (Concat nodes, and 1x1 convolutions on our kernels) cut the node list into
+  // segments, each one XNNPACK runtime; values that cross a cut (and the graph's input and
+  // outputs) live in buffers owned here, set up once.
+  void Build(bool own_pointwise) {
+    std::map<size_t, PointwisePlan> plans;
+    const std::vector<Role> role = PlanPointwise(own_pointwise && PointwiseSupported(), &plans);
     std::vector<int> seg_of(graph_.nodes.size(), -1);
-    std::vector<size_t> concats;
+    std::vector<size_t> hosts;
     int seg = 0;
     for (size_t i = 0; i < graph_.nodes.size(); ++i) {
-      if (graph_.nodes[i].dead) continue;
-      if (graph_.nodes[i].kind == OpKind::kConcat) {
-        concats.push_back(i);
+      if (graph_.nodes[i].dead || role[i] == Role::kAbsorbed) continue;
+      if (role[i] != Role::kXnnpack) {
+        hosts.push_back(i);
         seg_of[i] = seg++;  // runs after segment `seg`
       } else {
         seg_of[i] = seg;
@@ -201,40 +302,135 @@ class XnnpackModel : public Model {
     const int segments = seg + 1;
     // Boundary values: used outside the segment that produces them.
     const size_t nv = graph_.values.size();
-    std::vector<int> produced_in(nv, -2);  // -2 none, -1 host (graph input / concat)
+    std::vector<int> produced_in(nv, -2);  // -2 none, -1 host (graph input / host step)
     std::vector<std::set<int>> used_in(nv);
     std::vector<bool> boundary(nv, false);
+    // Steps: segment s is 2s, the host step after it 2s + 1; a value lives from the step that
+    // writes it to the last step that reads it.
+    std::vector<std::pair<int, int>> life(nv, {-1, -1});
+    std::vector<bool> pinned(nv, false);
     produced_in[graph_.input] = -1;
     for (size_t i = 0; i < graph_.nodes.size(); ++i) {
       const NhwcNode& n = graph_.nodes[i];
-      if (n.dead) continue;
-      const bool host = n.kind == OpKind::kConcat;
-      produced_in[n.output] = host ? -1 : seg_of[i];
-      for (uint32_t v : n.inputs) {
+      if (n.dead || role[i] == Role::kAbsorbed) continue;
+      const bool host = role[i] != Role::kXnnpack;
+      std::vector<uint32_t> inputs = n.inputs;
+      uint32_t output = n.output;
+      if (role[i] == Role::kPointwise) {
+        const PointwisePlan& p = plans.at(i);
+        inputs = {p.x};
+        if (p.residual != kNoValue) inputs.push_back(p.residual);
+        output = p.y;
+      }
+      const int step = host ? 2 * seg_of[i] + 1 : 2 * seg_of[i];
+      produced_in[output] = host ? -1 : seg_of[i];
+      life[output].first = step;
+      for (uint32_t v : inputs) {
         if (graph_.values[v].IsStatic()) continue;
         used_in[v].insert(host ? -1 : seg_of[i]);
+        life[v].second = std::max(life[v].second, step);
+      }
+      // A concatenation writes its constant pieces once, at Build: its buffer is its own.
+      if (role[i] == Role::kConcat) {
+        for (uint32_t v : n.inputs) pinned[output] = pinned[output] || graph_.values[v].IsStatic();
       }
     }
+    std::vector<uint32_t> order;  // boundary values by first step
     for (size_t v = 0; v < nv; ++v) {
       if (graph_.values[v].IsStatic() || produced_in[v] == -2) continue;
       boundary[v] = graph_.values[v].graph_input || graph_.values[v].graph_output ||
                     produced_in[v] == -1 || used_in[v].size() > 1 ||
                     (used_in[v].size() == 1 && *used_in[v].begin() != produced_in[v]);
-      if (boundary[v])
-        buffers_[static_cast<uint32_t>(v)] = std::make_unique<Buffer>(graph_.values[v].Count());
+      if (boundary[v]) order.push_back(static_cast<uint32_t>(v));
     }
-    size_t next_concat = 0;
+    std::stable_sort(order.begin(), order.end(),
+                     [&](uint32_t a, uint32_t b) { return life[a].first < life[b].first; });
+    PlaceBuffers(order, life, pinned);
+    size_t next_host = 0;
     for (int s = 0; s < segments; ++s) {
-      BuildSegment(s, seg_of, boundary);
-      if (next_concat < concats.size()) BuildConcat(graph_.nodes[concats[next_concat++]]);
+      BuildSegment(s, seg_of, role, boundary);
+      if (next_host < hosts.size()) {
+        const size_t h = hosts[next_host++];
+        if (role[h] == Role::kConcat) {
+          BuildConcat(graph_.nodes[h]);
+        } else {
+          BuildPointwise(plans.at(h));
+        }
+      }
     }
   }
 
-  void BuildSegment(int s, const std::vector<int>& seg_of, const std::vector<bool>& boundary) {
+  // Boundary values share buffers when their lives do not overlap (a value read in a step and
+  // one written in it never share: XNNPACK may interleave the two). Keeping the working set
+  // this small is what keeps a layer's input in cache for the next one: one buffer per value
+  // made BlazePose full 3 % slower than XNNPACK's own planner with the same kernels. The input
+  // (the caller fills it once, may Run() again), the outputs and concatenations with constant
+  // pieces keep buffers of their own. Best fit among free slots; a slot grows if none fits.
+  void PlaceBuffers(const std::vector<uint32_t>& order,
+                    const std::vector<std::pair<int, int>>& life, const std::vector<bool>& pinned) {
+    struct Slot {
+      size_t floats = 0;
+      int free_after = 0;  // the last step its current value is read in
+      bool own = false;
+      std::vector<uint32_t> values;
+    };
+    std::vector<Slot> slots;
+    for (uint32_t v : order) {
+      const NhwcValue& val = graph_.values[v];
+      const bool own = pinned[v] || val.graph_input || val.graph_output;
+      const size_t need = val.Count();
+      int best = -1;
+      if (!own) {
+        for (size_t k = 0; k < slots.size(); ++k) {
+          const Slot& sl = slots[k];
+          if (sl.own || sl.free_after >= life[v].first) continue;
+          if (best < 0) {
+            best = static_cast<int>(k);
+            continue;
+          }
+          const Slot& b = slots[static_cast<size_t>(best)];
+          const bool fits = sl.floats >= need, best_fits = b.floats >= need;
+          if ((fits && (!best_fits || sl.floats < b.floats)) ||
+              (!fits && !best_fits && sl.floats > b.floats))
+            best = static_cast<int>(k);
+        }
+      }
+      if (best < 0) {
+        slots.emplace_back();
+        best = static_cast<int>(slots.size() - 1);
+      }
+      Slot& sl = slots[static_cast<size_t>(best)];
+      sl.floats = std::max(sl.floats, need);
+      sl.free_after =
+          own ? std::numeric_limits<int>::max() : std::max(life[v].second, life[v].first);
+      sl.own = own;
+      sl.values.push_back(v);
+    }
+    for (const Slot& sl : slots) {
+      storage_.push_back(std::make_unique<Buffer>(sl.floats));
+      for (uint32_t v : sl.values) buffers_[v] = storage_.back().get();
+    }
+  }
+
+  void BuildPointwise(const PointwisePlan& p) {
+    const NhwcNode& conv = graph_.nodes[p.conv];
+    const auto& y_shape = graph_.values[p.y].shape;
+    const size_t cout = y_shape.back();
+    const size_t cin = graph_.values[p.x].shape.back();
+    auto step = std::make_unique<PointwiseStep>(PointwiseStep{
+        PointwiseWeights(graph_.Data(conv.inputs[1]).data(), graph_.Data(conv.inputs[2]).data(),
+                         cout, cin),
+        buffers_.at(p.x)->get(), p.residual == kNoValue ? nullptr : buffers_.at(p.residual)->get(),
+        buffers_.at(p.y)->get(), graph_.values[p.y].Count() / cout, p.out_min, p.out_max});
+    steps_.push_back({nullptr, nullptr, step.get()});
+    pointwise_.push_back(std::move(step));
+  }
+
+  void BuildSegment(int s, const std::vector<int>& seg_of, const std::vector<Role>& role,
+                    const std::vector<bool>& boundary) {
     std::vector<size_t> nodes;
     for (size_t i = 0; i < graph_.nodes.size(); ++i) {
-      if (!graph_.nodes[i].dead && seg_of[i] == s && graph_.nodes[i].kind != OpKind::kConcat)
-        nodes.push_back(i);
+      if (!graph_.nodes[i].dead && seg_of[i] == s && role[i] == Role::kXnnpack) nodes.push_back(i);
     }
     if (nodes.empty()) return;
     // Values of this segment, external ones first (their ids are 0..k-1).
@@ -385,7 +581,9 @@ class XnnpackModel : public Model {
 
   NhwcGraph graph_;  // owns the static weights the runtimes point at
   pthreadpool_t pool_ = nullptr;
-  std::map<uint32_t, std::unique_ptr<Buffer>> buffers_;
+  std::vector<std::unique_ptr<Buffer>> storage_;
+  std::map<uint32_t, Buffer*> buffers_;  // every boundary value's buffer (shared: PlaceBuffers)
+  std::vector<std::unique_ptr<PointwiseStep>> pointwise_;
   std::vector<Step> steps_;
 };
 

@@ -49,6 +49,9 @@ struct ModelOptions {
   // equal within noise, kSegments never materialises padded copies (docs/PERFORMANCE.md).
   ConcatMode concat = ConcatMode::kSegments;
   bool optimize = true;  // xnnpack: the rewrites of nn::Optimize (off: for tests and profiling)
+  // xnnpack: 1x1 convolutions (and the residual Adds they feed) by our AVX-512F kernels
+  // (nn/pointwise.h) where the CPU has AVX-512F; off, or on another CPU: by XNNPACK's.
+  bool own_pointwise = true;
 };
 
 class Model {
@@ -72,6 +75,10 @@ class Model {
   size_t OutputCount(int index) const;            // floats for the whole batch
   int FindOutput(const std::string& name) const;  // -1 when absent
   Backend GetBackend() const { return backend_; }
+  // How many 1x1 convolutions run on nn/pointwise.h's kernels (xnnpack, own_pointwise, AVX-512F);
+  // and how many of them carry a fused residual Add.
+  virtual int PointwiseSteps() const { return 0; }
+  virtual int FusedAdds() const { return 0; }
   const std::string& Path() const { return path_; }
 
  protected:

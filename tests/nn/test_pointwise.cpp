@@ -1,0 +1,214 @@
+// nn/pointwise.h — our AVX-512F 1x1 convolution kernels, and the XNNPACK backend's use of them.
+// The kernels promise XNNPACK's arithmetic exactly (bias first, one FMA per input channel in
+// order, the residual added to the rounded sum, then the clamp), so every check here is
+// equality, not a tolerance: a wrong lane, tail, packing or fusion gives other numbers.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <opencv2/imgcodecs.hpp>
+
+#include "common/test_paths.h"
+#include "nn/model.h"
+#include "nn/pointwise.h"
+#include "onnx_builder.h"
+
+namespace p2cws::nn {
+namespace {
+
+using testing::Attr;
+using testing::OnnxBuilder;
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+#define P2CWS_REQUIRE_AVX512()                                                    \
+  if (!PointwiseSupported())                                                      \
+  GTEST_SKIP() << "this CPU has no AVX-512F: the XNNPACK backend uses XNNPACK's " \
+                  "kernels for 1x1 convolutions here"
+
+// Deterministic values in [-1, 1) with many mantissa bits (so a wrong summation order shows).
+std::vector<float> Values(size_t n, uint32_t seed) {
+  std::vector<float> v(n);
+  for (auto& x : v) {
+    seed ^= seed << 13;
+    seed ^= seed >> 17;
+    seed ^= seed << 5;
+    x = static_cast<float>(seed % 2000003) / 1000001.5f - 1.f;
+  }
+  return v;
+}
+
+// The promised arithmetic, one output at a time.
+std::vector<float> Reference(const std::vector<float>& x, const std::vector<float>& w,
+                             const std::vector<float>& bias, const float* residual, size_t m,
+                             size_t n, size_t k, float lo, float hi) {
+  std::vector<float> y(m * n);
+  for (size_t i = 0; i < m; ++i) {
+    for (size_t o = 0; o < n; ++o) {
+      float acc = bias[o];
+      for (size_t j = 0; j < k; ++j) acc = std::fma(x[i * k + j], w[o * k + j], acc);
+      if (residual) acc += residual[i * n + o];
+      y[i * n + o] = std::min(std::max(acc, lo), hi);
+    }
+  }
+  return y;
+}
+
+TEST(Pointwise, EqualsTheReferenceForEveryTileAndTail) {
+  P2CWS_REQUIRE_AVX512();
+  // Rows: below, at and past the 8- and 16-row tiles. Channels: a narrow last block (1, 4, 16),
+  // a masked wide one (17, 24, 88), exact blocks (32, 64) and both kinds after full blocks (48,
+  // 80, 120).
+  const size_t kRows[] = {1, 7, 8, 9, 15, 16, 17, 31, 33, 70};
+  const size_t kOut[] = {1, 4, 16, 17, 24, 32, 48, 64, 80, 88, 120};
+  const size_t kIn[] = {1, 3, 24, 97};
+  int cases = 0;
+  for (size_t m : kRows) {
+    for (size_t n : kOut) {
+      for (size_t k : kIn) {
+        const auto x = Values(m * k, 1 + m), w = Values(n * k, 7 + n), b = Values(n, 11 + k);
+        const auto r = Values(m * n, 13);
+        const PointwiseWeights pw(w.data(), b.data(), n, k);
+        for (int variant = 0; variant < 2; ++variant) {
+          const bool with_residual = variant == 1;
+          const float lo = with_residual ? -kInf : 0.f, hi = with_residual ? kInf : 0.5f;
+          // Sentinels after the output: a store past the last channel of the last row shows.
+          std::vector<float> y(m * n + 32, 1234.5f);
+          pw.Run(x.data(), with_residual ? r.data() : nullptr, y.data(), 0, m, lo, hi);
+          const auto want = Reference(x, w, b, with_residual ? r.data() : nullptr, m, n, k, lo, hi);
+          for (size_t i = 0; i < m * n; ++i) {
+            ASSERT_EQ(y[i], want[i]) << "m=" << m << " n=" << n << " k=" << k
+                                     << " residual=" << with_residual << " at " << i;
+          }
+          for (size_t i = m * n; i < y.size(); ++i)
+            ASSERT_EQ(y[i], 1234.5f) << "wrote past the end";
+          ++cases;
+        }
+      }
+    }
+  }
+  EXPECT_EQ(cases, 10 * 11 * 4 * 2);
+}
+
+TEST(Pointwise, RowRangesComposeToTheWholeRun) {
+  P2CWS_REQUIRE_AVX512();
+  // The backend's threads each run a range of pixels: pieces must give the whole run's bytes.
+  const size_t m = 75, n = 40, k = 19;
+  const auto x = Values(m * k, 3), w = Values(n * k, 5), b = Values(n, 9);
+  const PointwiseWeights pw(w.data(), b.data(), n, k);
+  std::vector<float> whole(m * n), pieces(m * n, 0.f);
+  pw.Run(x.data(), nullptr, whole.data(), 0, m, -kInf, kInf);
+  const size_t cuts[] = {0, 5, 21, 37, 64, 75};
+  for (size_t c = 0; c + 1 < std::size(cuts); ++c)
+    pw.Run(x.data(), nullptr, pieces.data(), cuts[c], cuts[c + 1], -kInf, kInf);
+  EXPECT_EQ(pieces, whole);
+}
+
+std::string TempPath(const std::string& name) {
+  return ::testing::TempDir() + "/p2cws_pw_" + std::to_string(getpid()) + "_" + name;
+}
+
+// Conv 1x1 (2 -> 2 channels) -> Add(input) -> Relu: a residual block, outputs by hand.
+// second_use: the convolution's output is also a graph output, so the Add cannot absorb it.
+OnnxBuilder ResidualBlock(bool second_use) {
+  OnnxBuilder b({1, 2, 1, 3});
+  // y0 = 1 x0 + 2 x1 + 0.5, y1 = -1 x0 + 0 x1 - 1
+  b.Init("w", {2, 2, 1, 1}, {1.f, 2.f, -1.f, 0.f});
+  b.Init("b", {2}, {0.5f, -1.f});
+  b.Node("Conv", {"input", "w", "b"}, "conv", {Attr::Is("kernel_shape", {1, 1})});
+  b.Node("Add", {"conv", "input"}, "add");
+  b.Node("Relu", {"add"}, "relu");
+  b.Node("Transpose", {"relu"}, "out", {Attr::Is("perm", {0, 2, 3, 1})});
+  b.Output("out", {1, 1, 3, 2});
+  if (second_use) {
+    b.Node("Transpose", {"conv"}, "conv_nhwc", {Attr::Is("perm", {0, 2, 3, 1})});
+    b.Output("conv_nhwc", {1, 1, 3, 2});
+  }
+  return b;
+}
+
+struct Ran {
+  std::vector<float> out;
+  int steps = 0, fused = 0;
+};
+
+Ran RunBlock(bool second_use, bool own) {
+  const std::string path = TempPath(std::string("block") + (second_use ? "2" : "1") + ".onnx");
+  ResidualBlock(second_use).Save(path);
+  ModelOptions o;
+  o.own_pointwise = own;
+  auto m = Model::Load(path, o);
+  std::remove(path.c_str());
+  // NHWC pixels (x0, x1): (1, 2), (-3, 1), (0, -4).
+  const float in[] = {1, 2, -3, 1, 0, -4};
+  std::copy(std::begin(in), std::end(in), m->Input());
+  m->Run();
+  return {std::vector<float>(m->Output(0), m->Output(0) + 6), m->PointwiseSteps(), m->FusedAdds()};
+}
+
+TEST(Pointwise, ResidualAddIsFusedOnlyWhenTheConvolutionHasNoOtherUse) {
+  P2CWS_REQUIRE_AVX512();
+  // conv: (1,2) -> (5.5, -2); (-3,1) -> (-0.5, 2); (0,-4) -> (-7.5, -1).
+  // + input, relu: (6.5, 0), (0, 3), (0, 0).
+  const std::vector<float> want = {6.5f, 0.f, 0.f, 3.f, 0.f, 0.f};
+  const Ran fused = RunBlock(false, true);
+  EXPECT_EQ(fused.out, want);
+  EXPECT_EQ(fused.steps, 1);
+  EXPECT_EQ(fused.fused, 1);
+  const Ran shared = RunBlock(true, true);  // conv output read twice: the Add stays XNNPACK's
+  EXPECT_EQ(shared.out, want);
+  EXPECT_EQ(shared.steps, 1);
+  EXPECT_EQ(shared.fused, 0);
+  const Ran theirs = RunBlock(false, false);
+  EXPECT_EQ(theirs.out, want);
+  EXPECT_EQ(theirs.steps, 0);
+}
+
+// The shipped models, ours against XNNPACK's own kernels for the same graph: equal bit for bit.
+void ExpectSameAsXnnpackKernels(const std::string& file, const std::string& fixture, float scale,
+                                int want_steps, int want_fused, int threads) {
+  P2CWS_REQUIRE_MODEL(testing::Model(file));
+  const cv::Mat bgr =
+      cv::imread(std::string(P2CWS_SOURCE_DIR) + "/tests/fixtures/models/" + fixture);
+  ASSERT_FALSE(bgr.empty()) << fixture;
+  ModelOptions ours, theirs;
+  ours.num_threads = theirs.num_threads = threads;
+  theirs.own_pointwise = false;
+  auto a = Model::Load(testing::Model(file), ours);
+  auto b = Model::Load(testing::Model(file), theirs);
+  EXPECT_EQ(a->PointwiseSteps(), want_steps);
+  EXPECT_EQ(a->FusedAdds(), want_fused);
+  EXPECT_EQ(b->PointwiseSteps(), 0);
+  for (Model* m : {a.get(), b.get()}) {
+    SetInputFromImage(bgr, scale, true, m->Input(), m->InputHeight(), m->InputWidth());
+    m->Run();
+  }
+  for (int i = 0; i < a->NumOutputs(); ++i) {
+    const std::vector<float> x(a->Output(i), a->Output(i) + a->OutputCount(i));
+    const std::vector<float> y(b->Output(i), b->Output(i) + b->OutputCount(i));
+    EXPECT_EQ(x, y) << file << " output " << a->OutputName(i);
+  }
+}
+
+TEST(PointwiseShipped, BlazePoseFullEqualsXnnpacksKernels) {
+  P2CWS_REQUIRE_AVX512();
+  // 42 of its 43 convolutions are 1x1; 20 of them feed a residual Add.
+  ExpectSameAsXnnpackKernels("blazepose-full.onnx", "vtest_f200_person_256.png", 1 / 255.f, 42, 20,
+                             1);
+}
+
+TEST(PointwiseShipped, BlazePoseLiteOnTwoThreadsEqualsXnnpacksKernels) {
+  P2CWS_REQUIRE_AVX512();
+  ExpectSameAsXnnpackKernels("blazepose-lite.onnx", "vtest_f200_person_256.png", 1 / 255.f, 38, 16,
+                             2);
+}
+
+TEST(PointwiseShipped, CenterNetEqualsXnnpacksKernels) {
+  P2CWS_REQUIRE_AVX512();
+  ExpectSameAsXnnpackKernels("centernet.onnx", "vtest_f200_full_512.png", 1.f, 62, 13, 1);
+}
+
+}  // namespace
+}  // namespace p2cws::nn
