@@ -139,7 +139,8 @@ int Serve(const std::string& backend_name, const std::string& spec_path) {
           o.concat = m["concat"] == "pad_add" ? nn::ConcatMode::kPadAdd : nn::ConcatMode::kSegments;
         }
         if (m.contains("batch")) o.batch = m["batch"].get<int>();
-        if (m.contains("own_pointwise")) o.own_pointwise = m["own_pointwise"].get<bool>();
+        if (m.contains("own_kernels"))
+          o.own_pointwise = o.own_depthwise = m["own_kernels"].get<bool>();
         auto model = nn::Model::Load(m.at("onnx").get<std::string>(), o);
         const size_t one = model->InputCount() / model->Batch();
         const auto input = ReadRaw(m.at("input").get<std::string>(), one);

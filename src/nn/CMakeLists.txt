@@ -7,7 +7,7 @@ if(NOT P2CWS_XNNPACK_LIB OR NOT P2CWS_PTHREADPOOL_LIB OR NOT P2CWS_XNNPACK_INCLU
   message(FATAL_ERROR "XNNPACK not found: apt-get install libxnnpack-dev libpthreadpool-dev "
                       "(scripts/setup.sh installs them)")
 endif()
-add_library(p2cws_nn onnx_graph.cpp nhwc_graph.cpp pointwise.cpp model.cpp configured.cpp)
+add_library(p2cws_nn onnx_graph.cpp nhwc_graph.cpp pointwise.cpp depthwise.cpp model.cpp configured.cpp)
 target_include_directories(p2cws_nn PRIVATE ${P2CWS_XNNPACK_INCLUDE})
 target_link_libraries(p2cws_nn PUBLIC p2cws_core opencv_core PRIVATE opencv_dnn yaml-cpp
                       ${P2CWS_XNNPACK_LIB} ${P2CWS_PTHREADPOOL_LIB} Threads::Threads)

@@ -16,6 +16,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "nn/depthwise.h"
 #include "nn/pointwise.h"
 
 namespace p2cws::nn {
@@ -140,7 +141,7 @@ class XnnpackModel : public Model {
                           " threads");
     }
     try {
-      Build(o.own_pointwise);
+      Build(o.own_pointwise, o.own_depthwise);
     } catch (...) {
       Release();
       throw;
@@ -157,6 +158,10 @@ class XnnpackModel : public Model {
         RunPointwise(*s.pointwise);
         continue;
       }
+      if (s.depthwise) {
+        RunDepthwise(*s.depthwise);
+        continue;
+      }
       const xnn_status st =
           s.runtime ? xnn_invoke_runtime(s.runtime) : xnn_run_operator(s.copy, pool_);
       if (st != xnn_status_success) {
@@ -166,6 +171,7 @@ class XnnpackModel : public Model {
   }
 
   int PointwiseSteps() const override { return static_cast<int>(pointwise_.size()); }
+  int DepthwiseSteps() const override { return static_cast<int>(depthwise_.size()); }
   int FusedAdds() const override {
     return static_cast<int>(std::count_if(pointwise_.begin(), pointwise_.end(),
                                           [](const auto& p) { return p->residual != nullptr; }));
@@ -185,13 +191,22 @@ class XnnpackModel : public Model {
     size_t pixels = 0;
     float out_min = 0, out_max = 0;
   };
+  // A depthwise convolution run by nn::DepthwiseWeights.
+  struct DepthwiseStep {
+    DepthwiseWeights weights;
+    const float* x = nullptr;
+    float* y = nullptr;
+    size_t rows = 0;  // output rows of the whole batch
+    float out_min = 0, out_max = 0;
+  };
   struct Step {
     xnn_runtime_t runtime = nullptr;           // a segment, or
     xnn_operator_t copy = nullptr;             // one piece of a concatenation, or
-    const PointwiseStep* pointwise = nullptr;  // a 1x1 convolution of ours
+    const PointwiseStep* pointwise = nullptr;  // a 1x1 convolution of ours, or
+    const DepthwiseStep* depthwise = nullptr;  // a depthwise convolution of ours
   };
   // How Build treats each node.
-  enum class Role { kXnnpack, kConcat, kPointwise, kAbsorbed };
+  enum class Role { kXnnpack, kConcat, kPointwise, kAbsorbed, kDepthwise };
   struct PointwisePlan {
     size_t conv = 0;  // the Conv node
     uint32_t x = 0;   // its input
@@ -217,6 +232,52 @@ class XnnpackModel : public Model {
                                        const_cast<PointwiseStep*>(&s), s.pixels, tile, 0);
   }
 
+  // Pieces of a depthwise step for the pool's threads: piece i runs rows [i * rows / parts,
+  // (i + 1) * rows / parts) on strip i, so no two threads share a strip.
+  struct DepthwiseJob {
+    const DepthwiseStep* step;
+    float* const* strips;
+    size_t parts;
+  };
+  static void DepthwiseTask(void* context, size_t i) {
+    const auto* j = static_cast<const DepthwiseJob*>(context);
+    const DepthwiseStep& s = *j->step;
+    s.weights.Run(s.x, s.y, i * s.rows / j->parts, (i + 1) * s.rows / j->parts, s.out_min,
+                  s.out_max, j->strips[i]);
+  }
+
+  void RunDepthwise(const DepthwiseStep& s) {
+    const size_t parts = std::min(strip_ptrs_.size(), s.rows);
+    if (parts <= 1) {
+      s.weights.Run(s.x, s.y, 0, s.rows, s.out_min, s.out_max, strip_ptrs_[0]);
+      return;
+    }
+    DepthwiseJob job{&s, strip_ptrs_.data(), parts};
+    pthreadpool_parallelize_1d(pool_, &XnnpackModel::DepthwiseTask, &job, parts, 0);
+  }
+
+  DepthwiseShape DepthwiseShapeOf(const NhwcNode& n) const {
+    const auto& in = graph_.values[n.inputs[0]].shape;
+    const auto& out = graph_.values[n.output].shape;
+    DepthwiseShape d;
+    d.kernel = n.kernel_h;
+    d.stride = n.stride_h;
+    d.pad_top = n.pad_top;
+    d.pad_left = n.pad_left;
+    d.channels = n.channels;
+    d.in_h = in[1];
+    d.in_w = in[2];
+    d.out_h = out[1];
+    d.out_w = out[2];
+    return d;
+  }
+
+  bool IsOwnDepthwise(const NhwcNode& n) const {
+    return n.kind == OpKind::kDepthwiseConv && n.depth_multiplier == 1 && n.dilation_h == 1 &&
+           n.dilation_w == 1 && n.kernel_h == n.kernel_w && n.stride_h == n.stride_w &&
+           DepthwiseWeights::Preferred(DepthwiseShapeOf(n));
+  }
+
   static bool IsPointwise(const NhwcNode& n) {
     return n.kind == OpKind::kConv && n.kernel_h == 1 && n.kernel_w == 1 && n.stride_h == 1 &&
            n.stride_w == 1 && n.dilation_h == 1 && n.dilation_w == 1 && n.groups == 1 &&
@@ -227,12 +288,17 @@ class XnnpackModel : public Model {
   // convolution whose only consumer is an Add of a same-shape run-time value. The fused step
   // runs at the Add's place (the residual is ready there; the convolution's input was ready
   // before), and the convolution's own output is never materialised.
-  std::vector<Role> PlanPointwise(bool enabled, std::map<size_t, PointwisePlan>* plans) const {
+  // Depthwise convolutions our kernels take run as host steps of their own.
+  std::vector<Role> PlanHostSteps(bool pointwise, bool depthwise,
+                                  std::map<size_t, PointwisePlan>* plans) const {
     std::vector<Role> role(graph_.nodes.size(), Role::kXnnpack);
     for (size_t i = 0; i < graph_.nodes.size(); ++i) {
-      if (!graph_.nodes[i].dead && graph_.nodes[i].kind == OpKind::kConcat) role[i] = Role::kConcat;
+      const NhwcNode& n = graph_.nodes[i];
+      if (n.dead) continue;
+      if (n.kind == OpKind::kConcat) role[i] = Role::kConcat;
+      if (depthwise && IsOwnDepthwise(n)) role[i] = Role::kDepthwise;
     }
-    if (!enabled) return role;
+    if (!pointwise) return role;
     for (size_t i = 0; i < graph_.nodes.size(); ++i) {
       const NhwcNode& n = graph_.nodes[i];
       if (n.dead || !IsPointwise(n) || role[i] != Role::kXnnpack) continue;
@@ -284,9 +350,11 @@ class XnnpackModel : public Model {
   // Host steps (Concat nodes, and 1x1 convolutions on our kernels) cut the node list into
   // segments, each one XNNPACK runtime; values that cross a cut (and the graph's input and
   // outputs) live in buffers owned here, set up once.
-  void Build(bool own_pointwise) {
+  void Build(bool own_pointwise, bool own_depthwise) {
     std::map<size_t, PointwisePlan> plans;
-    const std::vector<Role> role = PlanPointwise(own_pointwise && PointwiseSupported(), &plans);
+    const bool avx512 = PointwiseSupported();
+    const std::vector<Role> role =
+        PlanHostSteps(own_pointwise && avx512, own_depthwise && avx512, &plans);
     std::vector<int> seg_of(graph_.nodes.size(), -1);
     std::vector<size_t> hosts;
     int seg = 0;
@@ -353,11 +421,35 @@ class XnnpackModel : public Model {
         const size_t h = hosts[next_host++];
         if (role[h] == Role::kConcat) {
           BuildConcat(graph_.nodes[h]);
+        } else if (role[h] == Role::kDepthwise) {
+          BuildDepthwise(graph_.nodes[h]);
         } else {
           BuildPointwise(plans.at(h));
         }
       }
     }
+    // One strip per pool thread (DepthwiseJob), each as large as the largest step needs.
+    size_t strip = 0;
+    for (const auto& d : depthwise_) strip = std::max(strip, d->weights.StripFloats());
+    if (strip > 0) {
+      const size_t threads = pool_ ? pthreadpool_get_threads_count(pool_) : 1;
+      for (size_t t = 0; t < std::max<size_t>(threads, 1); ++t) {
+        storage_.push_back(std::make_unique<Buffer>(strip));
+        strip_ptrs_.push_back(storage_.back()->get());
+      }
+    }
+  }
+
+  void BuildDepthwise(const NhwcNode& n) {
+    const DepthwiseShape shape = DepthwiseShapeOf(n);
+    auto step = std::make_unique<DepthwiseStep>(DepthwiseStep{
+        DepthwiseWeights(graph_.Data(n.inputs[1]).data(), graph_.Data(n.inputs[2]).data(), shape),
+        buffers_.at(n.inputs[0])->get(), buffers_.at(n.output)->get(),
+        graph_.values[n.output].shape[0] * shape.out_h, n.out_min, n.out_max});
+    Step s;
+    s.depthwise = step.get();
+    steps_.push_back(s);
+    depthwise_.push_back(std::move(step));
   }
 
   // Boundary values share buffers when their lives do not overlap (a value read in a step and
@@ -422,7 +514,9 @@ class XnnpackModel : public Model {
                          cout, cin),
         buffers_.at(p.x)->get(), p.residual == kNoValue ? nullptr : buffers_.at(p.residual)->get(),
         buffers_.at(p.y)->get(), graph_.values[p.y].Count() / cout, p.out_min, p.out_max});
-    steps_.push_back({nullptr, nullptr, step.get()});
+    Step s;
+    s.pointwise = step.get();
+    steps_.push_back(s);
     pointwise_.push_back(std::move(step));
   }
 
@@ -584,6 +678,8 @@ class XnnpackModel : public Model {
   std::vector<std::unique_ptr<Buffer>> storage_;
   std::map<uint32_t, Buffer*> buffers_;  // every boundary value's buffer (shared: PlaceBuffers)
   std::vector<std::unique_ptr<PointwiseStep>> pointwise_;
+  std::vector<std::unique_ptr<DepthwiseStep>> depthwise_;
+  std::vector<float*> strip_ptrs_;  // depthwise scratch, one per pool thread (in storage_)
   std::vector<Step> steps_;
 };
 

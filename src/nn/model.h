@@ -52,6 +52,9 @@ struct ModelOptions {
   // xnnpack: 1x1 convolutions (and the residual Adds they feed) by our AVX-512F kernels
   // (nn/pointwise.h) where the CPU has AVX-512F; off, or on another CPU: by XNNPACK's.
   bool own_pointwise = true;
+  // xnnpack: depthwise convolutions by our AVX-512F kernels (nn/depthwise.h) where they are
+  // faster (DepthwiseWeights::Preferred) and the CPU has AVX-512F.
+  bool own_depthwise = true;
 };
 
 class Model {
@@ -79,6 +82,8 @@ class Model {
   // and how many of them carry a fused residual Add.
   virtual int PointwiseSteps() const { return 0; }
   virtual int FusedAdds() const { return 0; }
+  // How many depthwise convolutions run on nn/depthwise.h's kernels.
+  virtual int DepthwiseSteps() const { return 0; }
   const std::string& Path() const { return path_; }
 
  protected:

@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "nn/avx512_store.h"
 
 // GCC 12's _mm512_max_ps/_mm512_min_ps pass _mm512_undefined_ps() as the unused merge source,
 // which -Wmaybe-uninitialized reports at every inlined call (a known false positive).
@@ -17,6 +18,9 @@ namespace p2cws::nn {
 
 namespace {
 
+using internal::Lanes;
+using internal::Store;
+
 constexpr size_t kBlock = 32;  // output channels per packed block: two 16-float vectors
 
 float* AlignedFloats(size_t count) {
@@ -27,42 +31,9 @@ float* AlignedFloats(size_t count) {
   return p;
 }
 
-// The first `left` of 16 lanes (all when left >= 16).
-inline __mmask16 Lanes(size_t left) {
-  return left >= 16 ? static_cast<__mmask16>(0xffff) : static_cast<__mmask16>((1u << left) - 1);
-}
-
-// The first `lanes` (< 16) floats of x to out, with plain stores of 8, 4, 2 and 1 floats.
-__attribute__((target("avx512f"), always_inline)) inline void StoreFirst(float* out, __m512 x,
-                                                                         size_t lanes) {
-  __m256 v = _mm512_castps512_ps256(x);
-  if (lanes >= 8) {
-    _mm256_storeu_ps(out, v);
-    out += 8;
-    lanes -= 8;
-    v = _mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(x), 1));
-  }
-  __m128 q = _mm256_castps256_ps128(v);
-  if (lanes >= 4) {
-    _mm_storeu_ps(out, q);
-    out += 4;
-    lanes -= 4;
-    q = _mm256_extractf128_ps(v, 1);
-  }
-  if (lanes >= 2) {
-    _mm_storel_pi(reinterpret_cast<__m64*>(out), q);
-    out += 2;
-    lanes -= 2;
-    q = _mm_movehl_ps(q, q);
-  }
-  if (lanes >= 1) _mm_store_ss(out, q);
-}
-
 // One MR x (16 * NV) output tile: acc = bias; acc += a[i][k] * w[k] for k in order; then
 // (+ residual), clamp, store. `w` is one packed block [k][32]. kMasked: only the first n0 / n1
-// lanes of the two vectors are real channels. Stores are never masked: AVX-512 masked stores
-// on this AMD EPYC made layers that miss the cache up to 1.4x slower (measured), so a partial
-// vector is written by StoreFirst; the residual's masked loads are cheap.
+// lanes of the two vectors are real channels (stores are never masked: nn/avx512_store.h).
 template <int MR, int NV, bool kMasked>
 __attribute__((target("avx512f"), always_inline)) inline void Tile(
     const float* a, size_t k, const float* w, const float* bias, float* c, size_t ldc,
@@ -90,12 +61,7 @@ __attribute__((target("avx512f"), always_inline)) inline void Tile(
       if constexpr (kMasked) {
         const size_t lanes = j == 0 ? n0 : n1;
         if (r) x = _mm512_add_ps(x, _mm512_maskz_loadu_ps(Lanes(lanes), r + i * ldc + 16 * j));
-        x = _mm512_min_ps(_mm512_max_ps(x, vlo), vhi);
-        if (lanes >= 16) {
-          _mm512_storeu_ps(out, x);
-        } else {
-          StoreFirst(out, x, lanes);
-        }
+        Store(out, _mm512_min_ps(_mm512_max_ps(x, vlo), vhi), lanes);
       } else {
         if (r) x = _mm512_add_ps(x, _mm512_loadu_ps(r + i * ldc + 16 * j));
         _mm512_storeu_ps(out, _mm512_min_ps(_mm512_max_ps(x, vlo), vhi));

@@ -166,21 +166,24 @@ TEST(Pointwise, ResidualAddIsFusedOnlyWhenTheConvolutionHasNoOtherUse) {
   EXPECT_EQ(theirs.steps, 0);
 }
 
-// The shipped models, ours against XNNPACK's own kernels for the same graph: equal bit for bit.
+// The shipped models, our kernels (1x1 and depthwise, nn/depthwise.h) against XNNPACK's own for
+// the same graph: equal bit for bit.
 void ExpectSameAsXnnpackKernels(const std::string& file, const std::string& fixture, float scale,
-                                int want_steps, int want_fused, int threads) {
+                                int want_steps, int want_fused, int want_depthwise, int threads) {
   P2CWS_REQUIRE_MODEL(testing::Model(file));
   const cv::Mat bgr =
       cv::imread(std::string(P2CWS_SOURCE_DIR) + "/tests/fixtures/models/" + fixture);
   ASSERT_FALSE(bgr.empty()) << fixture;
   ModelOptions ours, theirs;
   ours.num_threads = theirs.num_threads = threads;
-  theirs.own_pointwise = false;
+  theirs.own_pointwise = theirs.own_depthwise = false;
   auto a = Model::Load(testing::Model(file), ours);
   auto b = Model::Load(testing::Model(file), theirs);
   EXPECT_EQ(a->PointwiseSteps(), want_steps);
   EXPECT_EQ(a->FusedAdds(), want_fused);
+  EXPECT_EQ(a->DepthwiseSteps(), want_depthwise);
   EXPECT_EQ(b->PointwiseSteps(), 0);
+  EXPECT_EQ(b->DepthwiseSteps(), 0);
   for (Model* m : {a.get(), b.get()}) {
     SetInputFromImage(bgr, scale, true, m->Input(), m->InputHeight(), m->InputWidth());
     m->Run();
@@ -192,22 +195,23 @@ void ExpectSameAsXnnpackKernels(const std::string& file, const std::string& fixt
   }
 }
 
-TEST(PointwiseShipped, BlazePoseFullEqualsXnnpacksKernels) {
+TEST(OwnKernelsShipped, BlazePoseFullEqualsXnnpacksKernels) {
   P2CWS_REQUIRE_AVX512();
-  // 42 of its 43 convolutions are 1x1; 20 of them feed a residual Add.
+  // 42 of its 43 convolutions are 1x1, 20 of them feeding a residual Add; 15 of its 28
+  // depthwise convolutions are 5x5 or 3x3 stride 1 on maps at least 8 wide.
   ExpectSameAsXnnpackKernels("blazepose-full.onnx", "vtest_f200_person_256.png", 1 / 255.f, 42, 20,
-                             1);
+                             15, 1);
 }
 
-TEST(PointwiseShipped, BlazePoseLiteOnTwoThreadsEqualsXnnpacksKernels) {
+TEST(OwnKernelsShipped, BlazePoseLiteOnTwoThreadsEqualsXnnpacksKernels) {
   P2CWS_REQUIRE_AVX512();
   ExpectSameAsXnnpackKernels("blazepose-lite.onnx", "vtest_f200_person_256.png", 1 / 255.f, 38, 16,
-                             2);
+                             15, 2);
 }
 
-TEST(PointwiseShipped, CenterNetEqualsXnnpacksKernels) {
+TEST(OwnKernelsShipped, CenterNetEqualsXnnpacksKernels) {
   P2CWS_REQUIRE_AVX512();
-  ExpectSameAsXnnpackKernels("centernet.onnx", "vtest_f200_full_512.png", 1.f, 62, 13, 1);
+  ExpectSameAsXnnpackKernels("centernet.onnx", "vtest_f200_full_512.png", 1.f, 62, 13, 24, 1);
 }
 
 }  // namespace

@@ -50,12 +50,12 @@ def main(argv):
         spec["models"][f"blazepose-{v}-batch4"] = dict(
             spec["models"][f"blazepose-{v}"], batch=4, label=f"BlazePose {v}, 4 crops per run")
         spec["models"][f"blazepose-{v}-batch4"].pop("tfjs_json")
-    # ... and every 1x1 convolution on XNNPACK's own kernels instead of ours (nn/pointwise.h).
+    # ... and every layer on XNNPACK's kernels, none on ours (nn/pointwise.h, nn/depthwise.h).
     for name in ("blazepose-lite", "blazepose-full", "centernet"):
-        spec["models"][f"{name}-xnnconv"] = dict(
-            spec["models"][name], own_pointwise=False,
-            label=spec["models"][name]["label"] + ", 1x1 convs on XNNPACK's kernels")
-        spec["models"][f"{name}-xnnconv"].pop("tfjs_json", None)
+        spec["models"][f"{name}-xnnpack-only"] = dict(
+            spec["models"][name], own_kernels=False,
+            label=spec["models"][name]["label"] + ", XNNPACK's kernels only")
+        spec["models"][f"{name}-xnnpack-only"].pop("tfjs_json", None)
     with open(out, "w") as f:
         json.dump(spec, f, indent=1)
     return 0

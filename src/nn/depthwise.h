@@ -1,0 +1,63 @@
+// nn::DepthwiseWeights — a depthwise convolution (one filter per channel, 3x3 or 5x5, stride 1
+// or 2, any zero padding) over NHWC images, by P2CWS's own AVX-512F kernels.
+//
+// Why: after our 1x1 kernels (nn/pointwise.h), XNNPACK's depthwise kernels were the largest
+// remaining cost of BlazePose (a third of full's time). The snapshot's kernels gather every
+// tap through an indirection buffer, one output pixel at a time, so each pixel's 25 taps are
+// one dependent FMA chain. These kernels keep a channel block's 9 or 25 filter vectors in
+// registers and run 4 (5x5) or 8 (3x3) output pixels side by side: independent chains, one
+// load per FMA.
+//
+// Arithmetic: y = clamp(bias + sum over taps of x * w, out_min, out_max), one FMA per tap from
+// the bias, taps in XNNPACK's order (kernel column by column, each column top to bottom), a tap
+// in the padding adding x = 0 as XNNPACK's zero buffer does: the results equal XNNPACK's bit for
+// bit (tests/nn/test_depthwise.cpp).
+//
+// Availability: Supports() says which shapes these kernels take; PointwiseSupported()
+// (nn/pointwise.h) says whether the CPU can run them. The XNNPACK backend leaves other
+// depthwise convolutions to XNNPACK.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+
+namespace p2cws::nn {
+
+struct DepthwiseShape {
+  size_t kernel = 3;                 // kernel_h == kernel_w: 3 or 5
+  size_t stride = 1;                 // stride_h == stride_w: 1 or 2
+  size_t pad_top = 0, pad_left = 0;  // bottom and right follow from the output size
+  size_t channels = 0;
+  size_t in_h = 0, in_w = 0, out_h = 0, out_w = 0;
+};
+
+class DepthwiseWeights {
+ public:
+  // Kernels exist for this shape (dilation 1 and depth multiplier 1 assumed by the caller).
+  static bool Supports(size_t kernel_h, size_t kernel_w, size_t stride_h, size_t stride_w);
+  // Worth using over XNNPACK's (measured per layer of BlazePose and CenterNet,
+  // docs/PERFORMANCE.md): every 5x5 (2-3x faster), 3x3 stride 1 on maps at least 8 wide; not 3x3
+  // stride 2 (copying the strip costs more than its 2.25 FMAs per input pixel) nor tiny maps.
+  static bool Preferred(const DepthwiseShape& shape);
+  // filter: [kernel, kernel, channels] (XNNPACK's [1, kh, kw, C] layout); bias: [C] or null.
+  DepthwiseWeights(const float* filter, const float* bias, const DepthwiseShape& shape);
+  const DepthwiseShape& Shape() const { return s_; }
+
+  // Output rows [begin, end) of y [images, out_h, out_w, C] (row r is image r / out_h, row
+  // r % out_h) from x [images, in_h, in_w, C]. x and y must not overlap. `strip`: scratch of
+  // StripFloats() floats, 64-byte aligned, one per thread running at the same time.
+  void Run(const float* x, float* y, size_t begin, size_t end, float out_min, float out_max,
+           float* strip) const;
+  size_t StripFloats() const;
+
+ private:
+  struct Free {
+    void operator()(float* p) const;
+  };
+  DepthwiseShape s_;
+  size_t blocks_ = 0;
+  std::unique_ptr<float, Free> packed_;  // per block of 16 channels: [taps][16], zero-padded
+  std::unique_ptr<float, Free> bias_;    // [blocks * 16], zero-padded
+};
+
+}  // namespace p2cws::nn
