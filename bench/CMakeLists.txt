@@ -27,3 +27,7 @@ if(TARGET p2cws_warn)
   add_executable(warn_filter_study warn_filter_study.cpp)
   target_link_libraries(warn_filter_study PRIVATE p2cws_warn)
 endif()
+# Per layer: our 1x1 and depthwise kernels against XNNPACK's (docs/PERFORMANCE.md).
+add_executable(bench_kernels bench_kernels.cpp)
+target_include_directories(bench_kernels PRIVATE ${P2CWS_XNNPACK_INCLUDE})
+target_link_libraries(bench_kernels PRIVATE p2cws_nn ${P2CWS_XNNPACK_LIB} ${P2CWS_PTHREADPOOL_LIB})

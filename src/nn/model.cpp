@@ -765,7 +765,17 @@ std::unique_ptr<Model> Model::Load(const std::string& path, const ModelOptions& 
   if (options.batch < 1) throw core::Error(path + ": batch must be >= 1");
   std::ifstream probe(path, std::ios::binary);
   if (!probe) throw core::Error(path + ": model file not found or unreadable");
-  if (options.backend == Backend::kXnnpack) return std::make_unique<XnnpackModel>(path, options);
+  if (options.backend == Backend::kXnnpack) {
+    // P2CWS_NN_OWN_KERNELS=0: every layer on XNNPACK's kernels, for comparing on a deployed unit
+    // without a rebuild (docs/MODELS.md).
+    const char* own = std::getenv("P2CWS_NN_OWN_KERNELS");
+    if (own && std::string(own) == "0") {
+      ModelOptions o = options;
+      o.own_pointwise = o.own_depthwise = false;
+      return std::make_unique<XnnpackModel>(path, o);
+    }
+    return std::make_unique<XnnpackModel>(path, options);
+  }
   return std::make_unique<OpenCvModel>(path, options);
 }
 

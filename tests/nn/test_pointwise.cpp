@@ -214,5 +214,17 @@ TEST(OwnKernelsShipped, CenterNetEqualsXnnpacksKernels) {
   ExpectSameAsXnnpackKernels("centernet.onnx", "vtest_f200_full_512.png", 1.f, 62, 13, 24, 1);
 }
 
+TEST(OwnKernelsShipped, EnvironmentSwitchRunsEveryLayerOnXnnpacksKernels) {
+  P2CWS_REQUIRE_AVX512();
+  P2CWS_REQUIRE_MODEL(testing::Model("blazepose-lite.onnx"));
+  setenv("P2CWS_NN_OWN_KERNELS", "0", 1);
+  auto off = Model::Load(testing::Model("blazepose-lite.onnx"), {});
+  unsetenv("P2CWS_NN_OWN_KERNELS");
+  auto on = Model::Load(testing::Model("blazepose-lite.onnx"), {});
+  EXPECT_EQ(off->PointwiseSteps() + off->DepthwiseSteps(), 0);
+  EXPECT_EQ(on->PointwiseSteps(), 38);
+  EXPECT_EQ(on->DepthwiseSteps(), 15);
+}
+
 }  // namespace
 }  // namespace p2cws::nn
