@@ -83,23 +83,9 @@ int Run(const std::string& path, bool cold) {
     if (n.dead) continue;
     const auto& in = g.values[n.inputs[0]].shape;
     const auto& out = g.values[n.output].shape;
-    const bool pw = n.kind == nn::OpKind::kConv && n.kernel_h == 1 && n.kernel_w == 1 &&
-                    n.stride_h == 1 && n.groups == 1 && n.pad_top == 0 && n.pad_left == 0;
-    nn::DepthwiseShape ds;
-    if (n.kind == nn::OpKind::kDepthwiseConv) {
-      ds.kernel = n.kernel_h;
-      ds.stride = n.stride_h;
-      ds.pad_top = n.pad_top;
-      ds.pad_left = n.pad_left;
-      ds.channels = n.channels;
-      ds.in_h = in[1];
-      ds.in_w = in[2];
-      ds.out_h = out[1];
-      ds.out_w = out[2];
-    }
-    const bool dw = n.kind == nn::OpKind::kDepthwiseConv && n.depth_multiplier == 1 &&
-                    n.kernel_h == n.kernel_w && n.stride_h == n.stride_w &&
-                    nn::DepthwiseWeights::Supports(n.kernel_h, n.kernel_w, n.stride_h, n.stride_w);
+    const bool pw = nn::PointwiseKernelsTake(n);
+    const bool dw = nn::DepthwiseKernelsTake(g, n);
+    const nn::DepthwiseShape ds = dw ? nn::DepthwiseShapeOf(g, n) : nn::DepthwiseShape{};
     if (!pw && !dw) continue;
     const size_t cin = in[3], cout = out[3];
     AlignedFloats x(in[1] * in[2] * cin), y(out[1] * out[2] * cout), y2(out[1] * out[2] * cout);

@@ -7,30 +7,17 @@
 #include <cstring>
 
 #include "core/error.h"
-#include "nn/avx512_store.h"
-
-// GCC 12's _mm512_max_ps/_mm512_min_ps pass _mm512_undefined_ps() as the unused merge source,
-// which -Wmaybe-uninitialized reports at every inlined call (a known false positive).
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
+#include "nn/kernel_util.h"
 
 namespace p2cws::nn {
 
 namespace {
 
+using internal::AlignedZeroFloats;
 using internal::Lanes;
 using internal::Store;
 
 constexpr size_t kLanes = 16;  // channels per block
-
-float* AlignedFloats(size_t count) {
-  const size_t bytes = ((count * sizeof(float) + 63) / 64) * 64;
-  auto* p = static_cast<float*>(std::aligned_alloc(64, bytes));
-  if (!p) throw core::Error("nn: out of memory packing depthwise convolution weights");
-  std::memset(p, 0, bytes);
-  return p;
-}
 
 // P output pixels side by side, from output column `ox`, one channel block, reading a
 // zero-padded strip (16 floats per pixel, `pw` pixels per row; `rows` points at the strip row of
@@ -124,6 +111,32 @@ __attribute__((target("avx512f"))) void Block(const DepthwiseShape& s, const flo
 
 }  // namespace
 
+DepthwiseShape DepthwiseShapeOf(const NhwcGraph& g, const NhwcNode& n) {
+  const auto& in = g.values.at(n.inputs.at(0)).shape;
+  const auto& out = g.values.at(n.output).shape;
+  DepthwiseShape d;
+  d.kernel = n.kernel_h;
+  d.stride = n.stride_h;
+  d.pad_top = n.pad_top;
+  d.pad_left = n.pad_left;
+  d.channels = n.channels;
+  d.in_h = in.at(1);
+  d.in_w = in.at(2);
+  d.out_h = out.at(1);
+  d.out_w = out.at(2);
+  return d;
+}
+
+bool DepthwiseKernelsTake(const NhwcGraph& g, const NhwcNode& n) {
+  return n.kind == OpKind::kDepthwiseConv && n.depth_multiplier == 1 && n.dilation_h == 1 &&
+         n.dilation_w == 1 && g.values.at(n.inputs.at(0)).shape.size() == 4 &&
+         DepthwiseWeights::Supports(n.kernel_h, n.kernel_w, n.stride_h, n.stride_w);
+}
+
+bool DepthwiseKernelsPrefer(const NhwcGraph& g, const NhwcNode& n) {
+  return DepthwiseKernelsTake(g, n) && DepthwiseWeights::Preferred(DepthwiseShapeOf(g, n));
+}
+
 bool DepthwiseWeights::Supports(size_t kernel_h, size_t kernel_w, size_t stride_h,
                                 size_t stride_w) {
   return kernel_h == kernel_w && (kernel_h == 3 || kernel_h == 5) && stride_h == stride_w &&
@@ -143,8 +156,8 @@ DepthwiseWeights::DepthwiseWeights(const float* filter, const float* bias,
   if (!Supports(s_.kernel, s_.kernel, s_.stride, s_.stride) || s_.channels == 0)
     throw core::Error("nn: no depthwise kernel for this shape");
   const size_t k = s_.kernel, c = s_.channels, taps = k * k;
-  packed_.reset(AlignedFloats(blocks_ * taps * kLanes));
-  bias_.reset(AlignedFloats(blocks_ * kLanes));
+  packed_.reset(AlignedZeroFloats(blocks_ * taps * kLanes, "depthwise convolution weights"));
+  bias_.reset(AlignedZeroFloats(blocks_ * kLanes, "depthwise convolution weights"));
   for (size_t ch = 0; ch < c; ++ch) {
     const size_t b = ch / kLanes, lane = ch % kLanes;
     for (size_t ky = 0; ky < k; ++ky) {

@@ -21,6 +21,8 @@
 #include <cstddef>
 #include <memory>
 
+#include "nn/nhwc_graph.h"
+
 namespace p2cws::nn {
 
 struct DepthwiseShape {
@@ -30,6 +32,13 @@ struct DepthwiseShape {
   size_t channels = 0;
   size_t in_h = 0, in_w = 0, out_h = 0, out_w = 0;
 };
+
+// The kernel, stride, pads and sizes of a kDepthwiseConv node of g.
+DepthwiseShape DepthwiseShapeOf(const NhwcGraph& g, const NhwcNode& n);
+// A depthwise node these kernels can run (depth multiplier 1, dilation 1, Supports()), and one
+// they should (Preferred()).
+bool DepthwiseKernelsTake(const NhwcGraph& g, const NhwcNode& n);
+bool DepthwiseKernelsPrefer(const NhwcGraph& g, const NhwcNode& n);
 
 class DepthwiseWeights {
  public:

@@ -256,34 +256,6 @@ class XnnpackModel : public Model {
     pthreadpool_parallelize_1d(pool_, &XnnpackModel::DepthwiseTask, &job, parts, 0);
   }
 
-  DepthwiseShape DepthwiseShapeOf(const NhwcNode& n) const {
-    const auto& in = graph_.values[n.inputs[0]].shape;
-    const auto& out = graph_.values[n.output].shape;
-    DepthwiseShape d;
-    d.kernel = n.kernel_h;
-    d.stride = n.stride_h;
-    d.pad_top = n.pad_top;
-    d.pad_left = n.pad_left;
-    d.channels = n.channels;
-    d.in_h = in[1];
-    d.in_w = in[2];
-    d.out_h = out[1];
-    d.out_w = out[2];
-    return d;
-  }
-
-  bool IsOwnDepthwise(const NhwcNode& n) const {
-    return n.kind == OpKind::kDepthwiseConv && n.depth_multiplier == 1 && n.dilation_h == 1 &&
-           n.dilation_w == 1 && n.kernel_h == n.kernel_w && n.stride_h == n.stride_w &&
-           DepthwiseWeights::Preferred(DepthwiseShapeOf(n));
-  }
-
-  static bool IsPointwise(const NhwcNode& n) {
-    return n.kind == OpKind::kConv && n.kernel_h == 1 && n.kernel_w == 1 && n.stride_h == 1 &&
-           n.stride_w == 1 && n.dilation_h == 1 && n.dilation_w == 1 && n.groups == 1 &&
-           n.pad_top == 0 && n.pad_right == 0 && n.pad_bottom == 0 && n.pad_left == 0;
-  }
-
   // Which 1x1 convolutions run on our kernels, and which Adds fold into them: an unclamped
   // convolution whose only consumer is an Add of a same-shape run-time value. The fused step
   // runs at the Add's place (the residual is ready there; the convolution's input was ready
@@ -296,12 +268,12 @@ class XnnpackModel : public Model {
       const NhwcNode& n = graph_.nodes[i];
       if (n.dead) continue;
       if (n.kind == OpKind::kConcat) role[i] = Role::kConcat;
-      if (depthwise && IsOwnDepthwise(n)) role[i] = Role::kDepthwise;
+      if (depthwise && DepthwiseKernelsPrefer(graph_, n)) role[i] = Role::kDepthwise;
     }
     if (!pointwise) return role;
     for (size_t i = 0; i < graph_.nodes.size(); ++i) {
       const NhwcNode& n = graph_.nodes[i];
-      if (n.dead || !IsPointwise(n) || role[i] != Role::kXnnpack) continue;
+      if (n.dead || !PointwiseKernelsTake(n) || role[i] != Role::kXnnpack) continue;
       PointwisePlan p;
       p.conv = i;
       p.x = n.inputs[0];
@@ -441,7 +413,7 @@ class XnnpackModel : public Model {
   }
 
   void BuildDepthwise(const NhwcNode& n) {
-    const DepthwiseShape shape = DepthwiseShapeOf(n);
+    const DepthwiseShape shape = DepthwiseShapeOf(graph_, n);
     auto step = std::make_unique<DepthwiseStep>(DepthwiseStep{
         DepthwiseWeights(graph_.Data(n.inputs[1]).data(), graph_.Data(n.inputs[2]).data(), shape),
         buffers_.at(n.inputs[0])->get(), buffers_.at(n.output)->get(),

@@ -6,34 +6,21 @@
 #include <cstring>
 
 #include "core/error.h"
-#include "nn/avx512_store.h"
-
-// GCC 12's _mm512_max_ps/_mm512_min_ps pass _mm512_undefined_ps() as the unused merge source,
-// which -Wmaybe-uninitialized reports at every inlined call (a known false positive).
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
+#include "nn/kernel_util.h"
 
 namespace p2cws::nn {
 
 namespace {
 
+using internal::AlignedZeroFloats;
 using internal::Lanes;
 using internal::Store;
 
 constexpr size_t kBlock = 32;  // output channels per packed block: two 16-float vectors
 
-float* AlignedFloats(size_t count) {
-  const size_t bytes = ((count * sizeof(float) + 63) / 64) * 64;
-  auto* p = static_cast<float*>(std::aligned_alloc(64, bytes));
-  if (!p) throw core::Error("nn: out of memory packing 1x1 convolution weights");
-  std::memset(p, 0, bytes);
-  return p;
-}
-
 // One MR x (16 * NV) output tile: acc = bias; acc += a[i][k] * w[k] for k in order; then
 // (+ residual), clamp, store. `w` is one packed block [k][32]. kMasked: only the first n0 / n1
-// lanes of the two vectors are real channels (stores are never masked: nn/avx512_store.h).
+// lanes of the two vectors are real channels (stores are never masked: nn/kernel_util.h).
 template <int MR, int NV, bool kMasked>
 __attribute__((target("avx512f"), always_inline)) inline void Tile(
     const float* a, size_t k, const float* w, const float* bias, float* c, size_t ldc,
@@ -122,6 +109,12 @@ __attribute__((target("avx512f"))) void TailRows(int rows, const Job& j, const f
 
 }  // namespace
 
+bool PointwiseKernelsTake(const NhwcNode& n) {
+  return n.kind == OpKind::kConv && n.kernel_h == 1 && n.kernel_w == 1 && n.stride_h == 1 &&
+         n.stride_w == 1 && n.dilation_h == 1 && n.dilation_w == 1 && n.groups == 1 &&
+         n.pad_top == 0 && n.pad_right == 0 && n.pad_bottom == 0 && n.pad_left == 0;
+}
+
 bool PointwiseSupported() {
   static const bool supported = __builtin_cpu_supports("avx512f");
   return supported;
@@ -133,8 +126,8 @@ PointwiseWeights::PointwiseWeights(const float* filter, const float* bias, size_
                                    size_t in_channels)
     : k_(in_channels), n_(out_channels), blocks_((out_channels + kBlock - 1) / kBlock) {
   if (k_ == 0 || n_ == 0) throw core::Error("nn: a 1x1 convolution needs channels");
-  packed_.reset(AlignedFloats(blocks_ * k_ * kBlock));
-  bias_.reset(AlignedFloats(blocks_ * kBlock));
+  packed_.reset(AlignedZeroFloats(blocks_ * k_ * kBlock, "1x1 convolution weights"));
+  bias_.reset(AlignedZeroFloats(blocks_ * kBlock, "1x1 convolution weights"));
   float* w = packed_.get();
   for (size_t o = 0; o < n_; ++o) {
     const size_t b = o / kBlock, lane = o % kBlock;

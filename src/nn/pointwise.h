@@ -20,10 +20,15 @@
 #include <cstddef>
 #include <memory>
 
+#include "nn/nhwc_graph.h"
+
 namespace p2cws::nn {
 
 // True when this CPU can run the kernels (AVX-512F), checked once.
 bool PointwiseSupported();
+
+// A Conv node these kernels can run: 1x1, stride 1, dilation 1, no padding, one group.
+bool PointwiseKernelsTake(const NhwcNode& n);
 
 class PointwiseWeights {
  public:

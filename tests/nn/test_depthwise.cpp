@@ -11,20 +11,12 @@
 
 #include "nn/depthwise.h"
 #include "nn/pointwise.h"
+#include "test_values.h"
 
 namespace p2cws::nn {
 namespace {
 
-std::vector<float> Values(size_t n, uint32_t seed) {
-  std::vector<float> v(n);
-  for (auto& x : v) {
-    seed ^= seed << 13;
-    seed ^= seed >> 17;
-    seed ^= seed << 5;
-    x = static_cast<float>(seed % 2000003) / 1000001.5f - 1.f;
-  }
-  return v;
-}
+using testing::Values;
 
 struct Case {
   size_t kernel, stride, pad_top, pad_left, pad_bottom, pad_right, in_h, in_w, channels, images;

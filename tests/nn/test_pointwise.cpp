@@ -14,6 +14,7 @@
 #include "nn/model.h"
 #include "nn/pointwise.h"
 #include "onnx_builder.h"
+#include "test_values.h"
 
 namespace p2cws::nn {
 namespace {
@@ -28,17 +29,7 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
   GTEST_SKIP() << "this CPU has no AVX-512F: the XNNPACK backend uses XNNPACK's " \
                   "kernels for 1x1 convolutions here"
 
-// Deterministic values in [-1, 1) with many mantissa bits (so a wrong summation order shows).
-std::vector<float> Values(size_t n, uint32_t seed) {
-  std::vector<float> v(n);
-  for (auto& x : v) {
-    seed ^= seed << 13;
-    seed ^= seed >> 17;
-    seed ^= seed << 5;
-    x = static_cast<float>(seed % 2000003) / 1000001.5f - 1.f;
-  }
-  return v;
-}
+using testing::Values;
 
 // The promised arithmetic, one output at a time.
 std::vector<float> Reference(const std::vector<float>& x, const std::vector<float>& w,

@@ -1,14 +1,37 @@
-// Internal to nn/pointwise.cpp and nn/depthwise.cpp: writing the first lanes of a vector with
-// plain stores. AVX-512 masked stores on this project's AMD EPYC made layers that miss the cache
-// up to 1.4x slower (measured, docs/PERFORMANCE.md), so a partial vector (a channel count that
-// is not a multiple of 16) is written as pieces of 8, 4, 2 and 1 floats instead.
+// Internal to nn/pointwise.cpp and nn/depthwise.cpp: 64-byte aligned packed weights, and writing
+// the first lanes of a vector with plain stores. AVX-512 masked stores on this project's AMD EPYC
+// made layers that miss the cache up to 1.4x slower (measured, docs/PERFORMANCE.md), so a partial
+// vector (a channel count that is not a multiple of 16) is written as pieces of 8, 4, 2 and 1
+// floats instead.
 #pragma once
 
 #include <immintrin.h>
 
 #include <cstddef>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "core/error.h"
+
+// GCC 12's _mm512_max_ps/_mm512_min_ps pass _mm512_undefined_ps() as the unused merge source,
+// which -Wmaybe-uninitialized reports at every inlined call (a known false positive). Off for
+// the two kernel files that include this header (and only they do).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 namespace p2cws::nn::internal {
+
+// `count` zeroed floats, 64-byte aligned, rounded up to whole cache lines; free with std::free.
+// `what` names the weights in the out-of-memory error.
+inline float* AlignedZeroFloats(size_t count, const char* what) {
+  const size_t bytes = ((count * sizeof(float) + 63) / 64) * 64;
+  auto* p = static_cast<float*>(std::aligned_alloc(64, bytes));
+  if (!p) throw core::Error(std::string("nn: out of memory packing ") + what);
+  std::memset(p, 0, bytes);
+  return p;
+}
 
 // The first `lanes` of 16 set (all when lanes >= 16): for masked loads.
 inline __mmask16 Lanes(size_t lanes) {
