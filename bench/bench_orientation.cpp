@@ -13,16 +13,16 @@
 #include <string>
 #include <vector>
 
-#include "analysis/orientation.h"
-#include "analysis/orientation_dataset.h"
-#include "analysis/orientation_eval.h"
+#include "orientation/orientation.h"
+#include "eval/orientation_dataset.h"
+#include "eval/orientation_eval.h"
 #include "pose/pose_estimator.h"
 
 namespace {
 using namespace p2cws;
 
 struct Fixture {
-  std::vector<analysis::OrientationSample> samples;
+  std::vector<eval::OrientationSample> samples;
   std::vector<cv::Mat> images;  // one per sample (frames shared by reference)
   std::string error;
 };
@@ -31,9 +31,9 @@ const Fixture& LabelledPeople() {
   static Fixture f = [] {
     Fixture x;
     try {
-      x.samples = analysis::LoadOrientationList(
+      x.samples = eval::LoadOrientationList(
           std::string(P2CWS_SOURCE_DIR) + "/tests/fixtures/orientation/vtest_orientation.csv");
-      analysis::SampleImages images(x.samples);
+      eval::SampleImages images(x.samples);
       for (const auto& s : x.samples) {
         std::string err;
         x.images.push_back(images.Get(s, &err));
@@ -71,8 +71,8 @@ void BM_OrientationStep(benchmark::State& state, const char* variant) {
     const auto& s = fx.samples[i];
     std::optional<double> angle;
     if (const auto p = est->Estimate(fx.images[i], s.box)) {
-      if (const auto body = analysis::BodyOrientation(*p)) {
-        angle = analysis::PaperAngleDeg(body->direction_world);
+      if (const auto body = orientation::BodyOrientation(*p)) {
+        angle = orientation::PaperAngleDeg(body->direction_world);
       }
     }
     benchmark::DoNotOptimize(angle);
@@ -110,8 +110,8 @@ void BM_BodyOrientationAngle(benchmark::State& state) {
          static_cast<float>(rng.uniform(-0.2, 0.2))};
   }
   for (auto _ : state) {
-    const auto body = analysis::BodyOrientation(p);
-    benchmark::DoNotOptimize(body ? analysis::PaperAngleDeg(body->direction_world) : 0.0);
+    const auto body = orientation::BodyOrientation(p);
+    benchmark::DoNotOptimize(body ? orientation::PaperAngleDeg(body->direction_world) : 0.0);
     p.world[core::kLeftShoulder].x_m += 1e-7f;  // defeat hoisting
   }
   state.SetItemsProcessed(state.iterations());
@@ -129,11 +129,11 @@ void BM_CalibrationFit(benchmark::State& state) {
   for (int i = 0; i < n; ++i) {
     const double t = rng.uniform(0.0, 360.0);
     truth.push_back(t);
-    dirs.push_back(analysis::DirectionFromPaperAngle(t + 15 + rng.gaussian(10)));
+    dirs.push_back(orientation::DirectionFromPaperAngle(t + 15 + rng.gaussian(10)));
   }
-  analysis::CalibrationFitConfig fit;
+  eval::CalibrationFitConfig fit;
   fit.fit_pitch = pitch;
-  for (auto _ : state) benchmark::DoNotOptimize(analysis::FitCalibration(dirs, truth, fit));
+  for (auto _ : state) benchmark::DoNotOptimize(eval::FitCalibration(dirs, truth, fit));
   state.counters["people"] = n;
 }
 BENCHMARK(BM_CalibrationFit)

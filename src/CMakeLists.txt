@@ -1,11 +1,13 @@
-# One library per stage (docs/ARCHITECTURE.md); only cli (and later service) links them together.
+# One library per folder (docs/ARCHITECTURE.md, "Stages and folders"), in dependency order.
+# Stages meet through core types; pipeline chains the stages, runner drives the pipeline from a
+# source into sinks, service is the live unit around the runner, cli is the `p2cws` command.
 add_library(p2cws_core
   core/types.cpp
   core/paths.cpp
   core/geometry2d.cpp
   core/geo.cpp
-  core/feature_values.cpp
   core/warning.cpp
+  core/system.cpp
 )
 target_link_libraries(p2cws_core PUBLIC opencv_core spdlog::spdlog)
 target_compile_definitions(p2cws_core PRIVATE
@@ -13,10 +15,19 @@ target_compile_definitions(p2cws_core PRIVATE
   P2CWS_DEFAULT_DATA_DIR="${P2CWS_DATA_DIR}"
   P2CWS_DEFAULT_DEMO_VIDEO="${P2CWS_DEMO_VIDEO}")
 
-foreach(stage io site nn detect track pose analysis features intent warn v2x service)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${stage}/CMakeLists.txt)
-    add_subdirectory(${stage})
-  endif()
-endforeach()
-
+add_subdirectory(io)
+add_subdirectory(site)
+add_subdirectory(nn)
+add_subdirectory(detect)
+add_subdirectory(track)
+add_subdirectory(pose)
+add_subdirectory(orientation)
+add_subdirectory(features)
+add_subdirectory(intent)
+add_subdirectory(warn)
+add_subdirectory(v2x)
+add_subdirectory(pipeline)
+add_subdirectory(eval)
+add_subdirectory(runner)
+add_subdirectory(service)
 add_subdirectory(cli)

@@ -7,7 +7,7 @@
 #include "core/error.h"
 #include "core/paths.h"
 #include "io/json.h"
-#include "service/pipeline.h"
+#include "pipeline/pipeline.h"
 
 namespace p2cws::cli {
 namespace {
@@ -24,12 +24,12 @@ void RunDetect(const DetectArgs& a) {
   image = cv::imread(a.image, cv::IMREAD_COLOR);
   if (image.empty())
     throw core::Error("detect: '" + a.image + "' is not an image OpenCV can decode");
-  service::PipelineConfig cfg = service::LoadPipelineConfig(a.config);
+  pipeline::PipelineConfig cfg = pipeline::LoadPipelineConfig(a.config);
   cfg.schedule.pose = a.pose;
   cfg.tracking = false;
   if (a.score >= 0) cfg.detector.score_threshold = a.score;
   if (!a.variant.empty()) cfg.pose.variant = a.variant;
-  auto pipeline = service::Pipeline::Create(cfg);
+  auto pipeline = pipeline::Pipeline::Create(cfg);
   core::Frame frame{image, 0, 0};
   const core::FrameResult r = pipeline->Process(frame);
 

@@ -24,10 +24,10 @@
 #include <set>
 #include <sstream>
 
-#include "analysis/orientation.h"
-#include "analysis/orientation_dataset.h"
-#include "analysis/orientation_eval.h"
-#include "analysis/orientation_plot.h"
+#include "orientation/orientation.h"
+#include "eval/orientation_dataset.h"
+#include "eval/orientation_eval.h"
+#include "eval/orientation_plot.h"
 #include "cli/command.h"
 #include "core/error.h"
 #include "core/paths.h"
@@ -56,7 +56,7 @@ struct EvalArgs {
 // A labelled list and where it came from (the file used for the same-list checks).
 struct Dataset {
   std::string name, file;
-  std::vector<analysis::OrientationSample> samples;
+  std::vector<eval::OrientationSample> samples;
   bool tud = false;
 };
 
@@ -82,14 +82,14 @@ void MakeDirs(const std::string& dir) {
 }
 
 Dataset LoadTudAl(const std::string& al, const EvalArgs& a) {
-  analysis::TudConvention conv;
+  eval::TudConvention conv;
   conv.sign = a.tud_sign;
   conv.offset_deg = a.tud_offset_deg;
   conv.bins_only = a.tud_bins_only;
   const std::string dir = al.find('/') == std::string::npos ? "." : al.substr(0, al.rfind('/'));
-  analysis::TudLoadReport rep;
+  eval::TudLoadReport rep;
   Dataset d;
-  d.samples = analysis::LoadTud(al, dir + "/finalMeanAnnotationTUD.csv", conv, &rep);
+  d.samples = eval::LoadTud(al, dir + "/finalMeanAnnotationTUD.csv", conv, &rep);
   d.name = al;
   d.file = al;
   d.tud = true;
@@ -115,7 +115,7 @@ Dataset LoadDataset(const std::string& what, const EvalArgs& a, bool calibrating
   }
   if (what.size() > 3 && what.compare(what.size() - 3, 3, ".al") == 0) return LoadTudAl(what, a);
   Dataset d;
-  d.samples = analysis::LoadOrientationList(what);
+  d.samples = eval::LoadOrientationList(what);
   d.name = d.file = what;
   return d;
 }
@@ -134,7 +134,7 @@ struct StepTiming {
 
 // The orientation step on every sample: crop -> BlazePose -> eq. (4) -> angle. Image decoding
 // is outside the timed part (the paper's FPS is of the orientation step, not of file I/O).
-std::vector<Prediction> RunStep(const Dataset& d, analysis::SampleImages& images,
+std::vector<Prediction> RunStep(const Dataset& d, eval::SampleImages& images,
                                 pose::PoseEstimator& pose, int threads, StepTiming* timing) {
   cv::setNumThreads(threads);
   std::vector<Prediction> out(d.samples.size());
@@ -166,10 +166,10 @@ std::vector<Prediction> RunStep(const Dataset& d, analysis::SampleImages& images
     }
     const auto t0 = std::chrono::steady_clock::now();
     const auto est = pose.Estimate(img, s.box);
-    std::optional<analysis::OrientationLine> body;
-    if (est) body = analysis::BodyOrientation(*est);
+    std::optional<orientation::OrientationLine> body;
+    if (est) body = orientation::BodyOrientation(*est);
     std::optional<double> angle;
-    if (body) angle = analysis::PaperAngleDeg(body->direction_world);
+    if (body) angle = orientation::PaperAngleDeg(body->direction_world);
     timing->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++timing->people;
     if (!est) {
@@ -196,12 +196,12 @@ void LogProblems(const std::string& name, const std::vector<Prediction>& preds) 
 }
 
 std::vector<std::optional<double>> Angles(const Dataset& d, const std::vector<Prediction>& preds,
-                                          const analysis::CalibrationSet* cal) {
+                                          const eval::CalibrationSet* cal) {
   std::vector<std::optional<double>> out(preds.size());
   for (size_t i = 0; i < preds.size(); ++i) {
     if (!preds[i].body_dir) continue;
-    out[i] = cal ? analysis::CalibratedAngleDeg(*preds[i].body_dir, cal->For(d.samples[i].camera))
-                 : analysis::PaperAngleDeg(*preds[i].body_dir);
+    out[i] = cal ? eval::CalibratedAngleDeg(*preds[i].body_dir, cal->For(d.samples[i].camera))
+                 : orientation::PaperAngleDeg(*preds[i].body_dir);
   }
   return out;
 }
@@ -212,8 +212,8 @@ std::vector<double> Truth(const Dataset& d) {
   return t;
 }
 
-analysis::CalibrationFitConfig ParseFit(const std::string& text, bool* per_camera_pitch) {
-  analysis::CalibrationFitConfig c;
+eval::CalibrationFitConfig ParseFit(const std::string& text, bool* per_camera_pitch) {
+  eval::CalibrationFitConfig c;
   c.fit_sign = c.fit_offset = c.fit_pitch = false;
   std::stringstream ss(text);
   std::string item;
@@ -250,14 +250,14 @@ std::vector<int> ParseThreads(const std::string& text) {
 }
 
 // Refuses a calibration that was fitted on (part of) the scored list.
-void CheckNotFittedOn(const analysis::CalibrationSet& cal, const std::string& cal_source,
+void CheckNotFittedOn(const eval::CalibrationSet& cal, const std::string& cal_source,
                       const Dataset& scored) {
   if (!cal.fitted_on.empty() && CanonicalPath(cal.fitted_on) == CanonicalPath(scored.file)) {
     throw core::Error(cal_source + " was fitted on '" + cal.fitted_on +
                       "', the list being scored: fit it on a different list");
   }
   if (!cal.fitted_on_content_hash.empty() &&
-      cal.fitted_on_content_hash == analysis::FileContentHash(scored.file)) {
+      cal.fitted_on_content_hash == eval::FileContentHash(scored.file)) {
     throw core::Error(cal_source + " was fitted on a file with the same content as '" +
                       scored.file + "': fit it on a different list");
   }
@@ -265,8 +265,8 @@ void CheckNotFittedOn(const analysis::CalibrationSet& cal, const std::string& ca
   int shared = 0;
   std::string example;
   for (const auto& s : scored.samples) {
-    if (fitted.count(analysis::SampleKey(s))) {
-      if (example.empty()) example = analysis::SampleKey(s);
+    if (fitted.count(eval::SampleKey(s))) {
+      if (example.empty()) example = eval::SampleKey(s);
       ++shared;
     }
   }
@@ -277,18 +277,18 @@ void CheckNotFittedOn(const analysis::CalibrationSet& cal, const std::string& ca
   }
 }
 
-analysis::CalibrationSet FitOn(const Dataset& d, const std::vector<Prediction>& preds,
+eval::CalibrationSet FitOn(const Dataset& d, const std::vector<Prediction>& preds,
                                const EvalArgs& a) {
   bool fit_pitch = false;
-  const analysis::CalibrationFitConfig fit = ParseFit(a.fit, &fit_pitch);
-  analysis::CalibrationSet set;
+  const eval::CalibrationFitConfig fit = ParseFit(a.fit, &fit_pitch);
+  eval::CalibrationSet set;
   set.fitted_on = d.file;
-  set.fitted_on_content_hash = analysis::FileContentHash(d.file);
+  set.fitted_on_content_hash = eval::FileContentHash(d.file);
   std::map<std::string, std::pair<std::vector<cv::Point3d>, std::vector<double>>> by_camera;
   std::vector<cv::Point3d> dirs;
   std::vector<double> truth;
   for (size_t i = 0; i < d.samples.size(); ++i) {
-    set.fitted_sample_keys.push_back(analysis::SampleKey(d.samples[i]));
+    set.fitted_sample_keys.push_back(eval::SampleKey(d.samples[i]));
     if (!preds[i].body_dir || !std::isfinite(d.samples[i].truth_deg)) continue;
     dirs.push_back(*preds[i].body_dir);
     truth.push_back(d.samples[i].truth_deg);
@@ -296,7 +296,7 @@ analysis::CalibrationSet FitOn(const Dataset& d, const std::vector<Prediction>& 
     cam.first.push_back(*preds[i].body_dir);
     cam.second.push_back(d.samples[i].truth_deg);
   }
-  set.global = analysis::FitCalibration(dirs, truth, fit);
+  set.global = eval::FitCalibration(dirs, truth, fit);
   if (by_camera.size() > 1) {
     for (const auto& [name, data] : by_camera) {
       if (static_cast<int>(data.first.size()) < a.min_camera_people) {
@@ -304,7 +304,7 @@ analysis::CalibrationSet FitOn(const Dataset& d, const std::vector<Prediction>& 
                      data.first.size(), a.min_camera_people);
         continue;
       }
-      set.per_camera[name] = analysis::FitCalibration(data.first, data.second, fit);
+      set.per_camera[name] = eval::FitCalibration(data.first, data.second, fit);
     }
   }
   spdlog::info(
@@ -315,7 +315,7 @@ analysis::CalibrationSet FitOn(const Dataset& d, const std::vector<Prediction>& 
   return set;
 }
 
-nlohmann::ordered_json MetricsJson(const analysis::OrientationScore& s) {
+nlohmann::ordered_json MetricsJson(const eval::OrientationScore& s) {
   auto num = [](double x) {
     return std::isfinite(x) ? nlohmann::ordered_json(std::round(x * 1000) / 1000)
                             : nlohmann::ordered_json();
@@ -332,14 +332,14 @@ nlohmann::ordered_json MetricsJson(const analysis::OrientationScore& s) {
           {"min_deg", num(s.min_deg)}};
 }
 
-nlohmann::ordered_json CalibrationJson(const analysis::AngleCalibration& c) {
+nlohmann::ordered_json CalibrationJson(const eval::AngleCalibration& c) {
   return {{"sign", c.sign}, {"offset_deg", c.offset_deg}, {"pitch_deg", c.pitch_deg}};
 }
 
 void WritePlots(const std::string& dir, const std::string& tag, const Dataset& d,
-                const std::vector<std::optional<double>>& est, const analysis::OrientationScore& s,
+                const std::vector<std::optional<double>>& est, const eval::OrientationScore& s,
                 std::vector<std::string>* written) {
-  analysis::OrientationPlotConfig pc;
+  eval::OrientationPlotConfig pc;
   // Labels in 45-degree steps (the vtest fixture): one bin per label.
   bool steps45 = true;
   for (const auto& smp : d.samples) {
@@ -354,11 +354,11 @@ void WritePlots(const std::string& dir, const std::string& tag, const Dataset& d
   const std::string a = dir + "/fig8a_error_distribution_" + tag + ".png";
   const std::string b = dir + "/fig8b_error_per_angle_" + tag + ".png";
   const std::string c = dir + "/estimate_vs_truth_" + tag + ".png";
-  analysis::WriteErrorHistogramPng(s.errors_deg, "Fig. 8a: distribution of absolute errors" + what,
+  eval::WriteErrorHistogramPng(s.errors_deg, "Fig. 8a: distribution of absolute errors" + what,
                                    pc, a);
-  analysis::WriteErrorPerAnglePng(truth, s.errors_deg,
+  eval::WriteErrorPerAnglePng(truth, s.errors_deg,
                                   "Fig. 8b: cumulation of absolute errors per angle" + what, pc, b);
-  analysis::WriteEstimateScatterPng(truth, est_deg, "estimate vs ground truth" + what, pc, c);
+  eval::WriteEstimateScatterPng(truth, est_deg, "estimate vs ground truth" + what, pc, c);
   written->insert(written->end(), {a, b, c});
 }
 
@@ -379,7 +379,7 @@ void WritePerPerson(const std::string& path, const Dataset& d, const std::vector
     const auto& s = d.samples[i];
     auto err = [&](const std::optional<double>& e) -> std::optional<double> {
       if (!e || !std::isfinite(s.truth_deg)) return std::nullopt;
-      return analysis::CircularErrorDeg(*e, s.truth_deg);
+      return eval::CircularErrorDeg(*e, s.truth_deg);
     };
     std::string problem = preds[i].problem;
     for (char& ch : problem) {
@@ -393,7 +393,7 @@ void WritePerPerson(const std::string& path, const Dataset& d, const std::vector
   }
 }
 
-void PrintRow(const char* label, const analysis::OrientationScore& s) {
+void PrintRow(const char* label, const eval::OrientationScore& s) {
   std::printf("%-22s %9.1f %9.1f %8.1f %10.1f %8d\n", label, s.accuracy_pct[0], s.accuracy_pct[1],
               s.mae_deg, s.mae_found_deg, s.misses);
 }
@@ -426,9 +426,9 @@ void RunEvalOrientation(const EvalArgs& a) {
                         "' is the list being scored: calibrate on a different list");
     }
   }
-  std::optional<analysis::CalibrationSet> calibration;
+  std::optional<eval::CalibrationSet> calibration;
   if (!a.calibration.empty()) {
-    calibration = analysis::LoadCalibration(a.calibration);
+    calibration = eval::LoadCalibration(a.calibration);
     CheckNotFittedOn(*calibration, a.calibration, scored);
   }
 
@@ -439,7 +439,7 @@ void RunEvalOrientation(const EvalArgs& a) {
 
   // Scoring pass at the first thread count, then timing passes at the others.
   std::vector<StepTiming> timings(threads.size());
-  analysis::SampleImages scored_images(scored.samples);  // decoded once, reused by every pass
+  eval::SampleImages scored_images(scored.samples);  // decoded once, reused by every pass
   const std::vector<Prediction> preds =
       RunStep(scored, scored_images, *pose, threads[0], &timings[0]);
   for (size_t k = 1; k < threads.size(); ++k) {
@@ -449,29 +449,29 @@ void RunEvalOrientation(const EvalArgs& a) {
 
   if (calib_list) {
     StepTiming unused;
-    analysis::SampleImages calib_images(calib_list->samples);
+    eval::SampleImages calib_images(calib_list->samples);
     const auto calib_preds = RunStep(*calib_list, calib_images, *pose, threads.back(), &unused);
     LogProblems(calib_list->name, calib_preds);
     calibration = FitOn(*calib_list, calib_preds, a);
     CheckNotFittedOn(*calibration, "--calibrate " + a.calibrate, scored);
     if (!a.save_calibration.empty()) {
-      analysis::SaveCalibration(*calibration, a.save_calibration);
+      eval::SaveCalibration(*calibration, a.save_calibration);
       spdlog::info("calibration saved to {}", a.save_calibration);
     }
   } else if (!a.save_calibration.empty()) {
     throw core::Error("--save-calibration needs --calibrate FILE");
   }
 
-  analysis::ScoreConfig sc;
+  eval::ScoreConfig sc;
   sc.miss_error_deg = a.miss_error_deg;
   const auto truth = Truth(scored);
   const auto raw = Angles(scored, preds, nullptr);
-  const analysis::OrientationScore s_raw = analysis::ScoreOrientation(raw, truth, sc);
+  const eval::OrientationScore s_raw = eval::ScoreOrientation(raw, truth, sc);
   std::vector<std::optional<double>> cal;
-  std::optional<analysis::OrientationScore> s_cal;
+  std::optional<eval::OrientationScore> s_cal;
   if (calibration) {
     cal = Angles(scored, preds, &*calibration);
-    s_cal = analysis::ScoreOrientation(cal, truth, sc);
+    s_cal = eval::ScoreOrientation(cal, truth, sc);
   }
 
   std::vector<std::string> plots;
@@ -539,7 +539,7 @@ void RunEvalOrientation(const EvalArgs& a) {
     for (const auto& p : plots) std::printf("wrote %s\n", p.c_str());
   }
 
-  const analysis::OrientationScore& gate = s_cal ? *s_cal : s_raw;
+  const eval::OrientationScore& gate = s_cal ? *s_cal : s_raw;
   if (a.min_acc45 >= 0 && !(gate.accuracy_pct[1] >= a.min_acc45)) {
     spdlog::error("Acc 45 {:.1f} % is below --min-acc45 {:.1f}", gate.accuracy_pct[1], a.min_acc45);
     ExitCode() = 1;

@@ -4,13 +4,13 @@
 
 #include "cli/command.h"
 #include "cli/progress.h"
-#include "service/orientation_track_eval.h"
+#include "eval/orientation_track_eval.h"
 
 namespace p2cws::cli {
 namespace {
 
 CommandRegistrar reg("eval orientation-track", [](CLI::App& app) {
-  auto o = std::make_shared<service::TrackOrientationEvalOptions>();
+  auto o = std::make_shared<eval::TrackOrientationEvalOptions>();
   auto json = std::make_shared<bool>(false);
   auto* cmd = SubcommandGroup(app, "eval", "Evaluate a stage's output against ground truth")
                   ->add_subcommand("orientation-track",
@@ -25,7 +25,7 @@ CommandRegistrar reg("eval orientation-track", [](CLI::App& app) {
   cmd->add_flag("--json", *json, "Print one JSON object");
   cmd->callback([o, json] {
     std::unique_ptr<ProgressBar> bar;
-    const auto ev = service::EvaluateTrackOrientation(*o, [&](int64_t d, int64_t t) {
+    const auto ev = eval::EvaluateTrackOrientation(*o, [&](int64_t d, int64_t t) {
       if (!bar) bar = std::make_unique<ProgressBar>("orientation-track", t);
       bar->Update(d, "");
     });

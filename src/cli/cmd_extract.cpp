@@ -5,7 +5,7 @@
 #include "cli/command.h"
 #include "cli/progress.h"
 #include "core/error.h"
-#include "service/extract.h"
+#include "runner/extract.h"
 
 namespace p2cws::cli {
 namespace {
@@ -19,11 +19,11 @@ struct ExtractArgs {
 void ExtractMain(const ExtractArgs& a) {
   if (a.pedestrians.empty() == a.video.empty())
     throw core::Error("extract: give either --pedestrians PED.txt (track files) or --video V");
-  service::ExtractReport rep;
+  runner::ExtractReport rep;
   if (!a.pedestrians.empty()) {
     if (!(a.fps > 0))
       throw core::Error("extract: --fps is required with --pedestrians (the video's frame rate)");
-    service::ExtractTracksOptions o;
+    runner::ExtractTracksOptions o;
     o.pedestrians = a.pedestrians;
     o.vehicles = a.vehicles;
     o.site = a.site;
@@ -31,11 +31,11 @@ void ExtractMain(const ExtractArgs& a) {
     o.out = a.out;
     o.mode = a.mode.empty() ? "pcnc" : a.mode;
     o.video_id = a.video_id;
-    rep = service::ExtractFromTracks(o);
+    rep = runner::ExtractFromTracks(o);
   } else {
     if (!a.vehicles.empty())
       throw core::Error("extract: --vehicles goes with --pedestrians, not --video");
-    service::ExtractVideoOptions o;
+    runner::ExtractVideoOptions o;
     o.video = a.video;
     o.site = a.site;
     o.config = a.config;
@@ -44,7 +44,7 @@ void ExtractMain(const ExtractArgs& a) {
     o.video_id = a.video_id;
     o.max_frames = a.max_frames;
     std::unique_ptr<ProgressBar> bar;
-    rep = service::ExtractFromVideo(o, [&](int64_t done, int64_t total) {
+    rep = runner::ExtractFromVideo(o, [&](int64_t done, int64_t total) {
       if (!bar) bar = std::make_unique<ProgressBar>("extract", total);
       bar->Update(done, "");
     });

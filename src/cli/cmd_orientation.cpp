@@ -16,14 +16,14 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "analysis/orientation.h"
-#include "analysis/orientation_dataset.h"
-#include "analysis/orientation_eval.h"
+#include "orientation/orientation.h"
+#include "eval/orientation_dataset.h"
+#include "eval/orientation_eval.h"
 #include "cli/command.h"
 #include "core/error.h"
 #include "detect/detector.h"
 #include "pose/pose_estimator.h"
-#include "service/pipeline.h"
+#include "pipeline/pipeline.h"
 
 namespace p2cws::cli {
 namespace {
@@ -51,7 +51,7 @@ struct PersonResult {
   core::BoxTlwhPx box;
   float detection_score = -1;  // -1: box given by the user
   std::optional<core::Pose3D> pose;
-  std::optional<analysis::OrientationLine> body, head;
+  std::optional<orientation::OrientationLine> body, head;
   std::optional<double> body_deg, head_deg, body_calibrated_deg;
 };
 
@@ -60,11 +60,11 @@ nlohmann::json ToJson(const PersonResult& r) {
   j["box"] = {r.box.x, r.box.y, r.box.w, r.box.h};
   if (r.detection_score >= 0) j["detection_score"] = r.detection_score;
   j["pose_score"] = r.pose ? nlohmann::json(r.pose->pose_score) : nlohmann::json(nullptr);
-  auto line = [](const std::optional<analysis::OrientationLine>& l,
+  auto line = [](const std::optional<orientation::OrientationLine>& l,
                  const std::optional<double>& deg) {
     if (!l || !deg) return nlohmann::json(nullptr);
     return nlohmann::json{{"angle_deg", *deg},
-                          {"facing", analysis::FacingName(*deg)},
+                          {"facing", orientation::FacingName(*deg)},
                           {"direction_world", Vec(l->direction_world)},
                           {"origin_world_m", Vec(l->origin_world_m)}};
   };
@@ -106,15 +106,15 @@ void RunOrientation(const OrientationArgs& a) {
     logger->set_level(spdlog::get_level());
     spdlog::set_default_logger(logger);
   }
-  const analysis::ImageRef ref = analysis::ParseImageRef(a.image, "");
-  const cv::Mat image = analysis::LoadImageRef(ref);
-  service::PipelineConfig cfg = service::LoadPipelineConfig(a.config);
+  const eval::ImageRef ref = eval::ParseImageRef(a.image, "");
+  const cv::Mat image = eval::LoadImageRef(ref);
+  pipeline::PipelineConfig cfg = pipeline::LoadPipelineConfig(a.config);
   if (!a.variant.empty()) cfg.pose.variant = a.variant;
   if (a.min_pose_score >= 0) cfg.pose.min_pose_score = a.min_pose_score;
   if (a.score >= 0) cfg.detector.score_threshold = a.score;
 
-  std::optional<analysis::CalibrationSet> calibration;
-  if (!a.calibration.empty()) calibration = analysis::LoadCalibration(a.calibration);
+  std::optional<eval::CalibrationSet> calibration;
+  if (!a.calibration.empty()) calibration = eval::LoadCalibration(a.calibration);
   const std::string camera = !a.camera.empty()
                                  ? a.camera
                                  : (ref.frame >= 0 ? ref.path.substr(ref.path.find_last_of('/') + 1)
@@ -144,14 +144,14 @@ void RunOrientation(const OrientationArgs& a) {
   for (auto& r : people) {
     r.pose = pose->Estimate(image, r.box);
     if (!r.pose) continue;
-    const analysis::PoseOrientation o = analysis::OrientationOf(*r.pose);
+    const orientation::PoseOrientation o = orientation::OrientationOf(*r.pose);
     r.body = o.body;
     r.head = o.head;
     r.body_deg = o.body_deg;
     r.head_deg = o.head_deg;
     if (r.body && calibration) {
       r.body_calibrated_deg =
-          analysis::CalibratedAngleDeg(r.body->direction_world, calibration->For(camera));
+          eval::CalibratedAngleDeg(r.body->direction_world, calibration->For(camera));
     }
     if (r.body_deg) ++with_orientation;
   }
@@ -201,14 +201,14 @@ void RunOrientation(const OrientationArgs& a) {
       continue;
     }
     std::printf("  pose %.2f\n", r.pose->pose_score);
-    auto print = [](const char* what, const std::optional<analysis::OrientationLine>& l,
+    auto print = [](const char* what, const std::optional<orientation::OrientationLine>& l,
                     const std::optional<double>& deg) {
       if (!l || !deg) {
         std::printf("   %s: degenerate landmarks\n", what);
         return;
       }
       std::printf("   %s %6.1f deg (%s)  direction %+.3f %+.3f %+.3f  at %+.3f %+.3f %+.3f m\n",
-                  what, *deg, analysis::FacingName(*deg), l->direction_world.x,
+                  what, *deg, orientation::FacingName(*deg), l->direction_world.x,
                   l->direction_world.y, l->direction_world.z, l->origin_world_m.x,
                   l->origin_world_m.y, l->origin_world_m.z);
     };

@@ -1,17 +1,17 @@
-// `p2cws run --input URI --out DIR [--site S]`: the main job (service::RunVideo, src/service/
+// `p2cws run --input URI --out DIR [--site S]`: the main job (runner::RunVideo, src/service/
 // run.h): annotated video, frames.jsonl, features.csv (with a site) and summary.json.
 #include <cstdio>
 
 #include "cli/command.h"
 #include "cli/progress.h"
-#include "service/run.h"
+#include "runner/run.h"
 
 namespace p2cws::cli {
 namespace {
 
-void RunMain(const service::RunOptions& a) {
+void RunMain(const runner::RunOptions& a) {
   std::unique_ptr<ProgressBar> bar;
-  const nlohmann::json s = service::RunVideo(a, [&](int64_t done, int64_t total, double fps) {
+  const nlohmann::json s = runner::RunVideo(a, [&](int64_t done, int64_t total, double fps) {
     if (!bar) bar = std::make_unique<ProgressBar>("run", total);
     char text[32];
     std::snprintf(text, sizeof(text), "%.1f fps", fps);
@@ -53,7 +53,7 @@ void RunMain(const service::RunOptions& a) {
 }
 
 CommandRegistrar reg("run", [](CLI::App& app) {
-  auto a = std::make_shared<service::RunOptions>();
+  auto a = std::make_shared<runner::RunOptions>();
   auto* cmd = app.add_subcommand(
       "run", "Run the pipeline over a video: annotated video, JSON Lines per frame, features");
   cmd->add_option("--input", a->input,
@@ -77,7 +77,7 @@ CommandRegistrar reg("run", [](CLI::App& app) {
                 "the same results (docs/PERFORMANCE.md)");
   cmd->add_option("--vehicle-reports", a->vehicle_reports,
                   "Recorded OBU vehicle reports (JSON Lines: id, t_s, x_m/y_m or lat/lon, "
-                  "speed_mps, heading_deg), replayed in video time into the warning engine and "
+                  "speed_mps, heading_compass_deg), replayed in video time into the warning engine and "
                   "fused with the camera's vehicle tracks");
   cmd->add_option("--pcap", a->pcap,
                   "Also write the ETSI DENMs / CPMs the RSU would send (pcap, GeoNetworking; needs "

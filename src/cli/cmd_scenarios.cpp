@@ -11,7 +11,7 @@
 
 #include "cli/command.h"
 #include "core/error.h"
-#include "service/v2x_out.h"
+#include "runner/v2x_publisher.h"
 #include "warn/scenario_bench.h"
 
 namespace p2cws::cli {
@@ -22,7 +22,7 @@ CommandRegistrar reg("scenarios", [](CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   cmd->add_option("--dir", *dir, "Folder of scenario *.yaml files")->required();
   cmd->add_flag("--json", *json, "Print one JSON object instead of the table");
-  auto v2x = std::make_shared<service::V2xOutOptions>();
+  auto v2x = std::make_shared<runner::V2xOutOptions>();
   v2x->origin = {48.137154, 11.576124, 520.0};
   auto origin = std::make_shared<std::vector<double>>();
   cmd->add_option("--pcap", v2x->pcap,
@@ -49,7 +49,7 @@ CommandRegistrar reg("scenarios", [](CLI::App& app) {
       if (!r.error.empty()) std::cerr << "p2cws scenarios: " << r.error << "\n";
     }
     if (!v2x->pcap.empty()) {
-      const auto st = service::ScenariosToV2x(*dir, *v2x);
+      const auto st = runner::ScenariosToV2x(*dir, *v2x);
       std::cerr << "p2cws scenarios: " << st["denm_sent"] << " DENMs and " << st["cpm_sent"]
                 << " CPMs written to " << v2x->pcap << "\n";
     }

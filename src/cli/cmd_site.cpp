@@ -3,7 +3,7 @@
 #include <cstdio>
 
 #include "cli/command.h"
-#include "service/run.h"
+#include "runner/site_check.h"
 
 namespace p2cws::cli {
 namespace {
@@ -24,7 +24,7 @@ CommandRegistrar reg("site", [](CLI::App& app) {
   cmd->add_option("--out", a->out, "With --image: write the overlay here (PNG/JPEG)");
   cmd->add_flag("--json", a->json, "Print one JSON object");
   cmd->callback([a] {
-    const nlohmann::json j = service::CheckSite(a->site, a->image, a->out);
+    const nlohmann::json j = runner::CheckSite(a->site, a->image, a->out);
     if (a->json) {
       std::printf("%s\n", j.dump(2).c_str());
       return;

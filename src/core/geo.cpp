@@ -84,8 +84,8 @@ GeoPosition LocalTangentPlane::ToGeo(const cv::Point2d& xy_m) const {
   return g;
 }
 
-cv::Point2d DirectionFromHeadingDeg(double heading_deg) {
-  return {std::sin(heading_deg * kDeg), std::cos(heading_deg * kDeg)};
+cv::Point2d DirectionFromHeadingDeg(double heading_compass_deg) {
+  return {std::sin(heading_compass_deg * kDeg), std::cos(heading_compass_deg * kDeg)};
 }
 
 double HeadingDegFromDirection(const cv::Point2d& dir) {

@@ -40,7 +40,7 @@ class LocalTangentPlane {
 };
 
 // Compass heading (degrees clockwise from north, [0, 360)) <-> unit direction (x east, y north).
-cv::Point2d DirectionFromHeadingDeg(double heading_deg);
+cv::Point2d DirectionFromHeadingDeg(double heading_compass_deg);
 double HeadingDegFromDirection(const cv::Point2d& dir);  // 0 for a zero vector
 
 }  // namespace p2cws::core

@@ -1,6 +1,10 @@
 // Value types shared by every stage (see docs/ARCHITECTURE.md). Plain structs, no behaviour
 // beyond small geometry helpers. Units and frames are in the names: `_px` image pixels
-// (u right, v down), `_m` metres, `t_us` microseconds on the source's clock.
+// (u right, v down), `_m` metres in the site's ground frame (ENU: x east, y north wherever the
+// site is geo-referenced; docs/SITE.md), `_deg` with the convention named where it is declared.
+// Two clocks, never mixed (core/system.h): `t_us` is microseconds on the source's clock (a
+// file: from its start; a live camera: from when it was opened), `unix_us` the UNIX time of the
+// same instant (live: the wall clock at arrival; offline: the run's start plus t_us).
 #pragma once
 
 #include <array>
@@ -10,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "core/feature_values.h"
+#include "features/feature_values.h"
 #include "core/warning.h"
 
 namespace p2cws::core {
@@ -43,8 +47,9 @@ bool IsVehicle(ObjectClass c);
 struct Frame {
   cv::Mat image_bgr;
   int64_t index = 0;              // 0-based frame number in the source
-  int64_t t_us = 0;               // presentation time, microseconds from the source start
+  int64_t t_us = 0;               // source time: presentation time from the source start
   int64_t arrival_steady_us = 0;  // monotonic (steady_clock) time the source delivered it
+  int64_t unix_us = 0;            // UNIX time of the frame, stamped by the runner (0: unknown)
 };
 
 struct Detection {
@@ -144,7 +149,7 @@ struct PedestrianResult {
   int pose_index = -1;       // into FrameResult::poses when this frame has a pose for it
   bool pose_held = false;    // the pose columns are the track's last valid pose (no pose now)
   bool has_pose = false;     // the track has had a valid pose (pose columns are meaningful)
-  FeatureValues features{};  // F_t, PCNC encoding (core/feature_values.h)
+  features::FeatureValues features{};  // F_t, PCNC encoding (features/feature_values.h)
   bool in_road = false;      // foot point inside a road or crosswalk polygon (the state)
   std::optional<cv::Point2d> ground_m;  // foot point on the ground plane (site homography)
   cv::Point2d velocity_mps;             // ground-plane velocity (0 without a homography / history)
@@ -164,9 +169,10 @@ struct GroundVehicle {
   int64_t id = -1;    // camera: the track id; OBU: an id of its own (>= kObuIdBase)
   std::string label;  // OBU: the station id as sent; camera: ""
   bool from_obu = false;
-  int64_t t_us = 0;  // observation time
+  int64_t t_us = 0;  // observation time, source clock
   cv::Point2d position_m;
-  double speed_mps = 0, heading_deg = 0;  // OBU only (camera: the engine estimates them)
+  double speed_mps = 0;  // OBU only (camera: the engine estimates them)
+  double heading_compass_deg = 0;  // OBU only: compass, degrees clockwise from north (y) towards east (x)
   double length_m = 4.5, width_m = 1.8;
   int fused_track_id = -1;  // OBU: the camera track it replaced, -1 when none
 };
@@ -175,7 +181,8 @@ constexpr int64_t kObuIdBase = 1000000000;
 // All results for one frame; stages fill their part.
 struct FrameResult {
   int64_t frame_index = 0;
-  int64_t t_us = 0;
+  int64_t t_us = 0;     // the frame's source time; every time in the result is on this clock
+  int64_t unix_us = 0;  // the frame's UNIX time (Frame::unix_us)
   std::vector<Detection> detections;
   std::vector<Track> tracks;
   std::vector<Pose3D> poses;

@@ -25,7 +25,7 @@ FeatureCsvWriter::FeatureCsvWriter(const std::string& path, FeatureCsvOptions op
 }
 
 void FeatureCsvWriter::Write(const std::string& video, const std::string& ped_id, int64_t frame,
-                             const core::FeatureValues& v, bool pose_present, int crossing,
+                             const features::FeatureValues& v, bool pose_present, int crossing,
                              int64_t t_us) {
   out_ << index_++ << ',' << video << ',' << ped_id << ',' << frame;
   for (int i = 0; i < kNumFeatureColumns; ++i) {

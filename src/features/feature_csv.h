@@ -11,7 +11,7 @@
 #include <fstream>
 #include <string>
 
-#include "core/feature_values.h"
+#include "features/feature_values.h"
 
 namespace p2cws::features {
 
@@ -26,7 +26,7 @@ class FeatureCsvWriter {
   // Throws core::Error naming the file when it cannot be created.
   FeatureCsvWriter(const std::string& path, FeatureCsvOptions options);
   void Write(const std::string& video, const std::string& ped_id, int64_t frame,
-             const core::FeatureValues& values, bool pose_present, int crossing = 0,
+             const features::FeatureValues& values, bool pose_present, int crossing = 0,
              int64_t t_us = 0);
   int64_t rows() const { return index_; }
   // Flushes; throws core::Error on a write failure.

@@ -61,9 +61,9 @@ void AssembleFt(const PcncRow& row, const FeatureConfig& config, float* out) {
   if (config.with_state) out[k] = static_cast<float>(row.crossing);
 }
 
-core::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m, const PcncEncoding& enc) {
+features::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m, const PcncEncoding& enc) {
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  core::FeatureValues v;
+  features::FeatureValues v;
   for (int i = 0; i < kNumPoseValues; ++i) v[i] = m.pose[i];
   v[kColNGroup] = static_cast<double>(m.group_size);
   v[kColPSpeed] = static_cast<double>(m.speed_mps) / enc.ped_speed_norm_mps;
@@ -85,7 +85,7 @@ core::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m, const Pc
   return v;
 }
 
-PcncRow ToPcncRow(int64_t frame, const core::FeatureValues& v, int crossing) {
+PcncRow ToPcncRow(int64_t frame, const features::FeatureValues& v, int crossing) {
   PcncRow r;
   r.frame = frame;
   for (int i = 0; i < kNumFeatureColumns; ++i) r.values[i] = static_cast<float>(v[i]);

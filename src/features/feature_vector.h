@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "core/feature_values.h"
+#include "features/feature_values.h"
 #include "features/pcnc_csv.h"
 
 namespace p2cws::features {
@@ -58,15 +58,14 @@ struct PcncEncoding {
   float crosswalk_dist_scale_m = 10.f;  // Table II factor 10, as exp(-d / 10 m)
 };
 
-// Measured quantities of the `metric` feature mode (core/feature_values.h).
-using PedestrianMeasurement = core::PedestrianMeasurement;
+// Measured quantities of the `metric` feature mode (features/feature_values.h).
 
 // Encodes one measurement as a CSV row (missing angles stay NaN, as in the released data).
 PcncRow EncodePcncRow(const PedestrianMeasurement& m, const PcncEncoding& enc = {});
 // The same encoding in double precision (what `p2cws extract` writes).
-core::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m,
+features::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m,
                                         const PcncEncoding& enc = {});
 // A row of model input values from double-precision feature values (float, NaN kept).
-PcncRow ToPcncRow(int64_t frame, const core::FeatureValues& v, int crossing);
+PcncRow ToPcncRow(int64_t frame, const features::FeatureValues& v, int crossing);
 
 }  // namespace p2cws::features

@@ -71,7 +71,7 @@ int64_t ParseInteger(std::string_view s, const std::string& path, int line,
 
 }  // namespace
 
-const std::string& FeatureColumnName(int i) { return core::FeatureValueName(i); }
+const std::string& FeatureColumnName(int i) { return features::FeatureValueName(i); }
 
 std::vector<PcncTrack> ReadPcncCsv(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -29,7 +29,7 @@
 #include <string>
 #include <vector>
 
-#include "core/feature_values.h"
+#include "features/feature_values.h"
 
 namespace p2cws::features {
 
@@ -44,9 +44,9 @@ constexpr int kColEDist = 47;
 constexpr int kColEAngle = 48;
 constexpr int kColELoc = 49;
 constexpr int kNumFeatureColumns = 50;
-static_assert(kColNGroup == core::kFeatNGroup && kColELoc == core::kFeatELoc &&
-                  kNumFeatureColumns == core::kNumFeatureValues,
-              "PCNC columns and core::FeatureValues share one layout");
+static_assert(kColNGroup == features::kFeatNGroup && kColELoc == features::kFeatELoc &&
+                  kNumFeatureColumns == features::kNumFeatureValues,
+              "PCNC columns and features::FeatureValues share one layout");
 
 // "pose_3_y", "v_dist", ... for feature column i in [0, kNumFeatureColumns).
 const std::string& FeatureColumnName(int i);

@@ -8,7 +8,7 @@ namespace p2cws::intent {
 
 namespace {
 // Columns held from the last observation instead of interpolated (counts and categories).
-bool Held(int col) { return col == core::kFeatNGroup || col == core::kFeatELoc; }
+bool Held(int col) { return col == features::kFeatNGroup || col == features::kFeatELoc; }
 }  // namespace
 
 std::unique_ptr<LiveIntent> LiveIntent::Create(const LiveIntentConfig& config) {
@@ -61,7 +61,7 @@ bool LiveIntent::WindowRows(int track_id, int64_t t_us,
     if (tau < static_cast<double>(a.t_us)) w = 0;  // inside the slack before the first row
     features::PcncRow& r = (*rows)[k];
     r.frame = static_cast<int64_t>(std::llround(tau * RowRateHz() / 1e6));  // informational
-    for (int c = 0; c < core::kNumFeatureValues; ++c) {
+    for (int c = 0; c < features::kNumFeatureValues; ++c) {
       const double va = a.v[c];
       double v = va;
       if (b && w > 0 && !Held(c)) {

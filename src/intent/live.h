@@ -4,7 +4,7 @@
 //
 // Contract
 //   Inputs : per frame, for every pedestrian track: its id, the frame time t_us, its F_t values
-//            (core::FeatureValues, PCNC encoding, NaN where the extractor leaves one undefined)
+//            (features::FeatureValues, PCNC encoding, NaN where the extractor leaves one undefined)
 //            and the run-time crossing-state estimate (inside a road / crosswalk polygon).
 //   Outputs: per pedestrian, P(crossing) per horizon (raw and smoothed) and the decision;
 //            `ready` = false until the track's history covers the model's context.
@@ -26,7 +26,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "core/feature_values.h"
+#include "features/feature_values.h"
 #include "features/pcnc_csv.h"
 #include "intent/runtime.h"
 
@@ -44,7 +44,7 @@ struct LiveIntentConfig {
 
 struct LivePedestrian {
   int track_id = -1;
-  core::FeatureValues values{};
+  features::FeatureValues values{};
   int crossing_state = 0;  // run-time estimate, the state input of with-state models
 };
 
@@ -79,7 +79,7 @@ class LiveIntent {
   LiveIntent(std::unique_ptr<IntentRuntime> runtime, const LiveIntentConfig& config);
   struct Obs {
     int64_t t_us;
-    core::FeatureValues v;
+    features::FeatureValues v;
     int state;
   };
   struct Track {

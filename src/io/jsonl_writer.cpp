@@ -67,14 +67,14 @@ json ToJson(const core::PedestrianResult& p) {
   // The F_t values as the model receives them: an undefined value (NaN in features.csv) is 0,
   // as training's nan_to_num made it; `undefined` names those columns.
   json f = json::object(), undefined = json::array();
-  for (int i = core::kNumPoseFeatureValues; i < core::kNumFeatureValues; ++i) {
+  for (int i = features::kNumPoseFeatureValues; i < features::kNumFeatureValues; ++i) {
     const double v = p.features[i];
-    if (std::isnan(v)) undefined.push_back(core::FeatureValueName(i));
-    f[core::FeatureValueName(i)] = std::isnan(v) ? 0.0 : v;
+    if (std::isnan(v)) undefined.push_back(features::FeatureValueName(i));
+    f[features::FeatureValueName(i)] = std::isnan(v) ? 0.0 : v;
   }
   json pose = json::array();
   if (p.has_pose)
-    for (int i = 0; i < core::kNumPoseFeatureValues; ++i)
+    for (int i = 0; i < features::kNumPoseFeatureValues; ++i)
       pose.push_back(std::isnan(p.features[i]) ? 0.0 : p.features[i]);
   json out = {{"track_id", p.track_id},   {"t_us", p.t_us},
               {"box", ToJson(p.box)},     {"features", f},

@@ -175,12 +175,12 @@ ReportOutcome ParseVehicleReport(std::string_view message, const VehicleReportCo
 
   if (!GetNumber(j, "speed_mps", true, &r.speed_mps, &present, &fail)) return fail;
   if (r.speed_mps < 0) return Fail(ReportReject::kBadValue, "'speed_mps' is negative");
-  if (!GetNumber(j, "heading_deg", true, &r.heading_deg, &present, &fail)) return fail;
-  if (r.heading_deg < 0 || r.heading_deg > 360) {
-    return Fail(ReportReject::kBadValue, "'heading_deg' " + Fmt(r.heading_deg) +
+  if (!GetNumber(j, "heading_deg", true, &r.heading_compass_deg, &present, &fail)) return fail;
+  if (r.heading_compass_deg < 0 || r.heading_compass_deg > 360) {
+    return Fail(ReportReject::kBadValue, "'heading_compass_deg' " + Fmt(r.heading_compass_deg) +
                                              " outside [0, 360] (compass, clockwise from north)");
   }
-  if (r.heading_deg == 360) r.heading_deg = 0;
+  if (r.heading_compass_deg == 360) r.heading_compass_deg = 0;
 
   bool has_len = false, has_wid = false;
   if (!GetNumber(j, "length_m", false, &r.length_m, &has_len, &fail)) return fail;
@@ -206,7 +206,7 @@ ReportOutcome ParseVehicleReport(std::string_view message, const VehicleReportCo
     return Fail(ReportReject::kOutsideArea,
                 "position " + Fmt(dist) + " m from the site, over " + Fmt(config.max_distance_m));
   }
-  r.velocity_mps = r.speed_mps * core::DirectionFromHeadingDeg(r.heading_deg);
+  r.velocity_mps = r.speed_mps * core::DirectionFromHeadingDeg(r.heading_compass_deg);
 
   // Unknown keys are tolerated (see the header) and flagged for counting.
   bool unknown = false;
@@ -418,10 +418,17 @@ VehicleReportReplay::VehicleReportReplay(VehicleReportLog log) : log_(std::move(
   log_ = std::move(sorted);
 }
 
-size_t VehicleReportReplay::FeedUntil(double now_s, VehicleReportValidator* validator) {
+size_t VehicleReportReplay::FeedUntil(double now_s, VehicleReportValidator* validator,
+                                      double shift_s) {
   size_t n = 0;
   while (next_ < log_.reports.size() && log_.reports[next_].t_s <= now_s) {
-    validator->Submit(log_.reports[next_++], now_s);
+    if (shift_s == 0) {
+      validator->Submit(log_.reports[next_++], now_s);
+    } else {
+      VehicleReport r = log_.reports[next_++];
+      r.t_s += shift_s;
+      validator->Submit(r, now_s + shift_s);
+    }
     ++n;
   }
   return n;

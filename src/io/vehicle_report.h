@@ -52,7 +52,7 @@ struct VehicleReport {
   double t_s = 0;            // sender time, seconds, the site's time base
   cv::Point2d position_m;    // site ground plane, metres (x east, y north)
   double speed_mps = 0;      // >= 0
-  double heading_deg = 0;    // compass, clockwise from north, [0, 360)
+  double heading_compass_deg = 0;    // compass, clockwise from north, [0, 360)
   cv::Point2d velocity_mps;  // speed along the heading, site metres per second
   double length_m = 4.5;     // footprint (defaults: a passenger car)
   double width_m = 1.8;
@@ -180,8 +180,10 @@ VehicleReportLog ReadVehicleReportFile(const std::string& path, const VehicleRep
 class VehicleReportReplay {
  public:
   explicit VehicleReportReplay(VehicleReportLog log);
-  // Returns the number submitted by this call.
-  size_t FeedUntil(double now_s, VehicleReportValidator* validator);
+  // Submits every report with t_s <= now_s (the file's clock), received at now_s; with
+  // `shift_s`, report and receive times are moved by it onto the validator's clock (a file in
+  // video time fed to a live validator on UNIX time). Returns the number submitted.
+  size_t FeedUntil(double now_s, VehicleReportValidator* validator, double shift_s = 0);
   bool Done() const { return next_ >= log_.reports.size(); }
 
  private:

@@ -8,17 +8,13 @@
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
 
+#include "core/system.h"
 #include "core/error.h"
 
 namespace p2cws::io {
 namespace fs = std::filesystem;
 
 namespace {
-int64_t SteadyMicros() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
 bool StartsWith(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
 }  // namespace
 
@@ -87,7 +83,7 @@ std::unique_ptr<VideoSource> VideoSource::Open(const VideoSourceConfig& config) 
   }
   src->width_ = src->pending_.cols;
   src->height_ = src->pending_.rows;
-  src->open_steady_us_ = SteadyMicros();
+  src->open_steady_us_ = core::SteadyMicros();
   src->last_fresh_steady_us_ = src->reopen_steady_us_ = src->open_steady_us_;
   if (src->live_) src->IsStale(src->pending_);  // the first frame is the reference
   src->pace_start_steady_us_ = src->open_steady_us_;
@@ -161,7 +157,7 @@ bool VideoSource::Reconnect() {
       // camera that comes back still frozen is still frozen.
       last_pos_ms_ = -1;
       pos_advances_ = false;
-      reopen_steady_us_ = SteadyMicros();
+      reopen_steady_us_ = core::SteadyMicros();
       return true;
     }
     Count([](VideoSourceStats& st) { ++st.reconnect_failures; });
@@ -235,7 +231,7 @@ bool VideoSource::ReadCapture(cv::Mat* image) {
   while (!stop_) {
     if (capture_.read(*image) && !image->empty()) {
       if (!live_) return true;
-      const int64_t now = SteadyMicros();
+      const int64_t now = core::SteadyMicros();
       if (!IsStale(*image)) {
         last_fresh_steady_us_ = now;
         SetState(SourceState::kOk);
@@ -263,7 +259,7 @@ bool VideoSource::ReadCapture(cv::Mat* image) {
     // Live: a stream that fails reads for read_timeout_s (or failed many in a row) is lost.
     Count([](VideoSourceStats& st) { ++st.decode_failures; });
     const double since_fresh_s =
-        static_cast<double>(SteadyMicros() - std::max(last_fresh_steady_us_, reopen_steady_us_)) /
+        static_cast<double>(core::SteadyMicros() - std::max(last_fresh_steady_us_, reopen_steady_us_)) /
         1e6;
     if (++failures <= config_.max_consecutive_failures && capture_.isOpened() &&
         since_fresh_s < config_.read_timeout_s) {
@@ -309,18 +305,18 @@ bool VideoSource::Read(core::Frame* frame) {
   frame->index = next_index_++;
   // Live: the steady clock since open. Files: index / fps; a looped file's index (and so its
   // clock) runs on across restarts.
-  frame->t_us = live_ ? SteadyMicros() - open_steady_us_
+  frame->t_us = live_ ? core::SteadyMicros() - open_steady_us_
                       : static_cast<int64_t>(1e6 * static_cast<double>(frame->index) / fps_);
   if (config_.realtime && !live_) {
     // A stand-in camera: deliver frame i at open + t_i.
     const int64_t due = pace_start_steady_us_ + frame->t_us;
-    const int64_t wait = due - SteadyMicros();
+    const int64_t wait = due - core::SteadyMicros();
     if (wait > 0 && !SleepUnlessStopped(static_cast<double>(wait) / 1e6)) {
       SetState(SourceState::kEnded);
       return false;
     }
   }
-  frame->arrival_steady_us = SteadyMicros();
+  frame->arrival_steady_us = core::SteadyMicros();
   Count([](VideoSourceStats& st) { ++st.frames_read; });
   return true;
 }

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core/system.h"
 #include "core/error.h"
 #include "service/site_edit.h"
 
@@ -191,7 +192,7 @@ void Dashboard::Stop() {
 
 void Dashboard::UpdateFrame(const cv::Mat& raw_bgr, const cv::Mat& annotated_bgr,
                             std::vector<PedestrianObject> pedestrians, int64_t frame_index) {
-  const int64_t now = SteadyMicros();
+  const int64_t now = core::SteadyMicros();
   bool encode;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -210,7 +211,7 @@ void Dashboard::UpdateFrame(const cv::Mat& raw_bgr, const cv::Mat& annotated_bgr
 }
 
 void Dashboard::OnWarning(const WarningMessage& w) {
-  const int64_t now_ms = UnixMillis();
+  const int64_t now_ms = core::UnixMillis();
   std::lock_guard<std::mutex> lock(mu_);
   for (auto it = warnings_.begin(); it != warnings_.end();) {  // bounded: expired ones go
     if (it->second.expires_unix_ms > 0 && it->second.expires_unix_ms < now_ms) {
@@ -227,7 +228,7 @@ void Dashboard::OnWarning(const WarningMessage& w) {
 }
 
 json Dashboard::ActiveWarnings() const {
-  const int64_t now_ms = UnixMillis();
+  const int64_t now_ms = core::UnixMillis();
   json a = json::array();
   std::lock_guard<std::mutex> lock(mu_);
   for (const auto& [id, w] : warnings_) {
@@ -246,7 +247,7 @@ json Dashboard::StateJson() const {
     index = frame_index_;
   }
   return {{"frame_index", index},
-          {"unix_ms", UnixMillis()},
+          {"unix_ms", core::UnixMillis()},
           {"health", health_ ? health_() : json::object()},
           {"pedestrians", peds},
           {"warnings", ActiveWarnings()},

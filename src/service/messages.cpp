@@ -75,7 +75,7 @@ json ToJson(const ObjectList& o) {
          {"class", core::ObjectClassName(v.cls)},
          {"position_m", PointOrNull(v.position_m)},
          {"speed_mps", NumberOrNull(v.speed_mps)},
-         {"heading_deg", NumberOrNull(v.heading_deg)},
+         {"heading_deg", NumberOrNull(v.heading_compass_deg)},
          {"camera_track_id", v.camera_track_id >= 0 ? json(v.camera_track_id) : json(nullptr)}});
   }
   return {{"type", "objects"},
@@ -84,18 +84,6 @@ json ToJson(const ObjectList& o) {
           {"unix_ms", o.unix_ms},
           {"pedestrians", peds},
           {"vehicles", vehs}};
-}
-
-int64_t UnixMillis() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-int64_t SteadyMicros() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
 }
 
 }  // namespace p2cws::service

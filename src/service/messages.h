@@ -76,7 +76,7 @@ struct VehicleObject {
   core::ObjectClass cls = core::ObjectClass::kCar;
   cv::Point2d position_m{kUnknown, kUnknown};
   double speed_mps = kUnknown;
-  double heading_deg = kUnknown;  // compass
+  double heading_compass_deg = kUnknown;  // compass
   int camera_track_id = -1;       // the camera track (camera / fused), -1 for OBU-only
 };
 struct ObjectList {
@@ -90,9 +90,5 @@ nlohmann::json ToJson(const ObjectList& o);
 
 // JSON number or null for NaN / inf.
 nlohmann::json NumberOrNull(double v);
-// Wall clock, milliseconds since the UNIX epoch.
-int64_t UnixMillis();
-// Monotonic clock, microseconds (steady_clock's epoch).
-int64_t SteadyMicros();
 
 }  // namespace p2cws::service

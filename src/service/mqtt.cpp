@@ -11,9 +11,10 @@
 #include <random>
 #include <vector>
 
+#include "core/system.h"
 #include "core/error.h"
 #include "io/vehicle_report.h"
-#include "service/log_throttle.h"
+#include "core/log_throttle.h"
 
 namespace p2cws::service {
 namespace {
@@ -22,8 +23,8 @@ constexpr int kQosWarning = 1, kQosObjects = 0, kQosStatus = 1, kQosReports = 0;
 constexpr int kLoopTimeoutMs = 5;       // socket wait per loop turn: bounds the added latency
 constexpr double kConnectTimeoutS = 5;  // CONNECT sent, no CONNACK: give up and back off
 
-LogThrottle& Throttle() {
-  static LogThrottle t(5, 60);
+core::LogThrottle& Throttle() {
+  static core::LogThrottle t(5, 60);
   return t;
 }
 
@@ -88,7 +89,7 @@ std::unique_ptr<MqttLink> MqttLink::Start(const MqttConfig& config_in,
   link->reports_ = reports;
   link->report_clock_s_ = std::move(report_clock_s);
   if (link->reports_ && !link->report_clock_s_) {
-    link->report_clock_s_ = [] { return static_cast<double>(UnixMillis()) / 1000.0; };
+    link->report_clock_s_ = [] { return static_cast<double>(core::UnixMillis()) / 1000.0; };
   }
   link->thread_ = std::thread([l = link.get()] { l->Run(); });
   return link;
@@ -101,11 +102,11 @@ MqttLink::~MqttLink() { Stop(0.5); }
 // --- producer side (any thread) -------------------------------------------------------------
 
 void MqttLink::PublishWarning(WarningMessage w) {
-  const int64_t now_us = SteadyMicros();
+  const int64_t now_us = core::SteadyMicros();
   const int64_t glass_us = w.capture_steady_us > 0 ? std::min(w.capture_steady_us, now_us) : now_us;
   Pending p;
   p.deadline_steady_us = glass_us + static_cast<int64_t>(config_.warning_validity_s * 1e6);
-  w.issued_unix_ms = UnixMillis();
+  w.issued_unix_ms = core::UnixMillis();
   w.expires_unix_ms = w.issued_unix_ms + (p.deadline_steady_us - now_us) / 1000;
   std::lock_guard<std::mutex> lock(mu_);
   ++stats_.warnings_in;
@@ -181,7 +182,7 @@ void MqttLink::Stop(double flush_s) {
   if (!thread_.joinable()) return;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    flush_deadline_us_ = SteadyMicros() + static_cast<int64_t>(std::max(0.0, flush_s) * 1e6);
+    flush_deadline_us_ = core::SteadyMicros() + static_cast<int64_t>(std::max(0.0, flush_s) * 1e6);
     stop_ = true;
   }
   cv_.notify_all();
@@ -226,7 +227,7 @@ bool MqttLink::Connect() {
     if (auto n = Throttle().Allow("mqtt-connect"); n >= 0) {
       spdlog::warn("mqtt: cannot connect to {}:{}: {}{}", config_.host, config_.port,
                    rc == MOSQ_ERR_ERRNO ? std::strerror(errno) : mosquitto_strerror(rc),
-                   Suppressed(n));
+                   core::Suppressed(n));
     }
     mosquitto_destroy(mosq_);
     mosq_ = nullptr;
@@ -236,7 +237,7 @@ bool MqttLink::Connect() {
     return false;
   }
   connack_ = false;
-  connect_started_us_ = SteadyMicros();
+  connect_started_us_ = core::SteadyMicros();
   return true;
 }
 
@@ -252,7 +253,7 @@ void MqttLink::DropConnection(const char* why) {
     ++stats_.disconnects;
     if (auto n = Throttle().Allow("mqtt-lost"); n >= 0) {
       spdlog::warn("mqtt: connection to {}:{} lost ({}), reconnecting{}", config_.host,
-                   config_.port, why, Suppressed(n));
+                   config_.port, why, core::Suppressed(n));
     }
   } else {
     ++stats_.connect_failures;
@@ -313,7 +314,7 @@ void MqttLink::OnMessage(mosquitto*, void* self_v, const mosquitto_message* msg,
     if (auto n = Throttle().Allow(std::string("report-") + io::ReportRejectName(o.reason));
         n >= 0) {
       spdlog::warn("mqtt: vehicle report rejected: {}: {}{}", io::ReportRejectName(o.reason),
-                   o.detail, Suppressed(n));
+                   o.detail, core::Suppressed(n));
     }
   }
   std::lock_guard<std::mutex> lock(self->mu_);
@@ -321,7 +322,7 @@ void MqttLink::OnMessage(mosquitto*, void* self_v, const mosquitto_message* msg,
 }
 
 bool MqttLink::SendWarning(Pending p) {
-  const int64_t now_us = SteadyMicros();
+  const int64_t now_us = core::SteadyMicros();
   const double remaining_s = static_cast<double>(p.deadline_steady_us - now_us) / 1e6;
   // MQTT 5 expiry is whole seconds: round down so the broker never holds it past its validity.
   const int expiry_s = static_cast<int>(std::floor(remaining_s));
@@ -358,7 +359,7 @@ bool MqttLink::SendWarning(Pending p) {
   }
   ++stats_.warnings_sent;
   if (p.msg.capture_steady_us > 0 && !p.resent) {
-    glass_ms_.push_back(static_cast<double>(SteadyMicros() - p.msg.capture_steady_us) / 1e3);
+    glass_ms_.push_back(static_cast<double>(core::SteadyMicros() - p.msg.capture_steady_us) / 1e3);
     if (glass_ms_.size() > 1000) glass_ms_.pop_front();
   }
   p.resent = true;  // a later send of this copy is a re-send
@@ -370,7 +371,7 @@ bool MqttLink::SendWarning(Pending p) {
 }
 
 void MqttLink::SendStatus(bool force) {
-  const int64_t now_us = SteadyMicros();
+  const int64_t now_us = core::SteadyMicros();
   nlohmann::json doc;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -385,7 +386,7 @@ void MqttLink::SendStatus(bool force) {
   doc["type"] = "status";
   doc["rsu_id"] = config_.rsu_id;
   if (!doc.contains("state")) doc["state"] = "online";
-  doc["unix_ms"] = UnixMillis();
+  doc["unix_ms"] = core::UnixMillis();
   const std::string payload = doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   const std::string topic = Topic("status");
   mosquitto_publish_v5(mosq_, nullptr, topic.c_str(), static_cast<int>(payload.size()),
@@ -393,7 +394,7 @@ void MqttLink::SendStatus(bool force) {
 }
 
 void MqttLink::Service() {
-  const int64_t now_us = SteadyMicros();
+  const int64_t now_us = core::SteadyMicros();
   SendStatus(false);
   // Warnings: everything waiting, oldest conflict first.
   std::vector<Pending> due;
@@ -429,7 +430,7 @@ void MqttLink::Service() {
 }
 
 void MqttLink::Housekeeping() {
-  const int64_t now_us = SteadyMicros();
+  const int64_t now_us = core::SteadyMicros();
   std::lock_guard<std::mutex> lock(mu_);
   // Waiting warnings whose validity ran out are dropped (never delivered late).
   for (auto it = waiting_.begin(); it != waiting_.end();) {
@@ -485,11 +486,11 @@ void MqttLink::Run() {
         std::min(config_.reconnect_max_s, config_.reconnect_min_s * std::pow(2.0, backoff_step_));
     backoff_step_ = std::min(backoff_step_ + 1, 30);
     const double delay = std::max(0.01, base * (1 + config_.reconnect_jitter * jitter(rng)));
-    next_attempt_us = SteadyMicros() + static_cast<int64_t>(delay * 1e6);
+    next_attempt_us = core::SteadyMicros() + static_cast<int64_t>(delay * 1e6);
   };
   while (true) {
     Housekeeping();
-    const int64_t now_us = SteadyMicros();
+    const int64_t now_us = core::SteadyMicros();
     bool stopping;
     int64_t flush_deadline;
     {
@@ -530,7 +531,7 @@ void MqttLink::Run() {
     }
     if (connack_) {
       Service();
-    } else if (SteadyMicros() - connect_started_us_ >
+    } else if (core::SteadyMicros() - connect_started_us_ >
                static_cast<int64_t>(kConnectTimeoutS * 1e6)) {
       DropConnection("no CONNACK");
       schedule_retry();

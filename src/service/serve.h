@@ -1,12 +1,12 @@
-// `p2cws serve`: the road-side unit service — one config file (docs/SERVICE.md), a live source,
-// the pipeline under the Runtime, MQTT out and in, the dashboard, systemd readiness and watchdog,
-// clean shutdown on SIGTERM / SIGINT.
+// `p2cws serve`: the road-side unit service — one config file (docs/SERVICE.md), the runner
+// (runner/runner.h) on a live source, MQTT out and in, the dashboard, V2X, systemd readiness and
+// watchdog, clean shutdown on SIGTERM / SIGINT.
 //
 // Contract
 //   Inputs : ServeConfig (LoadServeConfig: YAML, every key documented in docs/SERVICE.md and
 //            configs/service.yaml; unknown keys are errors naming FILE:KEY).
 //   Outputs: runs until SIGTERM / SIGINT, `run_for_s`, or (offline / non-looped file) the end of
-//            the source; returns a ServeSummary. While running: MQTT topics (docs/MQTT.md), the
+//            the source; returns the summary. While running: MQTT topics (docs/MQTT.md), the
 //            dashboard, sd_notify READY / WATCHDOG (only while frames progress) / STATUS /
 //            STOPPING.
 //   Errors : core::Error for a bad config or a component that cannot start (source that cannot
@@ -21,11 +21,12 @@
 
 #include "io/vehicle_report.h"
 #include "io/video_source.h"
+#include "runner/runtime.h"
+#include "runner/v2x_publisher.h"
 #include "service/dashboard.h"
+#include "service/live_sink.h"
 #include "service/messages.h"
 #include "service/mqtt.h"
-#include "service/runtime.h"
-#include "service/v2x_out.h"
 
 namespace p2cws::service {
 
@@ -43,9 +44,9 @@ struct ServeConfig {
   bool http_enabled = true;
   DashboardConfig http;
   io::VehicleReportConfig vehicle_reports;
-  RuntimeConfig runtime;
+  runner::RuntimeConfig runtime;
   // 2: the next frame's detection (and a share of the pose crops) on a second thread
-  // (service/detect_ahead.h); 1: Pipeline::Process() on the worker alone. Same results.
+  // (pipeline/detect_ahead.h); 1: Pipeline::Process() on the worker alone. Same results.
   int pipeline_threads = 2;
   std::string scripted_warnings;     // JSON Lines of warnings replayed by source time (demo/test)
   std::string vehicle_reports_file;  // recorded OBU reports replayed by source time (demo/test)
@@ -56,56 +57,30 @@ struct ServeConfig {
   // to the RSU's forwarder (UDP) and/or a pcap; CAMs received on a UDP port become vehicle
   // reports in the same validator as the MQTT ones. Needs the site's reference_position.
   bool v2x_enabled = false;
-  V2xOutOptions v2x;                    // forward host/port, station id, pcap (origin: the site's)
+  runner::V2xOutOptions v2x;                    // forward host/port, station id, pcap (origin: the site's)
   bool v2x_clock_synchronised = false;  // `clock: synchronised` only on a disciplined clock
   int cam_listen_port = 0;              // 0: no CAM input
   std::string cam_bind = "127.0.0.1";
+  // `record:` the files of `p2cws run` (runner/sinks.h: frames.jsonl, features.csv,
+  // events.jsonl, summary.json; annotated.mp4 with video: true), written by the same sinks.
+  std::string record_dir;  // "": none
+  bool record_video = false;
 };
 
 // Throws core::Error "FILE: KEY: what is wrong".
 ServeConfig LoadServeConfig(const std::string& path);
 
-struct ServeSummary {
-  RuntimeStats runtime;
-  MqttStats mqtt;
-  io::VideoSourceStats source;
-  io::VehicleReportStats reports;
-  int64_t warnings_emitted = 0;
-  nlohmann::json v2x;       // V2X output and CAM input counters (null when off)
-  nlohmann::json pipeline;  // pipeline counters and stage times (null when off)
-  double peak_rss_mb = 0;
-  double wall_s = 0;
-  std::string stop_reason;  // "signal" | "run_for_s" | "source ended"
-};
-
-// Extra warnings for one processed frame, on top of the warning engine's events
-// (FrameResult::warnings, always published). Called on the publisher thread.
-using WarningProducer = std::function<std::vector<WarningMessage>(const ProcessedFrame&)>;
-
-// Runs the service. `stop` (may be null) is polled; SIGTERM / SIGINT also stop it (handlers are
-// installed for the duration of the call).
-ServeSummary RunService(const ServeConfig& config, std::atomic<bool>* stop = nullptr,
-                        WarningProducer producer = nullptr);
+// Runs the service: the runner (runner/runner.h) in live or offline mode with the live sink
+// (MQTT, dashboard), V2X and the `record:` files, the CAM input, and the control loop (status,
+// systemd readiness / watchdog, signals). `stop` (may be null) is polled; SIGTERM / SIGINT also
+// stop it (handlers are installed for the duration of the call). Returns the summary: the
+// runner's (the keys of `p2cws run`'s summary.json) plus stop_reason ("signal" | "run_for_s" |
+// "source ended"), runtime, camera, warnings_emitted, mqtt, vehicle_reports.
+nlohmann::json RunService(const ServeConfig& config, std::atomic<bool>* stop = nullptr,
+                          WarningProducer producer = nullptr);
 
 // A scripted warning file: one JSON object per line, the warning payload's fields (docs/MQTT.md)
 // plus "t_s", the source time at which it is issued. Throws core::Error naming FILE:LINE.
-struct ScriptedWarning {
-  double t_s = 0;
-  WarningMessage msg;
-};
 std::vector<ScriptedWarning> LoadScriptedWarnings(const std::string& path);
-
-// Prometheus exposition text of everything the service counts.
-std::string MetricsText(const RuntimeStats& rt, const io::VideoSourceStats& src,
-                        const MqttStats* mqtt, BrokerState broker,
-                        const io::VehicleReportStats& reports, size_t vehicles,
-                        int64_t warnings_emitted);
-
-// Prometheus text of the pipeline's counters (stage times, failures, skipped pedestrians).
-struct PipelineStats;  // service/pipeline.h
-std::string PipelineMetricsText(const PipelineStats& p);
-
-// Resident set size of this process, bytes (from /proc/self/statm; 0 when unknown).
-int64_t ResidentBytes();
 
 }  // namespace p2cws::service

@@ -220,8 +220,8 @@ CamReceiver::Result CamReceiver::Process(const uint8_t* datagram, size_t size, i
     return Reject(CamRejectReason::kTooFar, std::to_string(dist) + " m from the RSU");
   }
   v.speed_mps = hf.speed.value == kSpeedValueUnavailable ? kNaN : hf.speed.value / 100.0;
-  v.heading_deg = hf.heading.value == kHeadingValueUnavailable ? kNaN : hf.heading.value / 10.0;
-  if (v.heading_deg >= 360.0) v.heading_deg = 0.0;  // 3600 is north again
+  v.heading_compass_deg = hf.heading.value == kHeadingValueUnavailable ? kNaN : hf.heading.value / 10.0;
+  if (v.heading_compass_deg >= 360.0) v.heading_compass_deg = 0.0;  // 3600 is north again
   if (std::isfinite(v.speed_mps) && v.speed_mps > config_.max_speed_mps) {
     return Reject(CamRejectReason::kImplausibleSpeed, std::to_string(v.speed_mps) + " m/s");
   }
@@ -233,8 +233,8 @@ CamReceiver::Result CamReceiver::Process(const uint8_t* datagram, size_t size, i
     return Reject(CamRejectReason::kImplausibleAcceleration,
                   std::to_string(v.longitudinal_acceleration_mps2) + " m/s2 reported");
   }
-  if (std::isfinite(v.speed_mps) && std::isfinite(v.heading_deg)) {
-    v.velocity_mps = core::DirectionFromHeadingDeg(v.heading_deg) * v.speed_mps;
+  if (std::isfinite(v.speed_mps) && std::isfinite(v.heading_compass_deg)) {
+    v.velocity_mps = core::DirectionFromHeadingDeg(v.heading_compass_deg) * v.speed_mps;
   } else {
     v.velocity_mps = {kNaN, kNaN};
   }

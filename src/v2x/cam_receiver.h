@@ -94,7 +94,7 @@ struct VehicleReport {
   cv::Point2d position_m;    // site metres, x east, y north
   core::GeoPosition geo;     // WGS84 (alt 0 when unavailable)
   double speed_mps = 0;      // NaN when unavailable
-  double heading_deg = 0;    // compass degrees [0, 360); NaN when unavailable
+  double heading_compass_deg = 0;    // compass degrees [0, 360); NaN when unavailable
   cv::Point2d velocity_mps;  // from speed and heading (NaN components when either is missing)
   double length_m = 0;       // NaN when unavailable
   double width_m = 0;        // NaN when unavailable

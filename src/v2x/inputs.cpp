@@ -28,10 +28,10 @@ Speed SpeedWire(double speed_mps) {
   return s;
 }
 
-Heading HeadingWire(double heading_deg) {
+Heading HeadingWire(double heading_compass_deg) {
   Heading h;
-  if (std::isfinite(heading_deg)) {
-    double d = std::fmod(heading_deg, 360.0);
+  if (std::isfinite(heading_compass_deg)) {
+    double d = std::fmod(heading_compass_deg, 360.0);
     if (d < 0) d += 360.0;
     h.value = Clamp(d * 10.0, 0, 3600) % 3600;
   }

@@ -84,6 +84,6 @@ class RsuGeo {
 int32_t LatitudeWire(double lat_deg);
 int32_t LongitudeWire(double lon_deg);
 Speed SpeedWire(double speed_mps);        // unavailable for NaN
-Heading HeadingWire(double heading_deg);  // unavailable for NaN
+Heading HeadingWire(double heading_compass_deg);  // unavailable for NaN
 
 }  // namespace p2cws::v2x

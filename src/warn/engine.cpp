@@ -213,7 +213,7 @@ void WarningEngine::Ingest(const VehicleObservation& o, int64_t tick_us) {
       (!o.covariance_m2 || ValidCov(*o.covariance_m2)) && positive(o.length_m, 30) &&
       positive(o.width_m, 10) &&
       (!o.speed_mps || (std::isfinite(*o.speed_mps) && *o.speed_mps >= 0 && *o.speed_mps <= 100)) &&
-      (!o.heading_deg || std::isfinite(*o.heading_deg));
+      (!o.heading_compass_deg || std::isfinite(*o.heading_compass_deg));
   auto it = vehicles_.find(o.id);
   if (ok && it != vehicles_.end() && o.t_us < it->second.filter.time_us()) ok = false;
   if (!ok) {
@@ -239,8 +239,8 @@ void WarningEngine::Ingest(const VehicleObservation& o, int64_t tick_us) {
   if (o.speed_mps) {
     // A reported speed: along the reported heading, else along the estimated direction.
     std::optional<cv::Point2d> dir;
-    if (o.heading_deg) {
-      dir = core::DirectionFromHeadingDeg(*o.heading_deg);
+    if (o.heading_compass_deg) {
+      dir = core::DirectionFromHeadingDeg(*o.heading_compass_deg);
     } else if (v.heading) {
       dir = v.heading;
     }
@@ -254,7 +254,7 @@ void WarningEngine::Ingest(const VehicleObservation& o, int64_t tick_us) {
           s_along * s_along * cv::Matx22d(d.x * d.x, d.x * d.y, d.x * d.y, d.y * d.y) +
           s_across * s_across * cv::Matx22d(n.x * n.x, n.x * n.y, n.x * n.y, n.y * n.y);
       v.filter.UpdateVelocity(*o.speed_mps * d, C);
-      if (o.heading_deg) v.heading = d;
+      if (o.heading_compass_deg) v.heading = d;
     }
   }
 }

@@ -69,7 +69,7 @@ struct VehicleObservation {
   // Measured by the vehicle itself (OBU / CAM): fused with the engine's own estimate as a
   // velocity measurement (sigmas in EngineConfig). Heading is used only together with a speed.
   std::optional<double> speed_mps;
-  std::optional<double> heading_deg;  // compass, clockwise from north
+  std::optional<double> heading_compass_deg;  // compass, clockwise from north
 };
 
 // Everything known at one decision time. Each observation carries its own t_us (<= t_us of the

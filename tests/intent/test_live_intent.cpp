@@ -26,9 +26,9 @@ LivePedestrian Ped(int id, double p_speed, int e_loc) {
   LivePedestrian p;
   p.track_id = id;
   p.values.fill(0.0);
-  p.values[core::kFeatPSpeed] = p_speed;
-  p.values[core::kFeatELoc] = e_loc;
-  p.values[core::kFeatVAngle] = std::nan("");  // undefined: stays undefined where both are
+  p.values[features::kFeatPSpeed] = p_speed;
+  p.values[features::kFeatELoc] = e_loc;
+  p.values[features::kFeatVAngle] = std::nan("");  // undefined: stays undefined where both are
   return p;
 }
 
@@ -52,10 +52,10 @@ TEST(LiveIntent, TenFpsRowsAreResampledToThirtyHz) {
   ASSERT_EQ(rows.size(), 7u);
   for (int k = 0; k < 7; ++k) {
     const double t = 0.1 + k / 30.0;                               // 0.1, 0.133, ..., 0.3 s
-    EXPECT_NEAR(rows[k].values[core::kFeatPSpeed], t, 1e-6) << k;  // linear in time
+    EXPECT_NEAR(rows[k].values[features::kFeatPSpeed], t, 1e-6) << k;  // linear in time
     // Held, not interpolated: 6 before t = 0.2, 11 from it.
-    EXPECT_EQ(rows[k].values[core::kFeatELoc], t < 0.2 - 1e-9 ? 6.f : 11.f) << k;
-    EXPECT_TRUE(std::isnan(rows[k].values[core::kFeatVAngle]));
+    EXPECT_EQ(rows[k].values[features::kFeatELoc], t < 0.2 - 1e-9 ? 6.f : 11.f) << k;
+    EXPECT_TRUE(std::isnan(rows[k].values[features::kFeatVAngle]));
   }
   ASSERT_EQ(out[0].p_raw.size(), 2u);
 }

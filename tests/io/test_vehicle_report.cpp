@@ -53,7 +53,7 @@ TEST(VehicleReportParse, MetresAndHeadingToVelocity) {
   EXPECT_FALSE(r.has_size);
   EXPECT_DOUBLE_EQ(r.length_m, 4.5);  // the documented default footprint
   ASSERT_TRUE(Parse(Msg("\"a\"", 0, 0, 0, 1, 360), &r).accepted);
-  EXPECT_DOUBLE_EQ(r.heading_deg, 0);  // 360 is north, stored as 0
+  EXPECT_DOUBLE_EQ(r.heading_compass_deg, 0);  // 360 is north, stored as 0
 }
 
 TEST(VehicleReportParse, LatLonNeedsTheSiteReference) {
@@ -96,7 +96,7 @@ TEST(VehicleReportParse, SchemaErrorsNameTheKey) {
       {R"({"id":1,"t_s":0,"x_m":0,"y_m":0,"heading_deg":0})", ReportReject::kMissingKey,
        "'speed_mps'"},
       {R"({"id":1,"t_s":0,"x_m":0,"y_m":0,"speed_mps":0})", ReportReject::kMissingKey,
-       "'heading_deg'"},
+       "'heading_compass_deg'"},
       {R"({"id":1.5,"t_s":0,"x_m":0,"y_m":0,"speed_mps":0,"heading_deg":0})",
        ReportReject::kWrongType, "'id'"},
       {R"({"id":true,"t_s":0,"x_m":0,"y_m":0,"speed_mps":0,"heading_deg":0})",
@@ -114,7 +114,7 @@ TEST(VehicleReportParse, SchemaErrorsNameTheKey) {
       {R"({"id":1,"t_s":0,"x_m":0,"y_m":0,"speed_mps":-0.1,"heading_deg":0})",
        ReportReject::kBadValue, "negative"},
       {R"({"id":1,"t_s":0,"x_m":0,"y_m":0,"speed_mps":0,"heading_deg":360.5})",
-       ReportReject::kBadValue, "'heading_deg'"},
+       ReportReject::kBadValue, "'heading_compass_deg'"},
       {R"({"id":1,"t_s":0,"x_m":0,"y_m":0,"speed_mps":0,"heading_deg":0,"length_m":0})",
        ReportReject::kBadValue, "'length_m'"},
       {R"({"id":1,"t_s":0,"x_m":0,"y_m":0,"speed_mps":0,"heading_deg":0,"width_m":5.1})",

@@ -21,7 +21,7 @@ io::VehicleReport Obu(const std::string& id, double x, double y, double speed = 
   r.id = id;
   r.position_m = {x, y};
   r.speed_mps = speed;
-  r.heading_deg = 90;
+  r.heading_compass_deg = 90;
   return r;
 }
 

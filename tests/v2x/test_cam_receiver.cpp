@@ -64,7 +64,7 @@ TEST_F(CamReceiverTest, GoodCamBecomesAVehicleReport) {
   EXPECT_NEAR(v.position_m.x, 30.0, 0.02);
   EXPECT_NEAR(v.position_m.y, -12.0, 0.02);
   EXPECT_DOUBLE_EQ(v.speed_mps, 13.89);
-  EXPECT_DOUBLE_EQ(v.heading_deg, 90.0);
+  EXPECT_DOUBLE_EQ(v.heading_compass_deg, 90.0);
   EXPECT_NEAR(v.velocity_mps.x, 13.89, 1e-9);  // heading 90 = east = +x
   EXPECT_NEAR(v.velocity_mps.y, 0.0, 1e-9);
   EXPECT_DOUBLE_EQ(v.length_m, 4.5);

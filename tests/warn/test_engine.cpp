@@ -305,7 +305,7 @@ TEST(WarningEngine, ReportedSpeedAndHeadingGiveAFasterDecision) {
         v.sigma_m = 0.3;
         if (reports) {
           v.speed_mps = 10;
-          v.heading_deg = 90;  // east
+          v.heading_compass_deg = 90;  // east
         }
         tick.vehicles.push_back(v);
       }

@@ -1,0 +1,101 @@
+// The `metric` feature mode: the paper's features as its equations mean them (Sec. IV-D, V),
+// in metres and seconds. Models for a site are trained in this mode on that site's own
+// extracted data (`p2cws extract --features metric`); the PCNC-trained models need the `pcnc`
+// mode (pcnc_features.h) instead. docs/FEATURES.md compares the two.
+//
+//   position   the foot point (bottom centre of the box) on the ground plane through the site
+//              homography; without one, distances come from eq. (5) with Table I heights:
+//              d = 1/2 (H1/h1 + H2/h2) |(u1, v1) - (u2, v2)|
+//   speed      eq. (6): |l_t2 - l_t1| / dt over dt >= min_speed_dt_s (0.5 s); 0 until the track
+//              has that much history (without a homography, pixels x H / h)
+//   group      other pedestrians inside the group circle (5 m diameter: radius 2.5 m)
+//   vehicle    the closest *approaching* vehicle (distance decreasing, Sec. V-B), measured to
+//              its front-middle point (the bottom edge's end in its direction of motion);
+//              angle eq. (8) between the body orientation (eq. 4, from the pose; the motion
+//              direction without one) and the vehicle's direction; speed eq. (9)
+//   crosswalk  the nearest entrance *midpoint*; angle between the body orientation and the
+//              entrance line
+//   location   majority ADE20K label of the 8 neighbours of each toe (16 samples, Sec. V-C)
+//   crossing   the foot point inside a road or crosswalk polygon (the run-time state estimate)
+//
+// Contract: Process() once per frame in time order; per-track history inside until Forget().
+#pragma once
+
+#include <deque>
+#include <opencv2/core/types.hpp>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+#include "features/feature_values.h"
+#include "core/types.h"
+#include "features/knowledge_base.h"
+#include "site/site.h"
+
+namespace p2cws::features {
+
+struct MetricConfig {
+  double min_speed_dt_s = 0.5;         // eq. (6): dt >= 0.5 s for a stable speed
+  double history_s = 2.0;              // motion history kept per track
+  double min_vehicle_speed_mps = 0.5;  // below this a vehicle is standing: not approaching
+};
+
+struct MetricPedestrian {
+  int track_id = -1;
+  core::BoxTlwhPx box;
+  const core::Pose3D* pose = nullptr;  // optional; must outlive Process()
+};
+struct MetricVehicle {
+  int track_id = -1;
+  core::ObjectClass cls = core::ObjectClass::kCar;
+  core::BoxTlwhPx box;
+};
+struct MetricFrame {
+  int64_t frame = 0;
+  int64_t t_us = 0;
+  std::vector<MetricPedestrian> pedestrians;
+  std::vector<MetricVehicle> vehicles;
+};
+
+struct MetricResult {
+  features::PedestrianMeasurement m;        // pose values are not filled here (PoseFeatureValues)
+  std::optional<cv::Point2d> ground_m;  // foot point on the ground plane (with a homography)
+  cv::Point2d velocity;                 // m/s on the ground (px/s without a homography)
+  bool in_road = false;
+  int vehicle_id = -1;  // the closest approaching vehicle, -1 when none
+};
+
+// The foot point of a box (bottom centre), image pixels.
+cv::Point2d FootPointPx(const core::BoxTlwhPx& box);
+
+// Majority label of the 8 neighbours of each point (the paper's 16 samples for two toes); ties
+// to the smallest index; -1 when no sample is inside the image.
+int ToeLocation(const site::Site& site, const std::vector<cv::Point2d>& points_px);
+
+class MetricExtractor {
+ public:
+  MetricExtractor(const site::Site& site, MetricConfig config = {});
+  void Process(const MetricFrame& frame, std::vector<MetricResult>* out);
+  void Forget(int track_id);
+
+ private:
+  struct Sample {
+    int64_t t_us;
+    cv::Point2d pos;  // ground metres, or image pixels without a homography
+    double h_px;
+  };
+  struct History {
+    std::deque<Sample> samples;
+  };
+  // Position used for motion: ground foot point, or the pixel box centre.
+  cv::Point2d MotionPosition(const core::BoxTlwhPx& box) const;
+  // Velocity over >= min_speed_dt_s (m/s or px/s); false when the history is shorter.
+  bool Velocity(const History& h, cv::Point2d* v) const;
+  void Push(History* h, const Sample& s) const;
+
+  const site::Site& site_;
+  MetricConfig config_;
+  std::unordered_map<int, History> peds_, vehicles_;
+};
+
+}  // namespace p2cws::features

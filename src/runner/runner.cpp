@@ -1,0 +1,341 @@
+#include "runner/runner.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "core/error.h"
+#include "core/system.h"
+#include "pipeline/detect_ahead.h"
+
+namespace p2cws::runner {
+
+namespace {
+
+// Nearest-rank percentile (q in (0, 1]; 1 = the maximum); 0 for no values.
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto rank = static_cast<size_t>(std::ceil(q * static_cast<double>(v.size())));
+  return v[std::clamp<size_t>(rank, 1, v.size()) - 1];
+}
+
+}  // namespace
+
+struct Runner::Counters {
+  int64_t frames = 0, people = 0, poses = 0, ped_rows = 0, p_rows = 0;
+  std::set<int> track_ids, ped_tracks, ped_tracks_p;
+  std::vector<double> frame_ms;
+  std::array<std::vector<double>, pipeline::kNumStages> stage_frame_ms;
+  std::map<std::string, int64_t> event_counts;
+  std::map<uint64_t, core::Level> conflict_max_level;
+  int64_t last_t_us = 0, last_unix_us = 0;
+};
+
+Runner::~Runner() { Stop(); }
+
+std::unique_ptr<Runner> Runner::Start(const RunnerConfig& config,
+                                      io::VehicleReportValidator* reports,
+                                      std::vector<Sink*> sinks, RunProgress progress) {
+  if (config.pipeline_threads != 1 && config.pipeline_threads != 2)
+    throw core::Error("runner: pipeline_threads must be 1 or 2");
+  std::unique_ptr<Runner> r(new Runner());
+  r->config_ = config;
+  r->reports_ = reports;
+  r->sinks_ = std::move(sinks);
+  r->progress_ = std::move(progress);
+  r->counters_ = std::make_unique<Counters>();
+
+  auto source = io::VideoSource::Open(config.source);
+  pipeline::PipelineConfig pc = config.pipeline;
+  if (pc.site) site::CheckImageSize(*pc.site, source->Width(), source->Height(), config.source.uri);
+  pc.source_fps = source->Fps();
+  pc.live = config.runtime.live;  // the adaptive detect interval acts only on a live source
+  // Live, OBU and CAM reports carry UNIX time (GNSS): the warning stage reads them at each
+  // frame's unix_us. Offline, a recorded file is in the video's own time.
+  pc.reports_unix_time = config.runtime.live;
+  if (config.pipeline_enabled) {
+    r->pipeline_ = pipeline::Pipeline::Create(pc);
+    if (reports) r->pipeline_->SetVehicleReports(reports);
+  }
+  if (!config.vehicle_reports_file.empty()) {
+    if (!r->pipeline_ || !r->pipeline_->WarningsActive())
+      throw core::Error(config.vehicle_reports_file +
+                        ": vehicle reports need the warning stage (a site with a ground_plane)");
+    if (!reports) throw core::Error("runner: vehicle reports need a validator");
+    io::VehicleReportLog log = io::ReadVehicleReportFile(config.vehicle_reports_file,
+                                                         reports->Config());
+    for (size_t i = 0; i < log.errors.size(); ++i) {
+      if (i < 10)
+        spdlog::warn("{}", log.errors[i]);
+      else if (i == 10)
+        spdlog::warn("... and {} more bad lines", log.errors.size() - 10);
+    }
+    r->report_lines_rejected_ = static_cast<int64_t>(log.errors.size());
+    spdlog::info("vehicle reports {}: {} reports, {} lines rejected", config.vehicle_reports_file,
+                 log.reports.size(), log.errors.size());
+    r->replay_ = std::make_unique<io::VehicleReportReplay>(std::move(log));
+  }
+
+  RunInfo& info = r->info_;
+  info.input = config.source.uri;
+  info.width_px = source->Width();
+  info.height_px = source->Height();
+  info.fps = source->Fps();
+  info.frame_count = source->FrameCount();
+  info.site = pc.site;
+  info.pipeline = r->pipeline_.get();
+  info.live = config.runtime.live;
+  for (Sink* s : r->sinks_) s->Open(info);
+
+  r->wall_origin_us_ = core::UnixMicros();
+  r->steady_origin_us_ = core::SteadyMicros();
+  r->start_steady_us_ = r->steady_origin_us_;
+  Runner* self = r.get();
+  std::vector<Runtime::SinkFn> fns = {[self](const ProcessedFrame& p) { self->Count(p); }};
+  for (Sink* s : r->sinks_) fns.push_back([s](const ProcessedFrame& p) { s->Write(p); });
+
+  if (!r->pipeline_) {
+    r->runtime_ = Runtime::Start(
+        config.runtime, std::move(source),
+        [self](const core::Frame& f) {
+          core::FrameResult res;
+          res.frame_index = f.index;
+          res.t_us = f.t_us;
+          res.unix_us = self->Stamp(f).unix_us;
+          return res;
+        },
+        std::move(fns));
+  } else if (config.pipeline_threads == 1) {
+    // One frame at a time: start holds it, finish runs Process() (the stage times go with it).
+    StagedProcess staged;
+    staged.depth = 1;
+    auto pending = std::make_shared<std::optional<core::Frame>>();
+    auto started = std::make_shared<int64_t>(0);
+    staged.start = [pending, started](core::Frame f) {
+      *started = core::SteadyMicros();
+      *pending = std::move(f);
+    };
+    staged.pending = [pending] { return pending->has_value() ? size_t{1} : size_t{0}; };
+    staged.ready = [] { return true; };
+    staged.finish = [self, pending, started] {
+      core::Frame f = self->Stamp(std::move(**pending));
+      pending->reset();
+      const auto before = self->pipeline_->Stats().total_ms;
+      self->FeedReports(f);
+      core::FrameResult res = self->pipeline_->Process(f);
+      return self->Timed(std::move(f), std::move(res), *started, before);
+    };
+    r->runtime_ = Runtime::Start(config.runtime, std::move(source), std::move(staged), std::move(fns));
+  } else {
+    r->ahead_ = std::make_unique<pipeline::DetectAhead>(r->pipeline_.get());
+    StagedProcess staged;
+    staged.start = [self](core::Frame f) { self->ahead_->Push(self->Stamp(std::move(f))); };
+    staged.pending = [self] { return self->ahead_->Pending(); };
+    staged.ready = [self] { return self->ahead_->FrontReady(); };
+    staged.set_notify = [self](std::function<void()> notify) {
+      self->ahead_->SetOnDetected(std::move(notify));
+    };
+    staged.finish = [self] {
+      const auto before = self->pipeline_->Stats().total_ms;
+      pipeline::DetectAhead::Result out =
+          self->ahead_->Next([self](const core::Frame& f) { self->FeedReports(f); });
+      return self->Timed(std::move(out.frame), std::move(out.result), out.pushed_steady_us,
+                         before);
+    };
+    r->runtime_ = Runtime::Start(config.runtime, std::move(source), std::move(staged), std::move(fns));
+  }
+  return r;
+}
+
+core::Frame Runner::Stamp(core::Frame f) const {
+  f.unix_us = config_.runtime.live ? wall_origin_us_ + (f.arrival_steady_us - steady_origin_us_)
+                                   : config_.offline_unix_start_us + f.t_us;
+  return f;
+}
+
+void Runner::FeedReports(const core::Frame& f) {
+  if (!replay_) return;
+  // The file is in source time; the validator on UNIX time when live.
+  const double shift_s =
+      config_.runtime.live ? static_cast<double>(f.unix_us - f.t_us) / 1e6 : 0.0;
+  replay_->FeedUntil(static_cast<double>(f.t_us) * 1e-6, reports_, shift_s);
+}
+
+ProcessedFrame Runner::Timed(core::Frame frame, core::FrameResult result, int64_t start_steady_us,
+                             const std::array<double, pipeline::kNumStages>& before) {
+  ProcessedFrame p;
+  p.start_steady_us = start_steady_us;
+  const auto& st = pipeline_->Stats();
+  p.stage_ms.resize(pipeline::kNumStages);
+  for (int s = 0; s < pipeline::kNumStages; ++s) p.stage_ms[s] = st.total_ms[s] - before[s];
+  {
+    std::lock_guard<std::mutex> lock(stats_mu_);
+    pstats_ = st;
+  }
+  p.frame = std::move(frame);
+  p.result = std::move(result);
+  return p;
+}
+
+void Runner::Count(const ProcessedFrame& p) {
+  Counters& c = *counters_;
+  const core::FrameResult& r = p.result;
+  ++c.frames;
+  c.last_t_us = r.t_us;
+  c.last_unix_us = p.frame.unix_us;
+  // Frame-to-decision: from when the worker started the frame (offline, a frame waits for the
+  // worker first; live that wait is in the runtime's glass-to-result latency).
+  const int64_t start_us = p.start_steady_us > 0 ? p.start_steady_us : p.frame.arrival_steady_us;
+  if (p.done_steady_us > 0) c.frame_ms.push_back(static_cast<double>(p.done_steady_us - start_us) / 1e3);
+  for (size_t s = 0; s < p.stage_ms.size() && s < c.stage_frame_ms.size(); ++s)
+    c.stage_frame_ms[s].push_back(p.stage_ms[s]);
+  for (const auto& e : r.warnings) {
+    ++c.event_counts[core::EventKindName(e.kind)];
+    core::Level& m = c.conflict_max_level[e.conflict_id];
+    if (e.kind != core::EventKind::kCancel && e.level > m) m = e.level;
+  }
+  for (const auto& d : r.detections) c.people += d.cls == core::ObjectClass::kPerson;
+  c.poses += static_cast<int64_t>(r.poses.size());
+  for (const auto& t : r.tracks)
+    if (t.state == core::TrackState::kConfirmed) c.track_ids.insert(t.id);
+  for (const auto& ped : r.pedestrians) {
+    ++c.ped_rows;
+    c.ped_tracks.insert(ped.track_id);
+    if (!ped.p_cross.empty()) {
+      ++c.p_rows;
+      c.ped_tracks_p.insert(ped.track_id);
+    }
+  }
+  if (progress_) {
+    const double s = static_cast<double>(core::SteadyMicros() - start_steady_us_) / 1e6;
+    int64_t total = info_.frame_count;
+    const int64_t max = config_.runtime.max_frames;
+    if (max >= 0 && (total < 0 || max < total)) total = max;
+    progress_(c.frames, total, static_cast<double>(c.frames) / std::max(s, 1e-9));
+  }
+}
+
+bool Runner::WaitFor(double seconds) const { return runtime_->WaitFor(seconds); }
+
+void Runner::Finish() {
+  runtime_->Wait();
+  Stop();
+}
+
+void Runner::Stop() {
+  if (stopped_ || !runtime_) return;
+  stopped_ = true;
+  runtime_->Stop();
+  if (ahead_) ahead_.reset();  // joins the helper thread; the runtime no longer calls it
+  wall_s_ = static_cast<double>(core::SteadyMicros() - start_steady_us_) / 1e6;
+  RunEnd end;
+  end.last_t_us = counters_->last_t_us;
+  end.last_unix_us = counters_->last_unix_us;
+  end.now_unix_us = core::UnixMicros();
+  end.live = config_.runtime.live;
+  for (Sink* s : sinks_) {
+    try {
+      s->Close(end);
+    } catch (const std::exception& e) {
+      spdlog::error("runner: closing an output failed: {}", e.what());
+    }
+  }
+}
+
+RuntimeStats Runner::Stats() const { return runtime_->Stats(); }
+bool Runner::Progressing(double within_s) const { return runtime_->Progressing(within_s); }
+const io::VideoSource& Runner::Source() const { return runtime_->Source(); }
+
+pipeline::PipelineStats Runner::PipelineStatsNow() const {
+  std::lock_guard<std::mutex> lock(stats_mu_);
+  return pstats_;
+}
+
+nlohmann::json Runner::Summary() const {
+  using nlohmann::json;
+  const Counters& c = *counters_;
+  const pipeline::PipelineStats st = pipeline_ ? pipeline_->Stats() : pipeline::PipelineStats{};
+  const int64_t n = c.frames;
+  const double wall_s = stopped_ ? wall_s_
+                                 : static_cast<double>(core::SteadyMicros() - start_steady_us_) / 1e6;
+  json stages = json::object();
+  for (int s = 0; s < pipeline::kNumStages; ++s) {
+    if (st.calls[s] == 0 && st.failures[s] == 0) continue;
+    stages[pipeline::StageName(s)] = {
+        {"calls", st.calls[s]},
+        {"total_ms", st.total_ms[s]},
+        {"ms_per_call", st.calls[s] ? st.total_ms[s] / st.calls[s] : 0.0},
+        {"ms_per_frame", n ? st.total_ms[s] / n : 0.0},
+        {"ms_per_frame_p50", Percentile(c.stage_frame_ms[s], 0.50)},
+        {"ms_per_frame_p99", Percentile(c.stage_frame_ms[s], 0.99)},
+        {"failures", st.failures[s]}};
+  }
+  json warnings = nullptr;
+  if (pipeline_ && pipeline_->WarningsActive()) {
+    json by_level = {{"advisory", 0}, {"warning", 0}, {"imminent", 0}};
+    for (const auto& [id, level] : c.conflict_max_level)
+      if (level != core::Level::kNone)
+        by_level[core::LevelName(level)] = by_level[core::LevelName(level)].get<int>() + 1;
+    warnings = {{"conflicts", c.conflict_max_level.size()},
+                {"conflicts_by_max_level", by_level},
+                {"events", c.event_counts},
+                {"obu_vehicle_observations", st.obu_vehicles},
+                {"obu_fused_with_camera_tracks", st.obu_fused}};
+    if (reports_ && replay_) {
+      const auto rs = reports_->Stats();
+      json rej = json::object();
+      for (int k = 0; k < io::kNumReportRejects; ++k)
+        if (rs.rejected[k] > 0)
+          rej[io::ReportRejectName(static_cast<io::ReportReject>(k))] = rs.rejected[k];
+      warnings["vehicle_reports"] = {{"file_lines_rejected", report_lines_rejected_},
+                                     {"accepted", rs.accepted},
+                                     {"rejected", rej}};
+    }
+  }
+  const std::string mode = pipeline_ ? pipeline_->FeatureMode() : std::string();
+  json summary = {{"input", info_.input},
+                  {"site", info_.site ? info_.site->path : ""},
+                  {"feature_mode", mode},
+                  {"intent", pipeline_ && pipeline_->IntentActive()},
+                  {"frames", n},
+                  {"wall_s", wall_s},
+                  {"fps", static_cast<double>(n) / std::max(wall_s, 1e-9)},
+                  {"process_ms",
+                   {{"p50", Percentile(c.frame_ms, 0.50)},
+                    {"p99", Percentile(c.frame_ms, 0.99)},
+                    {"max", Percentile(c.frame_ms, 1.0)}}},
+                  {"pedestrians_per_s", static_cast<double>(c.ped_rows) / std::max(wall_s, 1e-9)},
+                  {"peak_rss_mb", core::PeakRssMb()},
+                  {"person_detections", c.people},
+                  {"poses", c.poses},
+                  {"confirmed_tracks", c.track_ids.size()},
+                  {"pedestrian_rows", c.ped_rows},
+                  {"pedestrian_tracks", c.ped_tracks.size()},
+                  {"p_cross_rows", c.p_rows},
+                  {"p_cross_tracks", c.ped_tracks_p.size()},
+                  {"pedestrians_pose_held", st.pedestrians_pose_held},
+                  {"poses_skipped_budget", st.poses_skipped_budget},
+                  {"poses_skipped_rate", st.poses_skipped_rate},
+                  {"poses_far_from_crosswalks", st.poses_far},
+                  {"poses_by_helper_thread", st.poses_by_helper},
+                  {"pipeline_threads", config_.pipeline_threads},
+                  {"frames_tracker_predicted", st.detector_frames_predicted},
+                  {"detect_interval", st.detect_interval},
+                  {"detect_interval_max_seen", st.detect_interval_max_seen},
+                  {"tracks_freed", st.tracks_freed},
+                  {"decode_failures", runtime_->Source().Stats().decode_failures},
+                  {"warnings", warnings},
+                  {"v2x", nullptr},
+                  {"stages", stages},
+                  {"outputs", json::object()}};
+  for (const Sink* s : sinks_) s->Summarise(&summary);
+  return summary;
+}
+
+}  // namespace p2cws::runner

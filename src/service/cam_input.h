@@ -1,0 +1,44 @@
+// CAMs in (docs/V2X.md): a thread receiving UDP GeoNetworking/BTP datagrams, decoding and
+// validating each CAM (v2x/cam_receiver.h) and submitting the vehicle it describes to the same
+// validator as the MQTT reports, on UNIX time (CAMs are GNSS-timed). Bad datagrams are counted.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+
+#include "core/geo.h"
+#include "io/vehicle_report.h"
+
+namespace p2cws::v2x {
+class UdpReceiver;
+class CamReceiver;
+}  // namespace p2cws::v2x
+
+namespace p2cws::service {
+
+class CamInput {
+ public:
+  // Binds `bind:port` (core::Error when it cannot); `reports` must outlive this object.
+  CamInput(const std::string& bind, int port, const core::GeoPosition& origin,
+           io::VehicleReportValidator* reports);
+  ~CamInput();  // stops and joins the thread
+  CamInput(const CamInput&) = delete;
+  CamInput& operator=(const CamInput&) = delete;
+  void Stop();
+  // cam_received, cam_accepted, cam_rejected, cam_reports_accepted.
+  nlohmann::json Stats() const;
+
+ private:
+  void Loop();
+  std::unique_ptr<v2x::UdpReceiver> socket_;
+  std::unique_ptr<v2x::CamReceiver> receiver_;
+  io::VehicleReportValidator* reports_;
+  std::atomic<bool> stop_{false};
+  std::atomic<int64_t> submitted_{0};
+  std::thread thread_;
+};
+
+}  // namespace p2cws::service

@@ -1,0 +1,25 @@
+// /metrics: the Prometheus exposition text of everything the service counts (docs/SERVICE.md).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "io/vehicle_report.h"
+#include "io/video_source.h"
+#include "pipeline/pipeline.h"
+#include "runner/runtime.h"
+#include "service/mqtt.h"
+
+namespace p2cws::service {
+
+// Frames, FPS, latency, camera state and events, MQTT, warnings, vehicle reports, memory.
+std::string MetricsText(const runner::RuntimeStats& rt, const io::VideoSourceStats& src,
+                        const MqttStats* mqtt, BrokerState broker,
+                        const io::VehicleReportStats& reports, size_t vehicles,
+                        int64_t warnings_emitted);
+
+// The pipeline's counters (stage times, failures, skipped pedestrians).
+std::string PipelineMetricsText(const pipeline::PipelineStats& p);
+
+}  // namespace p2cws::service

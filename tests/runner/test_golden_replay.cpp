@@ -1,0 +1,91 @@
+// The golden replay (docs/TESTING.md): `p2cws run` on the first 300 frames of vtest.avi with
+// sites/vtest.yaml and the scripted OBU car, --no-video, must write frames.jsonl, events.jsonl
+// and features.csv byte-identical to the recorded hashes — and `p2cws serve` in offline mode
+// over the same file (its `record:` files, written by the same sinks) must write the same bytes.
+//
+// The hashes change only with a deliberate change of behaviour; regenerate them then (the
+// commands are below) and say so in the commit. History:
+//   * recorded before the layout / one-runner redesign (same bytes after it);
+//   * boxes of MOT / track files and of the pipeline kept in double end to end (the pcnc
+//     features' float32 rounding gone, docs/FEATURES.md): every file changed.
+//
+//   build/p2cws run --input /usr/share/doc/opencv-doc/examples/data/vtest.avi \
+//     --site sites/vtest.yaml --vehicle-reports sites/vtest-obu.jsonl --max-frames 300 \
+//     --no-video --out /tmp/golden && sha256sum /tmp/golden/{frames.jsonl,events.jsonl,features.csv}
+//
+// The numbers come from the models' float arithmetic on this project's kernels (docs/MODELS.md:
+// ours and XNNPACK's, bit-identical, chosen per CPU): a CPU whose XNNPACK kernels differ (no
+// AVX-512 on the CPU these were recorded on, AMD EPYC with AVX2 + FMA) may give other last
+// digits: the hashes are of that machine class, the CI's.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "core/paths.h"
+#include "common/run_cli.h"
+#include "common/test_paths.h"
+
+namespace {
+
+constexpr const char* kFramesSha = "928cdb9f05f79b5e3bfbe05ffbb76c1e669877d51287d3c3c477a031b9c1aac9";
+constexpr const char* kEventsSha = "fdf0395d282db6cbae9a6d4ac68f179dc73c200b676bf5ac81e64b10cfb1c3e9";
+constexpr const char* kFeaturesSha =
+    "1f851fe00eb8ac59fc648493654055fd6f57beb2a71d1f1dc53ab5329c6c84f6";
+
+std::string Sha256(const std::string& path) {
+  const std::string cmd = "sha256sum '" + path + "' 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return "";
+  char buf[65] = {};
+  const size_t n = fread(buf, 1, 64, p);
+  pclose(p);
+  return std::string(buf, n);
+}
+
+void ExpectGolden(const std::string& dir) {
+  EXPECT_EQ(Sha256(dir + "/frames.jsonl"), kFramesSha) << dir << "/frames.jsonl";
+  EXPECT_EQ(Sha256(dir + "/events.jsonl"), kEventsSha) << dir << "/events.jsonl";
+  EXPECT_EQ(Sha256(dir + "/features.csv"), kFeaturesSha) << dir << "/features.csv";
+}
+
+std::string Src(const std::string& rel) { return std::string(P2CWS_SOURCE_DIR) + "/" + rel; }
+
+TEST(GoldenReplay, RunIsByteIdentical) {
+  P2CWS_REQUIRE_VIDEO(p2cws::core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(p2cws::testing::Model("centernet.onnx"));
+  P2CWS_REQUIRE_BINARY();
+  const std::string out = ::testing::TempDir() + "/golden-run";
+  const auto r = p2cws::testing::RunP2cws(
+      "run --input " + p2cws::core::DemoVideo() + " --site " + Src("sites/vtest.yaml") +
+          " --vehicle-reports " + Src("sites/vtest-obu.jsonl") +
+          " --max-frames 300 --no-video --out " + out,
+      /*with_stderr=*/true);
+  ASSERT_EQ(r.status, 0) << r.out;
+  ExpectGolden(out);
+}
+
+// `serve` on the same file, offline (every frame, in order), with its `record:` files: the
+// same runner and sinks as `run`, so the same bytes.
+TEST(GoldenReplay, ServeOfflineEqualsRun) {
+  P2CWS_REQUIRE_VIDEO(p2cws::core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(p2cws::testing::Model("centernet.onnx"));
+  P2CWS_REQUIRE_BINARY();
+  const std::string dir = ::testing::TempDir() + "/golden-serve";
+  std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "'").c_str());
+  const std::string cfg = dir + "/serve.yaml";
+  std::ofstream(cfg) << "rsu_id: golden\n"
+                     << "source: {uri: " << p2cws::core::DemoVideo() << "}\n"
+                     << "site: " << Src("sites/vtest.yaml") << "\n"
+                     << "pipeline: {config: " << Src("sites/vtest.yaml") << "}\n"
+                     << "vehicle_reports_file: " << Src("sites/vtest-obu.jsonl") << "\n"
+                     << "http: {enabled: false}\n"
+                     << "runtime: {live: false, max_frames: 300}\n"
+                     << "record: {dir: " << dir << "/out}\n";
+  const auto r = p2cws::testing::RunP2cws("serve --config " + cfg, /*with_stderr=*/true);
+  ASSERT_EQ(r.status, 0) << r.out;
+  ExpectGolden(dir + "/out");
+}
+
+}  // namespace
