@@ -1,5 +1,5 @@
 # 30 FPS on a 2-core road-side unit with detection on every frame and every confirmed pedestrian
-# posed at the camera's rate (issue 10's vtest target; docs/PERFORMANCE.md "Two cores"). Layer
+# posed at the camera's rate (the vtest real-time target; docs/PERFORMANCE.md "Two cores"). Layer
 # it over a site file; only these keys change, the site's other detector/pose keys stay:
 #
 #   p2cws run --site sites/vtest.yaml --config configs/realtime-2core.yaml --input vtest.avi

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The 1080p30 live measurement of issue 10 (docs/PERFORMANCE.md, "Live at 1080p30"):
+# The 1080p30 live measurement (docs/PERFORMANCE.md, "Live at 1080p30"):
 # vtest.avi scaled to 1920x1080 and resampled to 30 fps with ffmpeg (H.264, as cameras send
 # it; made once and kept in OUT), played by `p2cws serve` in real time as a stand-in camera
 # (live mode: the capture thread keeps only the newest frame, drops are counted), with the demo
@@ -100,15 +100,16 @@ fi
 python3 - "$OUT/summary.json" "$POSE" "$PT" "$DET" "$RESIZE" "$SOURCE" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
-f, p = s["frames"], s.get("pipeline") or {}
+f, p = s["runtime"], s
 w = s["wall_s"]
+stages = {k: v["ms_per_frame"] for k, v in s.get("stages", {}).items()}
 print(f"1080p30 live from {sys.argv[6]}, pose {sys.argv[2]} (far {p.get('poses_far_from_crosswalks', 0)} crops), detector {sys.argv[4]} {sys.argv[5]}, pipeline threads "
       f"{sys.argv[3]}: {w:.0f} s, captured {f['captured'] / w:.1f} fps, processed "
       f"{f['processed'] / w:.1f} fps, dropped at capture {f['dropped_capture']} "
       f"({100 * f['dropped_capture'] / max(1, f['captured']):.0f} %), glass-to-decision p50 "
-      f"{s['latency_ms']['p50']:.1f} / p99 {s['latency_ms']['p99']:.1f} ms, pedestrians analysed "
+      f"{f['latency_ms']['p50']:.1f} / p99 {f['latency_ms']['p99']:.1f} ms, pedestrians analysed "
       f"{p.get('pedestrians_per_s', 0):.0f}/s ({p.get('pedestrian_rows', 0) / max(1, f['processed']):.1f} "
       f"per frame), detector interval {p.get('detect_interval', 1)} (max seen "
       f"{p.get('detect_interval_max_seen', 1)}), peak RSS {s['peak_rss_mb']:.0f} MiB, stages ms/frame "
-      + ", ".join(f"{k} {v:.1f}" for k, v in p.get("stage_ms_per_frame", {}).items() if v >= 0.05))
+      + ", ".join(f"{k} {v:.1f}" for k, v in stages.items() if v >= 0.05))
 PY

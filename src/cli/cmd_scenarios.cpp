@@ -1,7 +1,7 @@
 // `p2cws scenarios --dir DIR [--json] [--pcap OUT.pcap]`: plays every *.yaml conflict scenario
 // in DIR through the warning engine and prints the table (or one JSON object) of
 // docs/WARNINGS.md; with --pcap also writes the DENMs and CPMs the RSU would have sent
-// (service/v2x_out.h; scenario time as message time, the site origin at --origin).
+// (runner/v2x_publisher.h; scenario time as message time, the site origin at --origin).
 //
 // Exit status: 0 when every scenario passes, 1 when one fails, 2 when a file could not be
 // loaded (the others still run and are reported) or DIR is not a directory of *.yaml files.

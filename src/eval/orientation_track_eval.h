@@ -1,4 +1,4 @@
-// Per-frame vs per-track orientation on labelled video frames (issue: orientation per
+// Per-frame vs per-track orientation on labelled video frames (docs/ORIENTATION.md: orientation per
 // pedestrian track). Runs the pipeline with a site over the labelled video up to the last
 // labelled frame, matches every labelled person (frame, box) to the pedestrian track whose box
 // overlaps it most (IoU >= min_iou), and scores three estimates against the label:

@@ -64,7 +64,7 @@ bool MetricExtractor::Velocity(const History& h, cv::Point2d* v) const {
   if (h.samples.size() < 2) return false;
   const Sample& now = h.samples.back();
   const int64_t min_dt = static_cast<int64_t>(config_.min_speed_dt_s * 1e6);
-  // The newest sample at least min_dt before now (eq. 6: dt >= 0.5 s).
+  // The newest sample at least min_dt before now (eq. 7: dt >= 0.5 s).
   for (auto it = h.samples.rbegin() + 1; it != h.samples.rend(); ++it) {
     const int64_t dt = now.t_us - it->t_us;
     if (dt >= min_dt) {
@@ -122,7 +122,7 @@ void MetricExtractor::Process(const MetricFrame& f, std::vector<MetricResult>* o
     const cv::Point2d foot = FootPointPx(p.box);
     const double h = p.box.h;
     if (ground) r.ground_m = site_.ground->ToM(foot);
-    // Speed, eq. (6).
+    // Speed, eq. (7).
     if (ped[i].has_vel) {
       r.velocity = ped[i].vel;
       r.m.speed_mps = static_cast<float>(core::Norm(ped[i].vel) * (ground ? 1.0 : H_ped / h));
@@ -148,7 +148,7 @@ void MetricExtractor::Process(const MetricFrame& f, std::vector<MetricResult>* o
       }
     }
     if (!body && ped[i].has_vel && core::Norm(ped[i].vel) > 0) body = ped[i].vel;
-    // Closest approaching vehicle (eq. 7-8), to its front-middle point.
+    // Closest approaching vehicle (Sec. V-B, eq. 8), to its front-middle point.
     double best = std::numeric_limits<double>::infinity();
     for (size_t k = 0; k < nv; ++k) {
       const MetricVehicle& v = f.vehicles[k];

@@ -6,7 +6,7 @@
 //   position   the foot point (bottom centre of the box) on the ground plane through the site
 //              homography; without one, distances come from eq. (5) with Table I heights:
 //              d = 1/2 (H1/h1 + H2/h2) |(u1, v1) - (u2, v2)|
-//   speed      eq. (6): |l_t2 - l_t1| / dt over dt >= min_speed_dt_s (0.5 s); 0 until the track
+//   speed      eq. (7): |l_t2 - l_t1| / dt over dt >= min_speed_dt_s (0.5 s); 0 until the track
 //              has that much history (without a homography, pixels x H / h)
 //   group      other pedestrians inside the group circle (5 m diameter: radius 2.5 m)
 //   vehicle    the closest *approaching* vehicle (distance decreasing, Sec. V-B), measured to
@@ -35,7 +35,7 @@
 namespace p2cws::features {
 
 struct MetricConfig {
-  double min_speed_dt_s = 0.5;         // eq. (6): dt >= 0.5 s for a stable speed
+  double min_speed_dt_s = 0.5;         // eq. (7): dt >= 0.5 s for a stable speed
   double history_s = 2.0;              // motion history kept per track
   double min_vehicle_speed_mps = 0.5;  // below this a vehicle is standing: not approaching
 };

@@ -6,7 +6,7 @@
 // Everything here is 2D and in image pixels. For each pedestrian track in a frame:
 //   c = box centre (left + w/2, top + h/2), h = box height (pixels)
 //   motion vs the track's previous row k-1:  d = c_k - c_{k-1},
-//     speed = |d| * 2 * fps * H / ((h_k + h_{k-1}) * (f_k - f_{k-1}) * N)       (eq. 6/9 as coded)
+//     speed = |d| * 2 * fps * H / ((h_k + h_{k-1}) * (f_k - f_{k-1}) * N)       (eq. 7/9 as coded)
 //     the first row of a track: d = 0, speed = 0.   Pedestrians H 1.7, N 5; vehicles H 1.5, N 10.
 //   n_group = #other pedestrians with |c_i - c_j| * 1.7 / h_i < 5                (raw count)
 //   nearest vehicle by pixel distance d between centres (approaching or not):

@@ -177,7 +177,7 @@ ReportOutcome ParseVehicleReport(std::string_view message, const VehicleReportCo
   if (r.speed_mps < 0) return Fail(ReportReject::kBadValue, "'speed_mps' is negative");
   if (!GetNumber(j, "heading_deg", true, &r.heading_compass_deg, &present, &fail)) return fail;
   if (r.heading_compass_deg < 0 || r.heading_compass_deg > 360) {
-    return Fail(ReportReject::kBadValue, "'heading_compass_deg' " + Fmt(r.heading_compass_deg) +
+    return Fail(ReportReject::kBadValue, "'heading_deg' " + Fmt(r.heading_compass_deg) +
                                              " outside [0, 360] (compass, clockwise from north)");
   }
   if (r.heading_compass_deg == 360) r.heading_compass_deg = 0;

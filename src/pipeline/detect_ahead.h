@@ -12,7 +12,7 @@
 //
 // Contract
 //   Results: Next() returns exactly what Pipeline::Process() would have returned for the same
-//            frames in the same order (tests/service/detect_ahead_test.cpp compares them).
+//            frames in the same order (tests/pipeline/test_detect_ahead.cpp compares them).
 //   Latency: a frame's result is ready one Next() later than with Process() — at the same
 //            per-frame compute, the detector works on frame n+1 meanwhile: throughput rises,
 //            frame-to-decision time does not fall.

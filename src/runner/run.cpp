@@ -40,9 +40,9 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   std::error_code ec;
   fs::create_directories(a.out, ec);
   if (ec) throw core::Error("run: cannot create output folder '" + a.out + "': " + ec.message());
-  FramesJsonlSink frames(a.out + "/frames.jsonl");
+  JsonlSink frames(a.out + "/frames.jsonl", JsonlSink::Records::kFrames);
   FeatureCsvSink features(a.out + "/features.csv");
-  EventsJsonlSink events(a.out + "/events.jsonl");
+  JsonlSink events(a.out + "/events.jsonl", JsonlSink::Records::kEvents);
   AnnotatedVideoSink video(a.out);
   V2xOutOptions vo;
   vo.pcap = a.pcap;

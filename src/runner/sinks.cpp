@@ -33,13 +33,29 @@ io::SiteOverlay MakeSiteOverlay(const site::Site& site) {
   return o;
 }
 
-// --- frames.jsonl ----------------------------------------------------------------------------
+// --- JSON Lines ------------------------------------------------------------------------------
 
-FramesJsonlSink::FramesJsonlSink(std::string path) : path_(std::move(path)) {}
-FramesJsonlSink::~FramesJsonlSink() = default;
-void FramesJsonlSink::Open(const RunInfo&) { out_ = std::make_unique<io::JsonlWriter>(path_); }
-void FramesJsonlSink::Write(const ProcessedFrame& p) { out_->Write(io::ToJson(p.result)); }
-void FramesJsonlSink::Summarise(nlohmann::json* s) const { (*s)["outputs"]["jsonl"] = path_; }
+JsonlSink::JsonlSink(std::string path, Records records)
+    : path_(std::move(path)), records_(records) {}
+JsonlSink::~JsonlSink() = default;
+
+void JsonlSink::Open(const RunInfo& info) {
+  if (records_ == Records::kEvents && !(info.pipeline && info.pipeline->WarningsActive())) return;
+  out_ = std::make_unique<io::JsonlWriter>(path_);
+}
+
+void JsonlSink::Write(const ProcessedFrame& p) {
+  if (!out_) return;
+  if (records_ == Records::kFrames) {
+    out_->Write(io::ToJson(p.result));
+    return;
+  }
+  for (const auto& e : p.result.warnings) out_->Write(warn::EventToJson(e));
+}
+
+void JsonlSink::Summarise(nlohmann::json* s) const {
+  if (out_) (*s)["outputs"][records_ == Records::kFrames ? "jsonl" : "events"] = path_;
+}
 
 // --- features.csv ----------------------------------------------------------------------------
 
@@ -69,25 +85,6 @@ void FeatureCsvSink::Close(const RunEnd&) {
 
 void FeatureCsvSink::Summarise(nlohmann::json* s) const {
   if (out_) (*s)["outputs"]["features"] = path_;
-}
-
-// --- events.jsonl ----------------------------------------------------------------------------
-
-EventsJsonlSink::EventsJsonlSink(std::string path) : path_(std::move(path)) {}
-EventsJsonlSink::~EventsJsonlSink() = default;
-
-void EventsJsonlSink::Open(const RunInfo& info) {
-  if (info.pipeline && info.pipeline->WarningsActive())
-    out_ = std::make_unique<io::JsonlWriter>(path_);
-}
-
-void EventsJsonlSink::Write(const ProcessedFrame& p) {
-  if (!out_) return;
-  for (const auto& e : p.result.warnings) out_->Write(warn::EventToJson(e));
-}
-
-void EventsJsonlSink::Summarise(nlohmann::json* s) const {
-  if (out_) (*s)["outputs"]["events"] = path_;
 }
 
 // --- annotated video -------------------------------------------------------------------------

@@ -1,8 +1,8 @@
 // The runner's file and V2X sinks (runner.h), shared by `p2cws run` and `p2cws serve`'s
 // `record:` section. Formats: docs/OUTPUTS.md.
-//   FramesJsonlSink   frames.jsonl   one JSON object per frame
+//   JsonlSink         frames.jsonl   one JSON object per frame
+//                     events.jsonl   one line per warning event (new, update, cancel)
 //   FeatureCsvSink    features.csv   PCNC's columns plus t_us, one row per pedestrian and frame
-//   EventsJsonlSink   events.jsonl   one line per warning event (new, update, cancel)
 //   AnnotatedVideoSink annotated.mp4 site overlay, tracks, skeletons, orientation, P(crossing)
 //                                    bars, warnings; drawn and encoded on a thread of its own
 //   V2xSink           DENM / CPM     to a pcap and/or UDP (runner/v2x_publisher.h); at the end
@@ -30,16 +30,20 @@ class AnnotatedVideoWriter;
 
 namespace p2cws::runner {
 
-class FramesJsonlSink : public Sink {
+// One JSON object per line: per frame (io::ToJson of the result), or per warning event
+// (warn::EventToJson; only when the warning stage runs, a site with a ground plane).
+class JsonlSink : public Sink {
  public:
-  explicit FramesJsonlSink(std::string path);
-  ~FramesJsonlSink() override;
+  enum class Records { kFrames, kEvents };
+  JsonlSink(std::string path, Records records);
+  ~JsonlSink() override;
   void Open(const RunInfo& info) override;
   void Write(const ProcessedFrame& p) override;
   void Summarise(nlohmann::json* summary) const override;
 
  private:
   std::string path_;
+  Records records_;
   std::unique_ptr<io::JsonlWriter> out_;
 };
 
@@ -56,20 +60,6 @@ class FeatureCsvSink : public Sink {
  private:
   std::string path_, video_id_;
   std::unique_ptr<features::FeatureCsvWriter> out_;
-};
-
-// Written only when the warning stage runs (a site with a ground plane).
-class EventsJsonlSink : public Sink {
- public:
-  explicit EventsJsonlSink(std::string path);
-  ~EventsJsonlSink() override;
-  void Open(const RunInfo& info) override;
-  void Write(const ProcessedFrame& p) override;
-  void Summarise(nlohmann::json* summary) const override;
-
- private:
-  std::string path_;
-  std::unique_ptr<io::JsonlWriter> out_;
 };
 
 class AnnotatedVideoSink : public Sink {

@@ -32,13 +32,13 @@ constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
 
 // Message kind of a conflict's life-cycle: the first message, each re-issue at 10 Hz, the end.
 enum class WarningKind : uint8_t { kNew = 0, kUpdate, kCancel };
-// Levels of the warning engine (docs/WARNINGS.md, issue 9): advisory (<= 6 s), warning
+// Levels of the warning engine (docs/WARNINGS.md): advisory (<= 6 s), warning
 // (<= T_warn(v)), imminent (<= 1.2 s + v / 8).
 enum class WarningLevel : uint8_t { kAdvisory = 0, kWarning, kImminent };
 const char* WarningKindName(WarningKind k);    // "new" | "update" | "cancel"
 const char* WarningLevelName(WarningLevel l);  // "advisory" | "warning" | "imminent"
 
-// One decision of the warning engine for one (pedestrian, vehicle) conflict (issue 9 item 3).
+// One decision of the warning engine for one (pedestrian, vehicle) conflict (docs/WARNINGS.md).
 struct WarningMessage {
   std::string conflict_id;  // stable while the conflict lasts; the de-duplication key
   WarningKind kind = WarningKind::kNew;

@@ -163,9 +163,9 @@ void AddServiceSummary(const runner::Runner& runner, const MqttStats& mqtt,
 // The `record:` files: the same sinks as `p2cws run`.
 struct RecordSinks {
   explicit RecordSinks(const ServeConfig& c)
-      : frames(c.record_dir + "/frames.jsonl"),
+      : frames(c.record_dir + "/frames.jsonl", runner::JsonlSink::Records::kFrames),
         features(c.record_dir + "/features.csv"),
-        events(c.record_dir + "/events.jsonl"),
+        events(c.record_dir + "/events.jsonl", runner::JsonlSink::Records::kEvents),
         video(c.record_dir) {}
   void Add(const ServeConfig& c, std::vector<runner::Sink*>* sinks) {
     std::error_code ec;
@@ -176,9 +176,9 @@ struct RecordSinks {
       sinks->push_back(s);
     if (c.record_video) sinks->push_back(&video);
   }
-  runner::FramesJsonlSink frames;
+  runner::JsonlSink frames;
   runner::FeatureCsvSink features;
-  runner::EventsJsonlSink events;
+  runner::JsonlSink events;
   runner::AnnotatedVideoSink video;
 };
 

@@ -258,6 +258,19 @@ GroundPlane FitGroundPlane(const std::vector<GroundPlane::Pair>& points, const s
                         ": the fitted homography puts the horizon between the points "
                         "(check the pairing of px and m)");
   }
+  // The metre frame must be right-handed with z up (ENU: x east, y north): a camera above the
+  // ground sees it mirrored in the image (u right, v down), so the homography's Jacobian has a
+  // negative determinant at every calibration point. A positive one is a mirrored frame (y south,
+  // or x and y swapped): headings, lane directions and lat/lon would all come out wrong.
+  for (size_t i = 0; i < points.size(); ++i) {
+    const cv::Point2d o = g.ToM(points[i].px);
+    const cv::Point2d du = g.ToM(points[i].px + cv::Point2d(1, 0)) - o;
+    const cv::Point2d dv = g.ToM(points[i].px + cv::Point2d(0, 1)) - o;
+    if (core::Cross(du, dv) >= 0)
+      throw core::Error(where + ": the metre frame is mirrored at points[" + std::to_string(i) +
+                        "] (seen from the camera, x to y turns clockwise): site metres are ENU "
+                        "(x east, y north, right-handed; docs/SITE.md) — check the signs of m");
+  }
   return g;
 }
 

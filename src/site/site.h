@@ -75,8 +75,11 @@ struct Lane {
   double width_m = 3.5;
 };
 
-// Ground-plane calibration: a homography image pixels -> site metres (x east, y north, or any
-// right-handed ground frame the surveyor chose) fitted to >= 4 point pairs.
+// Ground-plane calibration: a homography image pixels -> site metres fitted to >= 4 point
+// pairs. Site metres are ENU — x east, y north, right-handed with z up — wherever V2X, OBU
+// reports or lat/lon enter (reference_position is the origin); FitGroundPlane rejects a mirrored
+// frame. Without a reference_position the axes need not point east and north, but they are
+// still right-handed.
 struct GroundPlane {
   struct Pair {
     cv::Point2d px, m;

@@ -1,5 +1,5 @@
 // CpmService — the collective perception service for the RSU's camera (TR 103 562 V2.1.1
-// generation and object-inclusion rules, shaped by issue 12): while at least one person is
+// generation and object-inclusion rules, docs/V2X.md): while at least one person is
 // perceived, a CPM every `generation_interval_ms`; in it
 //   * every object seen for the first time,
 //   * persons (pedestrians, cyclists) last included `person_max_interval_ms` (500) or more ago,

@@ -20,7 +20,7 @@ namespace p2cws::v2x {
 
 constexpr double kUnavailable = std::numeric_limits<double>::quiet_NaN();
 
-// The warning engine's levels (issue 9: advisory up to 6 s, warning, imminent).
+// The warning engine's levels (docs/WARNINGS.md: advisory up to 6 s, warning, imminent).
 enum class HazardLevel { kAdvisory = 0, kWarning = 1, kImminent = 2 };
 
 // One decision of the warning engine about one pedestrian-vehicle conflict.

@@ -106,7 +106,7 @@ void ValidateEngineConfig(const EngineConfig& config, const std::string& where);
 // validates the result. `where` names the file and section for messages.
 EngineConfig LoadEngineConfig(const YAML::Node& node, const std::string& where);
 
-// T_warn(v) = t_react + v / (2 a) + t_latency (AASHTO reaction and deceleration, issue 9).
+// T_warn(v) = t_react + v / (2 a) + t_latency (AASHTO reaction and deceleration; docs/WARNINGS.md).
 double WarningTimeS(const EngineConfig& c, double speed_mps);
 // T_imm(v) = 1.2 s + v / 8 (Euro NCAP AEB VRU simulated driver: 1.2 s delay, 4 m/s^2).
 double ImminentTimeS(const EngineConfig& c, double speed_mps);

@@ -4,7 +4,7 @@
 // Shapes: the pedestrian is a disk (radius pedestrian_radius_m), the vehicle its footprint
 // rectangle (length along its heading, width across), centred on its position.
 //
-// A pair is in conflict (issue 9, item 3) when, within the horizon,
+// A pair is in conflict (docs/WARNINGS.md, "Conflicts") when, within the horizon,
 //   * the predicted shapes come closer than sep_m at the same time (for a vehicle predicted to
 //     be at rest after braking: closer than max(sep_m, stop_margin_m), so a vehicle that stops
 //     >= 1 m short of the pedestrian is no conflict), or

@@ -1,4 +1,4 @@
-// The collision-warning engine: who warns whom, when, at what level (issue 9; docs/WARNINGS.md).
+// The collision-warning engine: who warns whom, when, at what level (docs/WARNINGS.md).
 //
 // Inputs (per tick, 10-30 Hz): pedestrians and vehicles observed on the site's ground plane
 // (metres; warn/types.h), each with its own timestamp and noise; a pedestrian's P(crossing) per

@@ -1,4 +1,4 @@
-// The scenario bench (issue 9, item 4): plays scenario files through the warning engine and
+// The scenario bench (docs/WARNINGS.md, "Scenario bench"): plays scenario files through the warning engine and
 // scores them against their expectations.
 //
 // Playback: ticks at rate_hz from the earliest path time to 1 s past the latest (plus
@@ -92,7 +92,7 @@ BenchReport Summarise(std::vector<ScenarioResult> results);
 // then the rates.
 std::string FormatBenchTable(const BenchReport& report);
 // {"scenarios": [{"file", "name", "pass", "first_warning": [{"pedestrian", "vehicle", "level",
-//  "t_s"}], ...}], "sensitivity", "specificity", "median_lead_s"} (issue 9's shape; each scenario
+//  "t_s"}], ...}], "sensitivity", "specificity", "median_lead_s"} (docs/WARNINGS.md's shape; each scenario
 // also has "expect", "warning_s", "lead_s", "max_level", "outcome" and "error" when it failed).
 nlohmann::json BenchReportJson(const BenchReport& report);
 

@@ -68,7 +68,7 @@ TEST(Extract, HandComputedRowsFromTrackFiles) {
     EXPECT_EQ(c.Cell(i, "video"), "pedestrians");
     EXPECT_EQ(c.Cell(i, "pose_7_y"), "");  // no video: no pose
   }
-  // Row 0: MOT frame 11 -> frame 10, first row of track 1 (see tests/analysis/
+  // Row 0: MOT frame 11 -> frame 10, first row of track 1 (see tests/orientation/ and tests/eval/
   // test_pcnc_features.cpp for the derivations; boxes shifted to 0-based pixels first).
   EXPECT_EQ(c.Cell(0, "frame"), "10");
   EXPECT_EQ(c.Cell(0, "ped_id"), "1");

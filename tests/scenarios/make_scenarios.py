@@ -11,7 +11,7 @@ Conventions (all scenarios):
   * vehicles 4.5 m x 1.8 m (Euro NCAP-sized car), their path is the footprint centre;
   * "conflict_s" is when the vehicle's front reaches the pedestrian's centre at the impact point
     (the collision that would happen without braking);
-  * T_warn(v) = 1.5 + v / (2 * 3.4) + 0.3 s and T_imm(v) = 1.2 + v / 8 s (issue 9);
+  * T_warn(v) = 1.5 + v / (2 * 3.4) + 0.3 s and T_imm(v) = 1.2 + v / 8 s (docs/WARNINGS.md);
   * a warning is due when the time to conflict falls to T_warn(v); it can come up to one tick
     (1 / rate_hz) plus one prediction step (0.05 s) after that instant, because the engine
     decides at ticks and samples predictions every 0.05 s: by_s = due + 1/15 + 0.05 (at 15 Hz);

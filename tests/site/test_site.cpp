@@ -132,6 +132,26 @@ TEST(Site, ErrorsNameFileLineAndKey) {
   EXPECT_NE(e.find("YAML error"), std::string::npos) << e;
 }
 
+// Site metres are ENU (right-handed, z up): a frame with y pointing south (towards the camera
+// here) is mirrored in the image and rejected, naming the point; the same pairs with y north load.
+TEST(Site, MirroredMetreFrameIsRejected) {
+  const std::string mirrored =
+      "image_size_px: [800, 600]\nground_plane:\n  points:\n    - {px: [0, 600], m: [0, 6]}\n"
+      "    - {px: [800, 600], m: [8, 6]}\n    - {px: [800, 0], m: [8, 0]}\n"
+      "    - {px: [0, 0], m: [0, 0]}\n";
+  const std::string e = ErrorOf(mirrored);
+  EXPECT_NE(e.find("ground_plane.points"), std::string::npos) << e;
+  EXPECT_NE(e.find("mirrored at points[0]"), std::string::npos) << e;
+  EXPECT_NE(e.find("ENU"), std::string::npos) << e;
+  std::string upright = mirrored;
+  for (auto [from, to] : {std::pair<std::string, std::string>{"m: [0, 6]", "m: [0, #]"},
+                          {"m: [0, 0]", "m: [0, 6]"}, {"m: [0, #]", "m: [0, 0]"},
+                          {"m: [8, 6]", "m: [8, #]"}, {"m: [8, 0]", "m: [8, 6]"},
+                          {"m: [8, #]", "m: [8, 0]"}})
+    upright.replace(upright.find(from), from.size(), to);
+  EXPECT_EQ(ErrorOf(upright), "");
+}
+
 TEST(Site, VideoSizeMismatchNamesBoth) {
   const Site s = LoadSite(Write("good.yaml", kGood));
   EXPECT_NO_THROW(CheckImageSize(s, 800, 600, "v.avi"));
