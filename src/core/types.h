@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "features/feature_values.h"
 #include "core/warning.h"
+#include "features/feature_values.h"
 
 namespace p2cws::core {
 
@@ -144,13 +144,13 @@ struct Pose3D {
 // What the scene, feature and intention stages know of one pedestrian track in one frame.
 struct PedestrianResult {
   int track_id = -1;
-  int64_t t_us = 0;          // the frame's time (the observation these values describe)
-  BoxTlwhPx box;             // the track's box
-  int pose_index = -1;       // into FrameResult::poses when this frame has a pose for it
-  bool pose_held = false;    // the pose columns are the track's last valid pose (no pose now)
-  bool has_pose = false;     // the track has had a valid pose (pose columns are meaningful)
-  features::FeatureValues features{};  // F_t, PCNC encoding (features/feature_values.h)
-  bool in_road = false;      // foot point inside a road or crosswalk polygon (the state)
+  int64_t t_us = 0;        // the frame's time (the observation these values describe)
+  BoxTlwhPx box;           // the track's box
+  int pose_index = -1;     // into FrameResult::poses when this frame has a pose for it
+  bool pose_held = false;  // the pose columns are the track's last valid pose (no pose now)
+  bool has_pose = false;   // the track has had a valid pose (pose columns are meaningful)
+  features::FeatureValues features{};   // F_t, PCNC encoding (features/feature_values.h)
+  bool in_road = false;                 // foot point inside a road or crosswalk polygon (the state)
   std::optional<cv::Point2d> ground_m;  // foot point on the ground plane (site homography)
   cv::Point2d velocity_mps;             // ground-plane velocity (0 without a homography / history)
   std::optional<double> body_deg, head_deg;  // track-smoothed orientation, paper convention
@@ -172,7 +172,8 @@ struct GroundVehicle {
   int64_t t_us = 0;  // observation time, source clock
   cv::Point2d position_m;
   double speed_mps = 0;  // OBU only (camera: the engine estimates them)
-  double heading_compass_deg = 0;  // OBU only: compass, degrees clockwise from north (y) towards east (x)
+  double heading_compass_deg =
+      0;  // OBU only: compass, degrees clockwise from north (y) towards east (x)
   double length_m = 4.5, width_m = 1.8;
   int fused_track_id = -1;  // OBU: the camera track it replaced, -1 when none
 };

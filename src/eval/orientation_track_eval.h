@@ -4,7 +4,8 @@
 // overlaps it most (IoU >= min_iou), and scores three estimates against the label:
 //   frame   eqs. (3)-(4) on that frame's pose alone (what `p2cws eval orientation` scores),
 //   track   the circular exponential average over the track up to that frame, for each
-//           orientation::OrientationTrackConfig given (time constant, weight of the motion direction),
+//           orientation::OrientationTrackConfig given (time constant, weight of the motion
+//           direction),
 //   motion  the direction of the track's image motion alone.
 // Same metrics as Table IV (eval/orientation_eval.h): Acc 22.5, Acc 45, MAE, misses.
 #pragma once

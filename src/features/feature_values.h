@@ -4,9 +4,9 @@
 // values without core linking a stage (docs/ARCHITECTURE.md).
 //
 // Column order (PCNC's, = F_t's): 42 pose values (14 joints x (x, y, z), joint order of
-// core::kPaperJointToLandmark (core/types.h)), then n_group, p_speed, v_dist, v_angle, v_speed, e_dist,
-// e_angle, e_loc. NaN marks a value the reference extractor itself leaves undefined (an angle
-// with a zero motion vector) or a missing pose; the model input then gets 0, as training did.
+// core::kPaperJointToLandmark (core/types.h)), then n_group, p_speed, v_dist, v_angle, v_speed,
+// e_dist, e_angle, e_loc. NaN marks a value the reference extractor itself leaves undefined (an
+// angle with a zero motion vector) or a missing pose; the model input then gets 0, as training did.
 #pragma once
 
 #include <array>

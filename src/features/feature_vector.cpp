@@ -61,7 +61,8 @@ void AssembleFt(const PcncRow& row, const FeatureConfig& config, float* out) {
   if (config.with_state) out[k] = static_cast<float>(row.crossing);
 }
 
-features::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m, const PcncEncoding& enc) {
+features::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m,
+                                            const PcncEncoding& enc) {
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   features::FeatureValues v;
   for (int i = 0; i < kNumPoseValues; ++i) v[i] = m.pose[i];

@@ -64,7 +64,7 @@ struct PcncEncoding {
 PcncRow EncodePcncRow(const PedestrianMeasurement& m, const PcncEncoding& enc = {});
 // The same encoding in double precision (what `p2cws extract` writes).
 features::FeatureValues EncodeFeatureValues(const PedestrianMeasurement& m,
-                                        const PcncEncoding& enc = {});
+                                            const PcncEncoding& enc = {});
 // A row of model input values from double-precision feature values (float, NaN kept).
 PcncRow ToPcncRow(int64_t frame, const features::FeatureValues& v, int crossing);
 

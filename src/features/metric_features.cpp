@@ -4,8 +4,8 @@
 #include <limits>
 #include <map>
 
-#include "orientation/orientation.h"
 #include "core/geometry2d.h"
+#include "orientation/orientation.h"
 
 namespace p2cws::features {
 

@@ -27,8 +27,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "features/feature_values.h"
 #include "core/types.h"
+#include "features/feature_values.h"
 #include "features/knowledge_base.h"
 #include "site/site.h"
 
@@ -58,7 +58,7 @@ struct MetricFrame {
 };
 
 struct MetricResult {
-  features::PedestrianMeasurement m;        // pose values are not filled here (PoseFeatureValues)
+  features::PedestrianMeasurement m;    // pose values are not filled here (PoseFeatureValues)
   std::optional<cv::Point2d> ground_m;  // foot point on the ground plane (with a homography)
   cv::Point2d velocity;                 // m/s on the ground (px/s without a homography)
   bool in_road = false;

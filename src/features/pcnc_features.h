@@ -31,8 +31,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "features/feature_values.h"
 #include "core/types.h"
+#include "features/feature_values.h"
 #include "site/site.h"
 
 namespace p2cws::features {

@@ -22,7 +22,6 @@ struct PoseMapping {
 };
 
 // The 42 pose columns (joint order core::kPaperJointToLandmark) of a BlazePose pose.
-void PoseFeatureValues(const core::Pose3D& pose, const PoseMapping& mapping,
-                       FeatureValues* values);
+void PoseFeatureValues(const core::Pose3D& pose, const PoseMapping& mapping, FeatureValues* values);
 
 }  // namespace p2cws::features

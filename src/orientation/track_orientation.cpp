@@ -12,7 +12,6 @@ cv::Point2d Unit(double deg) { return {std::cos(deg * kPi / 180), std::sin(deg *
 double Deg(const cv::Point2d& u) { return WrapDeg(std::atan2(u.y, u.x) * 180 / kPi); }
 }  // namespace
 
-
 std::optional<double> MotionPaperAngleDeg(double vx, double vy) {
   // Image right is world +x; up the image (vy < 0) is away from the camera, world +z.
   return PaperAngleDeg(cv::Point3d(vx, 0, -vy));

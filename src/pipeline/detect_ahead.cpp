@@ -2,8 +2,8 @@
 
 #include <utility>
 
-#include "core/system.h"
 #include "core/error.h"
+#include "core/system.h"
 
 namespace p2cws::pipeline {
 

@@ -25,7 +25,8 @@ std::vector<VehiclePair> PairVehicles(const std::vector<cv::Point2d>& camera_m,
     report_used[j] = 1;
   }
   std::vector<VehiclePair> out;
-  for (size_t i = 0; i < camera_m.size(); ++i) out.push_back({static_cast<int>(i), cam_to_report[i]});
+  for (size_t i = 0; i < camera_m.size(); ++i)
+    out.push_back({static_cast<int>(i), cam_to_report[i]});
   for (size_t j = 0; j < report_m.size(); ++j)
     if (!report_used[j]) out.push_back({-1, static_cast<int>(j)});
   return out;

@@ -11,11 +11,11 @@
 #include <opencv2/core/utility.hpp>
 #include <set>
 
-#include "orientation/orientation.h"
 #include "core/error.h"
 #include "core/geometry2d.h"
 #include "core/paths.h"
 #include "features/feature_vector.h"
+#include "orientation/orientation.h"
 #include "track/tracker.h"
 #ifdef P2CWS_HAVE_TORCH
 #include "intent/live.h"
@@ -193,9 +193,7 @@ void Pipeline::TrackStep(const core::Frame& frame, bool detected, core::FrameRes
   ++stats_.calls[kStageTrack];
 }
 
-bool Pipeline::SceneTrack(const core::Track& t) const {
-  return track::IsReported(t);
-}
+bool Pipeline::SceneTrack(const core::Track& t) const { return track::IsReported(t); }
 
 // The crops of the frame being finished: Finish() opens the list, it and the helper thread
 // (HelpPose) take jobs from it under `mu`, Finish() closes it when every job has returned.
@@ -397,8 +395,8 @@ void Pipeline::SceneStep(const core::Frame& frame, core::FrameResult* r) {
       }
       p.has_pose = mem.has_pose;
       if (mem.has_pose)
-        std::copy(mem.pose_values.begin(), mem.pose_values.begin() + features::kNumPoseFeatureValues,
-                  p.features.begin());
+        std::copy(mem.pose_values.begin(),
+                  mem.pose_values.begin() + features::kNumPoseFeatureValues, p.features.begin());
     }
     if (pcnc_) {
       features::PcncFrame f;

@@ -152,7 +152,7 @@ class Pipeline {
   struct TrackMemory {
     int64_t last_seen_us = 0;
     bool has_pose = false;
-    features::FeatureValues pose_values{};       // last valid pose columns
+    features::FeatureValues pose_values{};   // last valid pose columns
     std::array<cv::Point2d, 2> heels_rel{};  // heels relative to the box (x / w, y / h)
   };
   struct PoseJob {

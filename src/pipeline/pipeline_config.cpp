@@ -227,7 +227,6 @@ void ApplySections(const YAML::Node& root, const std::string& path, PipelineConf
 
 std::string DefaultIntentModel() { return core::ModelDir() + "/intent-best-nostate.p2int"; }
 
-
 PipelineConfig LoadRunConfig(const std::string& site_path, const std::string& config_path) {
   PipelineConfig c;
   c.config_path = !config_path.empty() ? config_path : site_path;

@@ -5,11 +5,11 @@
 #include <map>
 #include <set>
 
-#include "features/metric_features.h"
-#include "features/pcnc_features.h"
 #include "core/error.h"
 #include "features/feature_csv.h"
 #include "features/feature_vector.h"
+#include "features/metric_features.h"
+#include "features/pcnc_features.h"
 #include "io/video_source.h"
 #include "track/mot_format.h"
 

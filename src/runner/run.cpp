@@ -51,7 +51,8 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   if (!a.no_video) sinks.push_back(&video);
   if (!a.pcap.empty()) sinks.push_back(&v2x);
 
-  if (!a.pcap.empty() && (!cfg.site || !cfg.site->ground || !cfg.warn.enabled || !cfg.site->reference))
+  if (!a.pcap.empty() &&
+      (!cfg.site || !cfg.site->ground || !cfg.warn.enabled || !cfg.site->reference))
     throw core::Error(
         "--pcap: V2X messages need a site with a ground_plane and a reference_position "
         "(docs/SITE.md)");

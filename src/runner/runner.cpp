@@ -40,8 +40,8 @@ struct Runner::Counters {
 Runner::~Runner() { Stop(); }
 
 std::unique_ptr<Runner> Runner::Start(const RunnerConfig& config,
-                                      io::VehicleReportValidator* reports,
-                                      std::vector<Sink*> sinks, RunProgress progress) {
+                                      io::VehicleReportValidator* reports, std::vector<Sink*> sinks,
+                                      RunProgress progress) {
   if (config.pipeline_threads != 1 && config.pipeline_threads != 2)
     throw core::Error("runner: pipeline_threads must be 1 or 2");
   std::unique_ptr<Runner> r(new Runner());
@@ -68,8 +68,8 @@ std::unique_ptr<Runner> Runner::Start(const RunnerConfig& config,
       throw core::Error(config.vehicle_reports_file +
                         ": vehicle reports need the warning stage (a site with a ground_plane)");
     if (!reports) throw core::Error("runner: vehicle reports need a validator");
-    io::VehicleReportLog log = io::ReadVehicleReportFile(config.vehicle_reports_file,
-                                                         reports->Config());
+    io::VehicleReportLog log =
+        io::ReadVehicleReportFile(config.vehicle_reports_file, reports->Config());
     for (size_t i = 0; i < log.errors.size(); ++i) {
       if (i < 10)
         spdlog::warn("{}", log.errors[i]);
@@ -100,19 +100,14 @@ std::unique_ptr<Runner> Runner::Start(const RunnerConfig& config,
   std::vector<Runtime::SinkFn> fns = {[self](const ProcessedFrame& p) { self->Count(p); }};
   for (Sink* s : r->sinks_) fns.push_back([s](const ProcessedFrame& p) { s->Write(p); });
 
-  if (!r->pipeline_) {
-    r->runtime_ = Runtime::Start(
-        config.runtime, std::move(source),
-        [self](const core::Frame& f) {
-          core::FrameResult res;
-          res.frame_index = f.index;
-          res.t_us = f.t_us;
-          res.unix_us = self->Stamp(f).unix_us;
-          return res;
-        },
-        std::move(fns));
-  } else if (config.pipeline_threads == 1) {
-    // One frame at a time: start holds it, finish runs Process() (the stage times go with it).
+  r->runtime_ = Runtime::Start(config.runtime, std::move(source), r->MakeStaged(), std::move(fns));
+  return r;
+}
+
+StagedProcess Runner::MakeStaged() {
+  if (!pipeline_ || config_.pipeline_threads == 1) {
+    // One frame at a time: start holds it, finish stamps it and runs Process() (the stage times
+    // go with it) — or, without a pipeline, hands the frame on with an empty result.
     StagedProcess staged;
     staged.depth = 1;
     auto pending = std::make_shared<std::optional<core::Frame>>();
@@ -123,34 +118,41 @@ std::unique_ptr<Runner> Runner::Start(const RunnerConfig& config,
     };
     staged.pending = [pending] { return pending->has_value() ? size_t{1} : size_t{0}; };
     staged.ready = [] { return true; };
-    staged.finish = [self, pending, started] {
-      core::Frame f = self->Stamp(std::move(**pending));
+    staged.finish = [this, pending, started] {
+      core::Frame f = Stamp(std::move(**pending));
       pending->reset();
-      const auto before = self->pipeline_->Stats().total_ms;
-      self->FeedReports(f);
-      core::FrameResult res = self->pipeline_->Process(f);
-      return self->Timed(std::move(f), std::move(res), *started, before);
+      if (!pipeline_) {
+        ProcessedFrame p;
+        p.start_steady_us = *started;
+        p.result.frame_index = f.index;
+        p.result.t_us = f.t_us;
+        p.result.unix_us = f.unix_us;
+        p.frame = std::move(f);
+        return p;
+      }
+      const auto before = pipeline_->Stats().total_ms;
+      FeedReports(f);
+      core::FrameResult res = pipeline_->Process(f);
+      return Timed(std::move(f), std::move(res), *started, before);
     };
-    r->runtime_ = Runtime::Start(config.runtime, std::move(source), std::move(staged), std::move(fns));
+    return staged;
   } else {
-    r->ahead_ = std::make_unique<pipeline::DetectAhead>(r->pipeline_.get());
+    ahead_ = std::make_unique<pipeline::DetectAhead>(pipeline_.get());
     StagedProcess staged;
-    staged.start = [self](core::Frame f) { self->ahead_->Push(self->Stamp(std::move(f))); };
-    staged.pending = [self] { return self->ahead_->Pending(); };
-    staged.ready = [self] { return self->ahead_->FrontReady(); };
-    staged.set_notify = [self](std::function<void()> notify) {
-      self->ahead_->SetOnDetected(std::move(notify));
+    staged.start = [this](core::Frame f) { ahead_->Push(Stamp(std::move(f))); };
+    staged.pending = [this] { return ahead_->Pending(); };
+    staged.ready = [this] { return ahead_->FrontReady(); };
+    staged.set_notify = [this](std::function<void()> notify) {
+      ahead_->SetOnDetected(std::move(notify));
     };
-    staged.finish = [self] {
-      const auto before = self->pipeline_->Stats().total_ms;
+    staged.finish = [this] {
+      const auto before = pipeline_->Stats().total_ms;
       pipeline::DetectAhead::Result out =
-          self->ahead_->Next([self](const core::Frame& f) { self->FeedReports(f); });
-      return self->Timed(std::move(out.frame), std::move(out.result), out.pushed_steady_us,
-                         before);
+          ahead_->Next([this](const core::Frame& f) { FeedReports(f); });
+      return Timed(std::move(out.frame), std::move(out.result), out.pushed_steady_us, before);
     };
-    r->runtime_ = Runtime::Start(config.runtime, std::move(source), std::move(staged), std::move(fns));
+    return staged;
   }
-  return r;
 }
 
 core::Frame Runner::Stamp(core::Frame f) const {
@@ -162,8 +164,7 @@ core::Frame Runner::Stamp(core::Frame f) const {
 void Runner::FeedReports(const core::Frame& f) {
   if (!replay_) return;
   // The file is in source time; the validator on UNIX time when live.
-  const double shift_s =
-      config_.runtime.live ? static_cast<double>(f.unix_us - f.t_us) / 1e6 : 0.0;
+  const double shift_s = config_.runtime.live ? static_cast<double>(f.unix_us - f.t_us) / 1e6 : 0.0;
   replay_->FeedUntil(static_cast<double>(f.t_us) * 1e-6, reports_, shift_s);
 }
 
@@ -192,7 +193,8 @@ void Runner::Count(const ProcessedFrame& p) {
   // Frame-to-decision: from when the worker started the frame (offline, a frame waits for the
   // worker first; live that wait is in the runtime's glass-to-result latency).
   const int64_t start_us = p.start_steady_us > 0 ? p.start_steady_us : p.frame.arrival_steady_us;
-  if (p.done_steady_us > 0) c.frame_ms.push_back(static_cast<double>(p.done_steady_us - start_us) / 1e3);
+  if (p.done_steady_us > 0)
+    c.frame_ms.push_back(static_cast<double>(p.done_steady_us - start_us) / 1e3);
   for (size_t s = 0; s < p.stage_ms.size() && s < c.stage_frame_ms.size(); ++s)
     c.stage_frame_ms[s].push_back(p.stage_ms[s]);
   for (const auto& e : r.warnings) {
@@ -262,8 +264,8 @@ nlohmann::json Runner::Summary() const {
   const Counters& c = *counters_;
   const pipeline::PipelineStats st = pipeline_ ? pipeline_->Stats() : pipeline::PipelineStats{};
   const int64_t n = c.frames;
-  const double wall_s = stopped_ ? wall_s_
-                                 : static_cast<double>(core::SteadyMicros() - start_steady_us_) / 1e6;
+  const double wall_s =
+      stopped_ ? wall_s_ : static_cast<double>(core::SteadyMicros() - start_steady_us_) / 1e6;
   json stages = json::object();
   for (int s = 0; s < pipeline::kNumStages; ++s) {
     if (st.calls[s] == 0 && st.failures[s] == 0) continue;

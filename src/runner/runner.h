@@ -1,7 +1,9 @@
 // Runner — the one way frames travel (docs/ARCHITECTURE.md, "The runner"):
 //
-//   VideoSource ─▶ Runtime: capture ─▶ worker (Pipeline, or DetectAhead on two threads) ─▶ publisher
-//                                                                          └─▶ sinks, in frame order
+//   VideoSource ─▶ Runtime: capture ─▶ worker (Pipeline, or DetectAhead on two threads) ─▶
+//   publisher
+//                                                                          └─▶ sinks, in frame
+//                                                                          order
 //
 // `p2cws run` and `p2cws serve` are two configurations of it: offline (every frame, nothing
 // dropped: files, the golden replay) or live (the newest frame: cameras), with their own sinks
@@ -128,6 +130,8 @@ class Runner {
 
  private:
   Runner() = default;
+  // The worker's steps: one frame at a time (Process, or no pipeline) or DetectAhead.
+  StagedProcess MakeStaged();
   core::Frame Stamp(core::Frame f) const;
   void FeedReports(const core::Frame& f);
   ProcessedFrame Timed(core::Frame frame, core::FrameResult result, int64_t start_steady_us,

@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <chrono>
 
-#include "core/system.h"
 #include "core/error.h"
 #include "core/log_throttle.h"
+#include "core/system.h"
 
 namespace p2cws::runner {
 namespace {
@@ -279,7 +279,8 @@ RuntimeStats Runtime::Stats() const {
 bool Runtime::Progressing(double within_s) const {
   std::lock_guard<std::mutex> lock(mu_);
   return stats_.last_processed_steady_us > 0 &&
-         core::SteadyMicros() - stats_.last_processed_steady_us <= static_cast<int64_t>(within_s * 1e6);
+         core::SteadyMicros() - stats_.last_processed_steady_us <=
+             static_cast<int64_t>(within_s * 1e6);
 }
 
 }  // namespace p2cws::runner

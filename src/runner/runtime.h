@@ -62,8 +62,8 @@ struct RuntimeConfig {
 struct ProcessedFrame {
   core::Frame frame;  // the image is shared, not copied
   core::FrameResult result;
-  int64_t start_steady_us = 0;  // when the worker started it (0: unknown)
-  int64_t done_steady_us = 0;   // when process() returned
+  int64_t start_steady_us = 0;   // when the worker started it (0: unknown)
+  int64_t done_steady_us = 0;    // when process() returned
   std::vector<double> stage_ms;  // each pipeline stage's time on this frame (runner.h), ms
 };
 

@@ -31,8 +31,7 @@ double CompassDeg(const cv::Point2d& v) {
 }
 }  // namespace
 
-V2xPublisher::V2xPublisher(const V2xOutOptions& o)
-    : options_(o), unix_offset_us_(o.utc_start_us) {
+V2xPublisher::V2xPublisher(const V2xOutOptions& o) : options_(o), unix_offset_us_(o.utc_start_us) {
   if (o.pcap.empty() && o.udp_host.empty())
     throw core::Error("v2x: give a pcap file or a UDP host");
   if (!core::ValidGeoPosition(o.origin))

@@ -38,8 +38,7 @@ void CamInput::Loop() {
     r.speed_mps = std::isfinite(v.speed_mps) ? v.speed_mps : 0.0;
     r.heading_compass_deg = std::isfinite(v.heading_compass_deg) ? v.heading_compass_deg : 0.0;
     r.velocity_mps = core::DirectionFromHeadingDeg(r.heading_compass_deg) * r.speed_mps;
-    if (std::isfinite(v.length_m) && std::isfinite(v.width_m) && v.length_m > 0 &&
-        v.width_m > 0) {
+    if (std::isfinite(v.length_m) && std::isfinite(v.width_m) && v.length_m > 0 && v.width_m > 0) {
       r.length_m = v.length_m;
       r.width_m = v.width_m;
       r.has_size = true;

@@ -6,8 +6,8 @@
 #include <chrono>
 #include <opencv2/imgcodecs.hpp>
 
-#include "core/system.h"
 #include "core/error.h"
+#include "core/system.h"
 #include "service/site_edit.h"
 
 namespace p2cws::service {

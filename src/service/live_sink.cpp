@@ -108,8 +108,7 @@ void LiveSink::Emit(WarningMessage w, const runner::ProcessedFrame& p) {
   ++emitted_;
 }
 
-void LiveSink::PublishObjects(const runner::ProcessedFrame& p,
-                              std::vector<PedestrianObject> peds) {
+void LiveSink::PublishObjects(const runner::ProcessedFrame& p, std::vector<PedestrianObject> peds) {
   ObjectList o;
   o.frame_index = p.frame.index;
   o.observation_t_us = p.frame.t_us;
@@ -132,9 +131,9 @@ void LiveSink::PublishObjects(const runner::ProcessedFrame& p,
       camera.push_back(v);
     }
     const double now_s = static_cast<double>(core::UnixMillis()) / 1000.0;
-    o.vehicles = FuseVehicles(camera, reports_ ? reports_->Vehicles(now_s)
-                                               : std::vector<io::VehicleReport>{},
-                              kFusionGateM);
+    o.vehicles = FuseVehicles(
+        camera, reports_ ? reports_->Vehicles(now_s) : std::vector<io::VehicleReport>{},
+        kFusionGateM);
   }
   link_->PublishObjects(o);
 }
@@ -151,8 +150,8 @@ void LiveSink::Write(const runner::ProcessedFrame& p) {
   }
   std::vector<PedestrianObject> peds = Pedestrians(p.result, site_);
   if (link_) PublishObjects(p, peds);
-  if (dash_ && p.done_steady_us - last_dash_us_ >=
-                   static_cast<int64_t>(1e6 / options_.jpeg_rate_hz)) {
+  if (dash_ &&
+      p.done_steady_us - last_dash_us_ >= static_cast<int64_t>(1e6 / options_.jpeg_rate_hz)) {
     last_dash_us_ = p.done_steady_us;
     cv::Mat canvas = p.frame.image_bgr.clone();
     annotator_.Draw(p.result, "frame " + std::to_string(p.frame.index), &canvas);

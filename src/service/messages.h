@@ -77,7 +77,7 @@ struct VehicleObject {
   cv::Point2d position_m{kUnknown, kUnknown};
   double speed_mps = kUnknown;
   double heading_compass_deg = kUnknown;  // compass
-  int camera_track_id = -1;       // the camera track (camera / fused), -1 for OBU-only
+  int camera_track_id = -1;               // the camera track (camera / fused), -1 for OBU-only
 };
 struct ObjectList {
   int64_t frame_index = 0;

@@ -11,10 +11,10 @@
 #include <random>
 #include <vector>
 
-#include "core/system.h"
 #include "core/error.h"
-#include "io/vehicle_report.h"
 #include "core/log_throttle.h"
+#include "core/system.h"
+#include "io/vehicle_report.h"
 
 namespace p2cws::service {
 namespace {

@@ -7,9 +7,8 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
-#include <fstream>
-
 #include <filesystem>
+#include <fstream>
 #include <optional>
 
 #include "core/error.h"
@@ -156,8 +155,9 @@ void AddServiceSummary(const runner::Runner& runner, const MqttStats& mqtt,
                   {"connects", mqtt.connects},
                   {"glass_to_mqtt_ms",
                    {{"p50", mqtt.glass_to_mqtt_p50_ms}, {"p99", mqtt.glass_to_mqtt_p99_ms}}}};
-  (*s)["vehicle_reports"] = {
-      {"received", reports.received}, {"accepted", reports.accepted}, {"rejected", reports.Rejected()}};
+  (*s)["vehicle_reports"] = {{"received", reports.received},
+                             {"accepted", reports.accepted},
+                             {"rejected", reports.Rejected()}};
 }
 
 // The `record:` files: the same sinks as `p2cws run`.
@@ -171,8 +171,9 @@ struct RecordSinks {
     std::error_code ec;
     std::filesystem::create_directories(c.record_dir, ec);
     if (ec) throw core::Error(c.path + ": record.dir: cannot create '" + c.record_dir + "'");
-    for (runner::Sink* s : {static_cast<runner::Sink*>(&frames), static_cast<runner::Sink*>(&features),
-                            static_cast<runner::Sink*>(&events)})
+    for (runner::Sink* s :
+         {static_cast<runner::Sink*>(&frames), static_cast<runner::Sink*>(&features),
+          static_cast<runner::Sink*>(&events)})
       sinks->push_back(s);
     if (c.record_video) sinks->push_back(&video);
   }
@@ -233,10 +234,10 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
     runner::Runner* r = rt_ptr.load();
     if (r == nullptr) return "p2cws_up 1\n";
     const MqttStats ms = link ? link->Stats() : MqttStats{};
-    std::string text = MetricsText(r->Stats(), r->Source().Stats(), link ? &ms : nullptr,
-                                   link ? link->State() : BrokerState::kDisconnected,
-                                   reports.Stats(), reports.NumVehicles(),
-                                   live_ptr ? live_ptr->Emitted() : 0);
+    std::string text =
+        MetricsText(r->Stats(), r->Source().Stats(), link ? &ms : nullptr,
+                    link ? link->State() : BrokerState::kDisconnected, reports.Stats(),
+                    reports.NumVehicles(), live_ptr ? live_ptr->Emitted() : 0);
     if (r->Pipeline()) text += PipelineMetricsText(r->PipelineStatsNow());
     return text;
   };

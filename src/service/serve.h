@@ -57,7 +57,7 @@ struct ServeConfig {
   // to the RSU's forwarder (UDP) and/or a pcap; CAMs received on a UDP port become vehicle
   // reports in the same validator as the MQTT ones. Needs the site's reference_position.
   bool v2x_enabled = false;
-  runner::V2xOutOptions v2x;                    // forward host/port, station id, pcap (origin: the site's)
+  runner::V2xOutOptions v2x;            // forward host/port, station id, pcap (origin: the site's)
   bool v2x_clock_synchronised = false;  // `clock: synchronised` only on a disciplined clock
   int cam_listen_port = 0;              // 0: no CAM input
   std::string cam_bind = "127.0.0.1";

@@ -1,5 +1,3 @@
-#include "service/serve.h"
-
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -9,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/paths.h"
+#include "service/serve.h"
 
 namespace p2cws::service {
 namespace {
@@ -64,11 +63,11 @@ std::string Resolve(const std::string& base_file, const std::string& p) {
   return p;
 }
 
-
 void LoadSource(const Section& top, const std::string& path, ServeConfig* cp) {
   ServeConfig& c = *cp;
   const Section src = top.Sub("source");
-  if (!top.node["source"]) top.Fail("source", "is required (a camera URL, cam:N, a file or a folder)");
+  if (!top.node["source"])
+    top.Fail("source", "is required (a camera URL, cam:N, a file or a folder)");
   src.CheckKeys({"uri", "loop", "realtime", "reconnect_delay_s", "reconnect_max_delay_s",
                  "reconnect_jitter", "open_timeout_s", "read_timeout_s", "frozen_after_s",
                  "frozen_reconnect_s", "max_consecutive_failures", "fallback_fps"});
@@ -214,7 +213,6 @@ void LoadRuntime(const Section& top, const std::string& path, ServeConfig* cp) {
   rt.Get("pipeline_threads", &c.pipeline_threads);
   if (c.pipeline_threads != 1 && c.pipeline_threads != 2)
     rt.Fail("pipeline_threads", "must be 1 or 2");
-
 }
 
 void LoadRecord(const Section& top, const std::string& path, ServeConfig* cp) {

@@ -1,6 +1,7 @@
 # The runner: its threads (Runtime, with a scripted process function), and through the p2cws
 # binary `extract`, the V2X output and the golden replay (byte-identical outputs of `p2cws run`).
-p2cws_add_test(test_runtime SOURCES test_runtime.cpp LIBS p2cws_runner)
+p2cws_add_test(test_runtime SOURCES test_runtime.cpp test_runner_time.cpp LIBS p2cws_runner
+  opencv_imgcodecs)
 p2cws_add_test(test_runner SOURCES test_extract.cpp test_v2x_out.cpp test_golden_replay.cpp
   LIBS p2cws_runner p2cws_features p2cws_site nlohmann_json::nlohmann_json)
 add_dependencies(test_runner p2cws)

@@ -11,7 +11,8 @@
 //
 //   build/p2cws run --input /usr/share/doc/opencv-doc/examples/data/vtest.avi \
 //     --site sites/vtest.yaml --vehicle-reports sites/vtest-obu.jsonl --max-frames 300 \
-//     --no-video --out /tmp/golden && sha256sum /tmp/golden/{frames.jsonl,events.jsonl,features.csv}
+//     --no-video --out /tmp/golden && sha256sum
+//     /tmp/golden/{frames.jsonl,events.jsonl,features.csv}
 //
 // The numbers come from the models' float arithmetic on this project's kernels (docs/MODELS.md:
 // ours and XNNPACK's, bit-identical, chosen per CPU): a CPU whose XNNPACK kernels differ (no
@@ -23,14 +24,16 @@
 #include <fstream>
 #include <string>
 
-#include "core/paths.h"
 #include "common/run_cli.h"
 #include "common/test_paths.h"
+#include "core/paths.h"
 
 namespace {
 
-constexpr const char* kFramesSha = "928cdb9f05f79b5e3bfbe05ffbb76c1e669877d51287d3c3c477a031b9c1aac9";
-constexpr const char* kEventsSha = "fdf0395d282db6cbae9a6d4ac68f179dc73c200b676bf5ac81e64b10cfb1c3e9";
+constexpr const char* kFramesSha =
+    "928cdb9f05f79b5e3bfbe05ffbb76c1e669877d51287d3c3c477a031b9c1aac9";
+constexpr const char* kEventsSha =
+    "fdf0395d282db6cbae9a6d4ac68f179dc73c200b676bf5ac81e64b10cfb1c3e9";
 constexpr const char* kFeaturesSha =
     "1f851fe00eb8ac59fc648493654055fd6f57beb2a71d1f1dc53ab5329c6c84f6";
 
@@ -57,11 +60,11 @@ TEST(GoldenReplay, RunIsByteIdentical) {
   P2CWS_REQUIRE_MODEL(p2cws::testing::Model("centernet.onnx"));
   P2CWS_REQUIRE_BINARY();
   const std::string out = ::testing::TempDir() + "/golden-run";
-  const auto r = p2cws::testing::RunP2cws(
-      "run --input " + p2cws::core::DemoVideo() + " --site " + Src("sites/vtest.yaml") +
-          " --vehicle-reports " + Src("sites/vtest-obu.jsonl") +
-          " --max-frames 300 --no-video --out " + out,
-      /*with_stderr=*/true);
+  const auto r = p2cws::testing::RunP2cws("run --input " + p2cws::core::DemoVideo() + " --site " +
+                                              Src("sites/vtest.yaml") + " --vehicle-reports " +
+                                              Src("sites/vtest-obu.jsonl") +
+                                              " --max-frames 300 --no-video --out " + out,
+                                          /*with_stderr=*/true);
   ASSERT_EQ(r.status, 0) << r.out;
   ExpectGolden(out);
 }

@@ -145,8 +145,10 @@ TEST(Site, MirroredMetreFrameIsRejected) {
   EXPECT_NE(e.find("ENU"), std::string::npos) << e;
   std::string upright = mirrored;
   for (auto [from, to] : {std::pair<std::string, std::string>{"m: [0, 6]", "m: [0, #]"},
-                          {"m: [0, 0]", "m: [0, 6]"}, {"m: [0, #]", "m: [0, 0]"},
-                          {"m: [8, 6]", "m: [8, #]"}, {"m: [8, 0]", "m: [8, 6]"},
+                          {"m: [0, 0]", "m: [0, 6]"},
+                          {"m: [0, #]", "m: [0, 0]"},
+                          {"m: [8, 6]", "m: [8, #]"},
+                          {"m: [8, 0]", "m: [8, 6]"},
                           {"m: [8, #]", "m: [8, 0]"}})
     upright.replace(upright.find(from), from.size(), to);
   EXPECT_EQ(ErrorOf(upright), "");
