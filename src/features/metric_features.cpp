@@ -4,8 +4,8 @@
 #include <limits>
 #include <map>
 
-#include "orientation/orientation.h"
 #include "core/geometry2d.h"
+#include "orientation/orientation.h"
 
 namespace p2cws::features {
 
@@ -75,139 +75,179 @@ bool MetricExtractor::Velocity(const History& h, cv::Point2d* v) const {
   return false;
 }
 
-void MetricExtractor::Process(const MetricFrame& f, std::vector<MetricResult>* out) {
+MetricExtractor::Moving MetricExtractor::UpdateMotion(std::unordered_map<int, History>* tracks,
+                                                      int id, const core::BoxTlwhPx& box,
+                                                      int64_t t_us) {
+  Moving m;
+  History& h = (*tracks)[id];
+  m.pos = MotionPosition(box);
+  Push(&h, {t_us, m.pos, static_cast<double>(box.h)});
+  m.has_vel = Velocity(h, &m.vel);
+  if (m.has_vel && site_.HasGround()) {
+    // Image velocity of the box centre over the same samples, from the homography inverse.
+    const cv::Point2d a = site_.ground->ToPx(m.pos - m.vel * 0.1), b = site_.ground->ToPx(m.pos);
+    m.vel_px = (b - a) * 10.0;
+  } else if (m.has_vel) {
+    m.vel_px = m.vel;
+  }
+  return m;
+}
+
+cv::Point2d MetricExtractor::ImageDirToFrame(const cv::Point2d& at_px,
+                                             const cv::Point2d& dir_px) const {
+  if (!site_.HasGround()) return dir_px;
+  const double n = core::Norm(dir_px);
+  if (n == 0) return cv::Point2d(0, 0);
+  return site_.ground->ToM(at_px + dir_px * (20.0 / n)) - site_.ground->ToM(at_px);
+}
+
+int MetricExtractor::GroupSize(const MetricFrame& f, const std::vector<Moving>& ped,
+                               size_t i) const {
   const bool ground = site_.HasGround();
   const double H_ped = site_.heights.person_m;
-  const size_t np = f.pedestrians.size(), nv = f.vehicles.size();
-  out->assign(np, MetricResult{});
+  const MetricPedestrian& p = f.pedestrians[i];
+  const double h = p.box.h;
+  int group = 0;
+  for (size_t j = 0; j < ped.size(); ++j) {
+    if (j == i) continue;
+    const double d =
+        ground ? core::Norm(ped[i].pos - ped[j].pos)
+               : KnowledgeBaseDistanceM(Centre(p.box), h, H_ped, Centre(f.pedestrians[j].box),
+                                        f.pedestrians[j].box.h, H_ped);
+    if (d < 0.5 * site_.norm.group_diameter_m) ++group;
+  }
+  return group;
+}
 
-  struct Moving {
-    cv::Point2d pos, vel;  // metres and m/s (ground), or pixels and px/s
-    cv::Point2d vel_px;    // image velocity, px/s (for the front of a vehicle)
-    bool has_vel = false;
-  };
-  std::vector<Moving> veh(nv), ped(np);
-  auto update = [&](std::unordered_map<int, History>& map, int id, const core::BoxTlwhPx& box,
-                    Moving* m) {
-    History& h = map[id];
-    m->pos = MotionPosition(box);
-    Push(&h, {f.t_us, m->pos, static_cast<double>(box.h)});
-    m->has_vel = Velocity(h, &m->vel);
-    if (m->has_vel && ground) {
-      // Image velocity of the box centre over the same samples, from the homography inverse.
-      const cv::Point2d a = site_.ground->ToPx(m->pos - m->vel * 0.1),
-                        b = site_.ground->ToPx(m->pos);
-      m->vel_px = (b - a) * 10.0;
-    } else if (m->has_vel) {
-      m->vel_px = m->vel;
+std::optional<cv::Point2d> MetricExtractor::BodyDirection(const MetricPedestrian& p,
+                                                          const cv::Point2d& foot,
+                                                          const Moving& m) const {
+  std::optional<cv::Point2d> body;
+  if (p.pose) {
+    if (auto line = orientation::BodyOrientation(*p.pose)) {
+      // World x to the image right, z away from the camera: away is up in the image.
+      const cv::Point2d img(line->direction_world.x, -line->direction_world.z);
+      if (core::Norm(img) > 1e-6) body = ImageDirToFrame(foot, img);
     }
-  };
-  for (size_t k = 0; k < nv; ++k)
-    update(vehicles_, f.vehicles[k].track_id, f.vehicles[k].box, &veh[k]);
-  for (size_t i = 0; i < np; ++i)
-    update(peds_, f.pedestrians[i].track_id, f.pedestrians[i].box, &ped[i]);
+  }
+  if (!body && m.has_vel && core::Norm(m.vel) > 0) body = m.vel;
+  return body;
+}
 
-  // A direction given in image pixels at an image point, as a direction in the position frame.
-  auto image_dir_to_frame = [&](const cv::Point2d& at_px, const cv::Point2d& dir_px) {
-    if (!ground) return dir_px;
-    const double n = core::Norm(dir_px);
-    if (n == 0) return cv::Point2d(0, 0);
-    return site_.ground->ToM(at_px + dir_px * (20.0 / n)) - site_.ground->ToM(at_px);
-  };
-
-  for (size_t i = 0; i < np; ++i) {
-    const MetricPedestrian& p = f.pedestrians[i];
-    MetricResult& r = (*out)[i];
-    r.m.frame = f.frame;
-    const cv::Point2d foot = FootPointPx(p.box);
-    const double h = p.box.h;
-    if (ground) r.ground_m = site_.ground->ToM(foot);
-    // Speed, eq. (7).
-    if (ped[i].has_vel) {
-      r.velocity = ped[i].vel;
-      r.m.speed_mps = static_cast<float>(core::Norm(ped[i].vel) * (ground ? 1.0 : H_ped / h));
-    }
-    // Group: other pedestrians within the circle of group_diameter_m.
-    int group = 0;
-    for (size_t j = 0; j < np; ++j) {
-      if (j == i) continue;
-      const double d =
-          ground ? core::Norm(ped[i].pos - ped[j].pos)
-                 : KnowledgeBaseDistanceM(Centre(p.box), h, H_ped, Centre(f.pedestrians[j].box),
-                                          f.pedestrians[j].box.h, H_ped);
-      if (d < 0.5 * site_.norm.group_diameter_m) ++group;
-    }
-    r.m.group_size = group;
-    // Body direction in the position frame: eq. (4) from the pose, else the motion direction.
-    std::optional<cv::Point2d> body;
-    if (p.pose) {
-      if (auto line = orientation::BodyOrientation(*p.pose)) {
-        // World x to the image right, z away from the camera: away is up in the image.
-        const cv::Point2d img(line->direction_world.x, -line->direction_world.z);
-        if (core::Norm(img) > 1e-6) body = image_dir_to_frame(foot, img);
+void MetricExtractor::ClosestApproachingVehicle(const MetricFrame& f,
+                                                const std::vector<Moving>& veh,
+                                                const MetricPedestrian& p, const Moving& me,
+                                                const std::optional<cv::Point2d>& body,
+                                                MetricResult* r) const {
+  const bool ground = site_.HasGround();
+  const double H_ped = site_.heights.person_m;
+  const cv::Point2d foot = FootPointPx(p.box);
+  const double h = p.box.h;
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < veh.size(); ++k) {
+    const MetricVehicle& v = f.vehicles[k];
+    if (!veh[k].has_vel) continue;
+    const double H_v = site_.heights.For(v.cls);
+    const double v_speed = core::Norm(veh[k].vel) * (ground ? 1.0 : H_v / v.box.h);
+    if (v_speed < config_.min_vehicle_speed_mps) continue;
+    // Approaching: the distance decreases, d/dt |p - q| < 0.
+    const cv::Point2d rel = me.pos - veh[k].pos;
+    const cv::Point2d vrel = (me.has_vel ? me.vel : cv::Point2d(0, 0)) - veh[k].vel;
+    if (rel.dot(vrel) >= 0) continue;
+    // Front-middle: the end of the bottom edge in the direction of horizontal image motion,
+    // the bottom centre when the vehicle moves mostly along the image's vertical.
+    cv::Point2d front(v.box.CenterX(), v.box.Bottom());
+    if (std::abs(veh[k].vel_px.x) >= std::abs(veh[k].vel_px.y))
+      front.x += (veh[k].vel_px.x >= 0 ? 0.5 : -0.5) * v.box.w;
+    const double d = ground ? core::Norm(*r->ground_m - site_.ground->ToM(front))
+                            : KnowledgeBaseDistanceM(foot, h, H_ped, front, v.box.h, H_v);
+    if (d < best) {
+      best = d;
+      r->vehicle_id = v.track_id;
+      r->m.vehicle_distance_m = static_cast<float>(d);
+      r->m.vehicle_speed_mps = static_cast<float>(v_speed);
+      r->m.v2p_cos.reset();
+      if (body) {
+        if (auto c = Cos(*body, veh[k].vel)) r->m.v2p_cos = static_cast<float>(*c);
       }
     }
-    if (!body && ped[i].has_vel && core::Norm(ped[i].vel) > 0) body = ped[i].vel;
-    // Closest approaching vehicle (Sec. V-B, eq. 8), to its front-middle point.
-    double best = std::numeric_limits<double>::infinity();
-    for (size_t k = 0; k < nv; ++k) {
-      const MetricVehicle& v = f.vehicles[k];
-      if (!veh[k].has_vel) continue;
-      const double H_v = site_.heights.For(v.cls);
-      const double v_speed = core::Norm(veh[k].vel) * (ground ? 1.0 : H_v / v.box.h);
-      if (v_speed < config_.min_vehicle_speed_mps) continue;
-      // Approaching: the distance decreases, d/dt |p - q| < 0.
-      const cv::Point2d rel = ped[i].pos - veh[k].pos;
-      const cv::Point2d vrel = (ped[i].has_vel ? ped[i].vel : cv::Point2d(0, 0)) - veh[k].vel;
-      if (rel.dot(vrel) >= 0) continue;
-      // Front-middle: the end of the bottom edge in the direction of horizontal image motion,
-      // the bottom centre when the vehicle moves mostly along the image's vertical.
-      cv::Point2d front(v.box.CenterX(), v.box.Bottom());
-      if (std::abs(veh[k].vel_px.x) >= std::abs(veh[k].vel_px.y))
-        front.x += (veh[k].vel_px.x >= 0 ? 0.5 : -0.5) * v.box.w;
-      const double d = ground ? core::Norm(*r.ground_m - site_.ground->ToM(front))
-                              : KnowledgeBaseDistanceM(foot, h, H_ped, front, v.box.h, H_v);
+  }
+}
+
+void MetricExtractor::NearestCrosswalk(const MetricPedestrian& p,
+                                       const std::optional<cv::Point2d>& body,
+                                       MetricResult* r) const {
+  const bool ground = site_.HasGround();
+  const double H_ped = site_.heights.person_m;
+  const cv::Point2d foot = FootPointPx(p.box);
+  const double h = p.box.h;
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& cw : site_.crosswalks)
+    for (const auto& e : cw.entrances) {
+      const cv::Point2d mid = e.MidpointPx();
+      const double d = ground ? core::Norm(*r->ground_m - site_.ground->ToM(mid))
+                              : H_ped / h * core::Norm(foot - mid);
       if (d < best) {
         best = d;
-        r.vehicle_id = v.track_id;
-        r.m.vehicle_distance_m = static_cast<float>(d);
-        r.m.vehicle_speed_mps = static_cast<float>(v_speed);
-        r.m.v2p_cos.reset();
+        r->m.crosswalk_distance_m = static_cast<float>(d);
+        r->m.crosswalk_cos.reset();
+        const cv::Point2d line =
+            ground ? site_.ground->ToM(e.p1_px) - site_.ground->ToM(e.p2_px) : e.p1_px - e.p2_px;
         if (body) {
-          if (auto c = Cos(*body, veh[k].vel)) r.m.v2p_cos = static_cast<float>(*c);
+          if (auto c = Cos(*body, line)) r->m.crosswalk_cos = static_cast<float>(*c);
         }
       }
     }
-    // Nearest crosswalk entrance midpoint.
-    best = std::numeric_limits<double>::infinity();
-    for (const auto& cw : site_.crosswalks)
-      for (const auto& e : cw.entrances) {
-        const cv::Point2d mid = e.MidpointPx();
-        const double d = ground ? core::Norm(*r.ground_m - site_.ground->ToM(mid))
-                                : H_ped / h * core::Norm(foot - mid);
-        if (d < best) {
-          best = d;
-          r.m.crosswalk_distance_m = static_cast<float>(d);
-          r.m.crosswalk_cos.reset();
-          const cv::Point2d line =
-              ground ? site_.ground->ToM(e.p1_px) - site_.ground->ToM(e.p2_px) : e.p1_px - e.p2_px;
-          if (body) {
-            if (auto c = Cos(*body, line)) r.m.crosswalk_cos = static_cast<float>(*c);
-          }
-        }
-      }
-    // Location semantics under the toes (box bottom corners without a pose).
-    if (p.pose) {
-      const auto& lt = p.pose->image[core::kLeftFootIndex];
-      const auto& rt = p.pose->image[core::kRightFootIndex];
-      r.m.location_class = ToeLocation(site_, {{lt.u_px, lt.v_px}, {rt.u_px, rt.v_px}});
-    } else {
-      r.m.location_class =
-          ToeLocation(site_, {{p.box.x, p.box.Bottom()}, {p.box.Right(), p.box.Bottom()}});
-    }
-    r.in_road = site_.InRoadPx(foot);
-    r.m.crossing = r.in_road ? 1 : 0;
+}
+
+void MetricExtractor::Location(const MetricPedestrian& p, MetricResult* r) const {
+  if (p.pose) {
+    const auto& lt = p.pose->image[core::kLeftFootIndex];
+    const auto& rt = p.pose->image[core::kRightFootIndex];
+    r->m.location_class = ToeLocation(site_, {{lt.u_px, lt.v_px}, {rt.u_px, rt.v_px}});
+  } else {
+    r->m.location_class =
+        ToeLocation(site_, {{p.box.x, p.box.Bottom()}, {p.box.Right(), p.box.Bottom()}});
   }
+  r->in_road = site_.InRoadPx(FootPointPx(p.box));
+  r->m.crossing = r->in_road ? 1 : 0;
+}
+
+void MetricExtractor::PedestrianFeatures(const MetricFrame& f, const std::vector<Moving>& veh,
+                                         const std::vector<Moving>& ped, size_t i,
+                                         MetricResult* r) const {
+  const MetricPedestrian& p = f.pedestrians[i];
+  const bool ground = site_.HasGround();
+  r->m.frame = f.frame;
+  const cv::Point2d foot = FootPointPx(p.box);
+  const double h = p.box.h;
+  if (ground) r->ground_m = site_.ground->ToM(foot);
+  // Speed, eq. (7).
+  if (ped[i].has_vel) {
+    r->velocity = ped[i].vel;
+    r->m.speed_mps =
+        static_cast<float>(core::Norm(ped[i].vel) * (ground ? 1.0 : site_.heights.person_m / h));
+  }
+  // Group: other pedestrians within the circle of group_diameter_m.
+  r->m.group_size = GroupSize(f, ped, i);
+  const std::optional<cv::Point2d> body = BodyDirection(p, foot, ped[i]);
+  // Closest approaching vehicle (Sec. V-B, eq. 8), to its front-middle point.
+  ClosestApproachingVehicle(f, veh, p, ped[i], body, r);
+  // Nearest crosswalk entrance midpoint.
+  NearestCrosswalk(p, body, r);
+  // Location semantics under the toes (box bottom corners without a pose).
+  Location(p, r);
+}
+
+void MetricExtractor::Process(const MetricFrame& f, std::vector<MetricResult>* out) {
+  const size_t np = f.pedestrians.size(), nv = f.vehicles.size();
+  out->assign(np, MetricResult{});
+  std::vector<Moving> veh(nv), ped(np);
+  for (size_t k = 0; k < nv; ++k)
+    veh[k] = UpdateMotion(&vehicles_, f.vehicles[k].track_id, f.vehicles[k].box, f.t_us);
+  for (size_t i = 0; i < np; ++i)
+    ped[i] = UpdateMotion(&peds_, f.pedestrians[i].track_id, f.pedestrians[i].box, f.t_us);
+  for (size_t i = 0; i < np; ++i) PedestrianFeatures(f, veh, ped, i, &(*out)[i]);
 }
 
 }  // namespace p2cws::features

@@ -27,8 +27,8 @@
 #include <unordered_map>
 #include <vector>
 
-#include "features/feature_values.h"
 #include "core/types.h"
+#include "features/feature_values.h"
 #include "features/knowledge_base.h"
 #include "site/site.h"
 
@@ -58,7 +58,7 @@ struct MetricFrame {
 };
 
 struct MetricResult {
-  features::PedestrianMeasurement m;        // pose values are not filled here (PoseFeatureValues)
+  features::PedestrianMeasurement m;    // pose values are not filled here (PoseFeatureValues)
   std::optional<cv::Point2d> ground_m;  // foot point on the ground plane (with a homography)
   cv::Point2d velocity;                 // m/s on the ground (px/s without a homography)
   bool in_road = false;
@@ -92,6 +92,37 @@ class MetricExtractor {
   // Velocity over >= min_speed_dt_s (m/s or px/s); false when the history is shorter.
   bool Velocity(const History& h, cv::Point2d* v) const;
   void Push(History* h, const Sample& s) const;
+
+  // One track's motion in the current frame.
+  struct Moving {
+    cv::Point2d pos, vel;  // metres and m/s (ground), or pixels and px/s
+    cv::Point2d vel_px;    // image velocity, px/s (for the front of a vehicle)
+    bool has_vel = false;
+  };
+  // Adds the box's position at t_us to the track's history; its position and velocity now.
+  Moving UpdateMotion(std::unordered_map<int, History>* tracks, int id, const core::BoxTlwhPx& box,
+                      int64_t t_us);
+  // A direction given in image pixels at an image point, as a direction in the position frame.
+  cv::Point2d ImageDirToFrame(const cv::Point2d& at_px, const cv::Point2d& dir_px) const;
+  // The features of pedestrian i of the frame (ped, veh: UpdateMotion of every track).
+  void PedestrianFeatures(const MetricFrame& f, const std::vector<Moving>& veh,
+                          const std::vector<Moving>& ped, size_t i, MetricResult* r) const;
+  // Other pedestrians within the circle of group_diameter_m around pedestrian i.
+  int GroupSize(const MetricFrame& f, const std::vector<Moving>& ped, size_t i) const;
+  // Body direction in the position frame: eq. (4) from the pose, else the motion direction.
+  std::optional<cv::Point2d> BodyDirection(const MetricPedestrian& p, const cv::Point2d& foot,
+                                           const Moving& m) const;
+  // Closest approaching vehicle (Sec. V-B, eq. 8), to its front-middle point: distance, speed,
+  // v2p_cos, vehicle_id. Needs r->ground_m with a homography.
+  void ClosestApproachingVehicle(const MetricFrame& f, const std::vector<Moving>& veh,
+                                 const MetricPedestrian& p, const Moving& me,
+                                 const std::optional<cv::Point2d>& body, MetricResult* r) const;
+  // Nearest crosswalk entrance midpoint: distance and crosswalk_cos. Needs r->ground_m with a
+  // homography.
+  void NearestCrosswalk(const MetricPedestrian& p, const std::optional<cv::Point2d>& body,
+                        MetricResult* r) const;
+  // Location semantics under the toes (box bottom corners without a pose); the crossing state.
+  void Location(const MetricPedestrian& p, MetricResult* r) const;
 
   const site::Site& site_;
   MetricConfig config_;

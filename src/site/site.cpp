@@ -301,151 +301,192 @@ cv::Mat RenderLabelMap(const Site& site) {
   return map;
 }
 
+namespace {
+
+// The sections of a site file (docs/SITE.md), in the order ParseSite reads them.
+
+void ParseImageSize(const std::string& path, const YAML::Node& root, Site* s) {
+  const YAML::Node size = Required(path, root, "", "image_size_px");
+  if (!size.IsSequence() || size.size() != 2)
+    Fail(path, size, "image_size_px", "expected [width, height]");
+  s->width_px = Integer(path, size[0], "image_size_px[0]");
+  s->height_px = Integer(path, size[1], "image_size_px[1]");
+  if (s->width_px < 16 || s->height_px < 16 || s->width_px > 16384 || s->height_px > 16384)
+    Fail(path, size, "image_size_px", "width and height must be in [16, 16384]");
+}
+
+core::GeoPosition ParseReferencePosition(const std::string& path, const YAML::Node& n) {
+  CheckKeys(path, n, "reference_position", {"lat_deg", "lon_deg", "alt_m"});
+  core::GeoPosition g;
+  g.lat_deg = Number(path, Required(path, n, "reference_position", "lat_deg"),
+                     "reference_position.lat_deg");
+  g.lon_deg = Number(path, Required(path, n, "reference_position", "lon_deg"),
+                     "reference_position.lon_deg");
+  if (n["alt_m"]) g.alt_m = Number(path, n["alt_m"], "reference_position.alt_m");
+  if (!core::ValidGeoPosition(g))
+    Fail(path, n, "reference_position", "latitude must be in [-90, 90], longitude in [-180, 180]");
+  return g;
+}
+
+void ParseObjectHeights(const std::string& path, const YAML::Node& n, ObjectHeights* heights) {
+  CheckKeys(path, n, "object_heights_m", {"person", "cyclist", "car", "bus", "truck"});
+  auto h = [&](const char* k, double* v) {
+    if (n[k]) *v = Positive(path, n[k], std::string("object_heights_m.") + k);
+  };
+  h("person", &heights->person_m);
+  h("cyclist", &heights->cyclist_m);
+  h("car", &heights->car_m);
+  h("bus", &heights->bus_m);
+  h("truck", &heights->truck_m);
+}
+
+void ParseNormalisers(const std::string& path, const YAML::Node& n, Normalisers* norm) {
+  CheckKeys(path, n, "normalisers",
+            {"group", "ped_speed_mps", "vehicle_dist_m", "vehicle_speed_mps", "crosswalk_dist_m",
+             "group_diameter_m"});
+  auto f = [&](const char* k, double* v) {
+    if (n[k]) *v = Positive(path, n[k], std::string("normalisers.") + k);
+  };
+  f("group", &norm->group);
+  f("ped_speed_mps", &norm->ped_speed_mps);
+  f("vehicle_dist_m", &norm->vehicle_dist_m);
+  f("vehicle_speed_mps", &norm->vehicle_speed_mps);
+  f("crosswalk_dist_m", &norm->crosswalk_dist_m);
+  f("group_diameter_m", &norm->group_diameter_m);
+}
+
+// `s`: the image size (the pixel points must lie inside).
+GroundPlane ParseGroundPlane(const Site& s, const std::string& path, const YAML::Node& n) {
+  CheckKeys(path, n, "ground_plane", {"points"});
+  const YAML::Node pts = Required(path, n, "ground_plane", "points");
+  std::vector<GroundPlane::Pair> pairs;
+  ForEachItem(path, pts, "ground_plane.points", [&](const YAML::Node& p, const std::string& k) {
+    CheckKeys(path, p, k, {"px", "m"});
+    GroundPlane::Pair pair;
+    pair.px = Point(path, Required(path, p, k, "px"), k + ".px");
+    pair.m = Point(path, Required(path, p, k, "m"), k + ".m");
+    CheckInImage(s, path, p, k + ".px", {pair.px});
+    pairs.push_back(pair);
+  });
+  return FitGroundPlane(pairs, At(path, pts, "ground_plane.points"));
+}
+
+// Crosswalk, road and lane ids share one set.
+void UniqueId(const std::string& path, const YAML::Node& n, const std::string& k,
+              const std::string& id, std::set<std::string>* ids) {
+  if (!ids->insert(id).second) Fail(path, n, k, "id '" + id + "' is used twice");
+}
+
+// The parsers of one list item below: `s` has the image size and ground plane already.
+
+Crosswalk ParseCrosswalk(const Site& s, const std::string& path, const YAML::Node& n,
+                         const std::string& k, std::set<std::string>* ids) {
+  CheckKeys(path, n, k, {"id", "entrance_px", "polygon_px", "polygon_m"});
+  Crosswalk cw;
+  cw.id = Text(path, Required(path, n, k, "id"), k + ".id");
+  UniqueId(path, n["id"], k + ".id", cw.id, ids);
+  ParseEntrances(s, path, Required(path, n, k, "entrance_px"), k + ".entrance_px", &cw);
+  if (n["polygon_px"])
+    cw.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
+  if (n["polygon_m"]) {
+    cw.polygon_m = PolygonKey(s, path, n["polygon_m"], k + ".polygon_m", false);
+  } else if (s.ground && !cw.polygon_px.empty()) {
+    cw.polygon_m = MapPolygon(*s.ground, cw.polygon_px);
+  }
+  return cw;
+}
+
+Region ParseRegion(const Site& s, const std::string& path, const YAML::Node& n,
+                   const std::string& k) {
+  CheckKeys(path, n, k, {"label", "ade20k", "polygon_px"});
+  Region r;
+  r.label = Text(path, Required(path, n, k, "label"), k + ".label");
+  r.ade20k = Integer(path, Required(path, n, k, "ade20k"), k + ".ade20k");
+  if (r.ade20k < 0 || r.ade20k > 149)
+    Fail(path, n["ade20k"], k + ".ade20k", "ADE20K class indices are 0..149");
+  r.polygon_px = PolygonKey(s, path, Required(path, n, k, "polygon_px"), k + ".polygon_px", true);
+  return r;
+}
+
+Road ParseRoad(const Site& s, const std::string& path, const YAML::Node& n, const std::string& k,
+               std::set<std::string>* ids) {
+  CheckKeys(path, n, k, {"id", "polygon_px", "polygon_m"});
+  Road r;
+  r.id = Text(path, Required(path, n, k, "id"), k + ".id");
+  UniqueId(path, n["id"], k + ".id", r.id, ids);
+  if (!n["polygon_px"] && !n["polygon_m"]) Fail(path, n, k, "needs polygon_px or polygon_m");
+  if (n["polygon_px"]) r.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
+  if (n["polygon_m"])
+    r.polygon_m = PolygonKey(s, path, n["polygon_m"], k + ".polygon_m", false);
+  else if (s.ground)
+    r.polygon_m = MapPolygon(*s.ground, r.polygon_px);
+  if (r.polygon_px.empty() && s.ground) {
+    for (const auto& m : r.polygon_m) r.polygon_px.push_back(s.ground->ToPx(m));
+  }
+  return r;
+}
+
+Lane ParseLane(const Site& s, const std::string& path, const YAML::Node& n, const std::string& k,
+               std::set<std::string>* ids) {
+  CheckKeys(path, n, k, {"id", "centerline_px", "centerline_m", "width_m"});
+  Lane l;
+  l.id = Text(path, Required(path, n, k, "id"), k + ".id");
+  UniqueId(path, n["id"], k + ".id", l.id, ids);
+  if (!n["centerline_px"] && !n["centerline_m"])
+    Fail(path, n, k, "needs centerline_px or centerline_m");
+  if (n["centerline_px"]) {
+    l.centerline_px = Points(path, n["centerline_px"], k + ".centerline_px", 2);
+    CheckInImage(s, path, n["centerline_px"], k + ".centerline_px", l.centerline_px);
+  }
+  if (n["centerline_m"]) {
+    l.centerline_m = Points(path, n["centerline_m"], k + ".centerline_m", 2);
+  } else if (s.ground) {
+    for (const auto& p : l.centerline_px) l.centerline_m.push_back(s.ground->ToM(p));
+  }
+  if (l.centerline_px.empty() && s.ground)
+    for (const auto& m : l.centerline_m) l.centerline_px.push_back(s.ground->ToPx(m));
+  if (n["width_m"]) l.width_m = Positive(path, n["width_m"], k + ".width_m");
+  return l;
+}
+
+}  // namespace
+
 Site ParseSite(const YAML::Node& root, const std::string& path) {
   Site s;
   s.path = path;
   if (!root.IsMap()) throw core::Error(path + ": a site file is a YAML map");
-  const YAML::Node size = Required(path, root, "", "image_size_px");
-  if (!size.IsSequence() || size.size() != 2)
-    Fail(path, size, "image_size_px", "expected [width, height]");
-  s.width_px = Integer(path, size[0], "image_size_px[0]");
-  s.height_px = Integer(path, size[1], "image_size_px[1]");
-  if (s.width_px < 16 || s.height_px < 16 || s.width_px > 16384 || s.height_px > 16384)
-    Fail(path, size, "image_size_px", "width and height must be in [16, 16384]");
+  ParseImageSize(path, root, &s);
   if (root["name"]) s.name = Text(path, root["name"], "name");
-
   if (const YAML::Node n = root["default_ade20k"]) {
     s.default_ade20k = Integer(path, n, "default_ade20k");
     if (s.default_ade20k < 0 || s.default_ade20k > 149)
       Fail(path, n, "default_ade20k", "ADE20K class indices are 0..149");
   }
-  if (const YAML::Node n = root["reference_position"]) {
-    CheckKeys(path, n, "reference_position", {"lat_deg", "lon_deg", "alt_m"});
-    core::GeoPosition g;
-    g.lat_deg = Number(path, Required(path, n, "reference_position", "lat_deg"),
-                       "reference_position.lat_deg");
-    g.lon_deg = Number(path, Required(path, n, "reference_position", "lon_deg"),
-                       "reference_position.lon_deg");
-    if (n["alt_m"]) g.alt_m = Number(path, n["alt_m"], "reference_position.alt_m");
-    if (!core::ValidGeoPosition(g))
-      Fail(path, n, "reference_position",
-           "latitude must be in [-90, 90], longitude in [-180, 180]");
-    s.reference = g;
-  }
-  if (const YAML::Node n = root["object_heights_m"]) {
-    CheckKeys(path, n, "object_heights_m", {"person", "cyclist", "car", "bus", "truck"});
-    auto h = [&](const char* k, double* v) {
-      if (n[k]) *v = Positive(path, n[k], std::string("object_heights_m.") + k);
-    };
-    h("person", &s.heights.person_m);
-    h("cyclist", &s.heights.cyclist_m);
-    h("car", &s.heights.car_m);
-    h("bus", &s.heights.bus_m);
-    h("truck", &s.heights.truck_m);
-  }
-  if (const YAML::Node n = root["normalisers"]) {
-    CheckKeys(path, n, "normalisers",
-              {"group", "ped_speed_mps", "vehicle_dist_m", "vehicle_speed_mps", "crosswalk_dist_m",
-               "group_diameter_m"});
-    auto f = [&](const char* k, double* v) {
-      if (n[k]) *v = Positive(path, n[k], std::string("normalisers.") + k);
-    };
-    f("group", &s.norm.group);
-    f("ped_speed_mps", &s.norm.ped_speed_mps);
-    f("vehicle_dist_m", &s.norm.vehicle_dist_m);
-    f("vehicle_speed_mps", &s.norm.vehicle_speed_mps);
-    f("crosswalk_dist_m", &s.norm.crosswalk_dist_m);
-    f("group_diameter_m", &s.norm.group_diameter_m);
-  }
+  if (const YAML::Node n = root["reference_position"])
+    s.reference = ParseReferencePosition(path, n);
+  if (const YAML::Node n = root["object_heights_m"]) ParseObjectHeights(path, n, &s.heights);
+  if (const YAML::Node n = root["normalisers"]) ParseNormalisers(path, n, &s.norm);
   // The homography first: the other sections map their pixel geometry through it.
-  if (const YAML::Node n = root["ground_plane"]) {
-    CheckKeys(path, n, "ground_plane", {"points"});
-    const YAML::Node pts = Required(path, n, "ground_plane", "points");
-    std::vector<GroundPlane::Pair> pairs;
-    ForEachItem(path, pts, "ground_plane.points", [&](const YAML::Node& p, const std::string& k) {
-      CheckKeys(path, p, k, {"px", "m"});
-      GroundPlane::Pair pair;
-      pair.px = Point(path, Required(path, p, k, "px"), k + ".px");
-      pair.m = Point(path, Required(path, p, k, "m"), k + ".m");
-      CheckInImage(s, path, p, k + ".px", {pair.px});
-      pairs.push_back(pair);
-    });
-    s.ground = FitGroundPlane(pairs, At(path, pts, "ground_plane.points"));
-  }
+  if (const YAML::Node n = root["ground_plane"]) s.ground = ParseGroundPlane(s, path, n);
   std::set<std::string> ids;
-  auto unique_id = [&](const YAML::Node& n, const std::string& k, const std::string& id) {
-    if (!ids.insert(id).second) Fail(path, n, k, "id '" + id + "' is used twice");
-  };
   if (const YAML::Node list = root["crosswalks"]) {
     ForEachItem(path, list, "crosswalks", [&](const YAML::Node& n, const std::string& k) {
-      CheckKeys(path, n, k, {"id", "entrance_px", "polygon_px", "polygon_m"});
-      Crosswalk cw;
-      cw.id = Text(path, Required(path, n, k, "id"), k + ".id");
-      unique_id(n["id"], k + ".id", cw.id);
-      ParseEntrances(s, path, Required(path, n, k, "entrance_px"), k + ".entrance_px", &cw);
-      if (n["polygon_px"])
-        cw.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
-      if (n["polygon_m"]) {
-        cw.polygon_m = PolygonKey(s, path, n["polygon_m"], k + ".polygon_m", false);
-      } else if (s.ground && !cw.polygon_px.empty()) {
-        cw.polygon_m = MapPolygon(*s.ground, cw.polygon_px);
-      }
-      s.crosswalks.push_back(std::move(cw));
+      s.crosswalks.push_back(ParseCrosswalk(s, path, n, k, &ids));
     });
   }
   if (const YAML::Node list = root["regions"]) {
     ForEachItem(path, list, "regions", [&](const YAML::Node& n, const std::string& k) {
-      CheckKeys(path, n, k, {"label", "ade20k", "polygon_px"});
-      Region r;
-      r.label = Text(path, Required(path, n, k, "label"), k + ".label");
-      r.ade20k = Integer(path, Required(path, n, k, "ade20k"), k + ".ade20k");
-      if (r.ade20k < 0 || r.ade20k > 149)
-        Fail(path, n["ade20k"], k + ".ade20k", "ADE20K class indices are 0..149");
-      r.polygon_px =
-          PolygonKey(s, path, Required(path, n, k, "polygon_px"), k + ".polygon_px", true);
-      s.regions.push_back(std::move(r));
+      s.regions.push_back(ParseRegion(s, path, n, k));
     });
   }
   if (const YAML::Node list = root["roads"]) {
     ForEachItem(path, list, "roads", [&](const YAML::Node& n, const std::string& k) {
-      CheckKeys(path, n, k, {"id", "polygon_px", "polygon_m"});
-      Road r;
-      r.id = Text(path, Required(path, n, k, "id"), k + ".id");
-      unique_id(n["id"], k + ".id", r.id);
-      if (!n["polygon_px"] && !n["polygon_m"]) Fail(path, n, k, "needs polygon_px or polygon_m");
-      if (n["polygon_px"])
-        r.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
-      if (n["polygon_m"])
-        r.polygon_m = PolygonKey(s, path, n["polygon_m"], k + ".polygon_m", false);
-      else if (s.ground)
-        r.polygon_m = MapPolygon(*s.ground, r.polygon_px);
-      if (r.polygon_px.empty() && s.ground) {
-        for (const auto& m : r.polygon_m) r.polygon_px.push_back(s.ground->ToPx(m));
-      }
-      s.roads.push_back(std::move(r));
+      s.roads.push_back(ParseRoad(s, path, n, k, &ids));
     });
   }
   if (const YAML::Node list = root["lanes"]) {
     ForEachItem(path, list, "lanes", [&](const YAML::Node& n, const std::string& k) {
-      CheckKeys(path, n, k, {"id", "centerline_px", "centerline_m", "width_m"});
-      Lane l;
-      l.id = Text(path, Required(path, n, k, "id"), k + ".id");
-      unique_id(n["id"], k + ".id", l.id);
-      if (!n["centerline_px"] && !n["centerline_m"])
-        Fail(path, n, k, "needs centerline_px or centerline_m");
-      if (n["centerline_px"]) {
-        l.centerline_px = Points(path, n["centerline_px"], k + ".centerline_px", 2);
-        CheckInImage(s, path, n["centerline_px"], k + ".centerline_px", l.centerline_px);
-      }
-      if (n["centerline_m"]) {
-        l.centerline_m = Points(path, n["centerline_m"], k + ".centerline_m", 2);
-      } else if (s.ground) {
-        for (const auto& p : l.centerline_px) l.centerline_m.push_back(s.ground->ToM(p));
-      }
-      if (l.centerline_px.empty() && s.ground)
-        for (const auto& m : l.centerline_m) l.centerline_px.push_back(s.ground->ToPx(m));
-      if (n["width_m"]) l.width_m = Positive(path, n["width_m"], k + ".width_m");
-      s.lanes.push_back(std::move(l));
+      s.lanes.push_back(ParseLane(s, path, n, k, &ids));
     });
   }
   s.label_map = RenderLabelMap(s);

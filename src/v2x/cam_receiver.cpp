@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <string>
 
 #include "core/error.h"
 #include "v2x/cam.h"
@@ -45,6 +47,139 @@ CamRejectReason FromUper(UperFailure f) {
       return CamRejectReason::kUnsupportedEncoding;
   }
   return CamRejectReason::kConstraint;
+}
+
+// A stateless check's verdict: the reason and message Receive reports (and counts).
+struct Rejection {
+  CamRejectReason reason;
+  std::string detail;
+};
+
+// Checks 1-2: size cap, GeoNetworking / BTP framing (throws GnError), the CAM port.
+std::optional<Rejection> CheckFraming(const CamReceiverConfig& config, const uint8_t* datagram,
+                                      size_t size, GnBtpPacket* pkt) {
+  if (size > config.max_datagram_bytes) {
+    return Rejection{CamRejectReason::kOversized, std::to_string(size) + " bytes > " +
+                                                      std::to_string(config.max_datagram_bytes)};
+  }
+  *pkt = config.framing == Framing::kEthernet ? ParseEthernetGnBtp(datagram, size)
+                                              : ParseGnBtp(datagram, size);
+  if (pkt->destination_port != kBtpPortCam) {
+    return Rejection{CamRejectReason::kNotCamPort,
+                     "BTP-B port " + std::to_string(pkt->destination_port)};
+  }
+  return std::nullopt;
+}
+
+// Check 3: the ItsPduHeader of a CAM of the version decoded here.
+std::optional<Rejection> CheckItsPduHeader(const GnBtpPacket& pkt) {
+  BitReader header(pkt.payload, pkt.payload_size);
+  const ItsPduHeader h = DecodeItsPduHeader(header);
+  if (h.message_id != kMessageIdCam) {
+    return Rejection{CamRejectReason::kWrongMessageId,
+                     "messageID " + std::to_string(h.message_id) + " on the CAM port"};
+  }
+  if (h.protocol_version != 2) {
+    return Rejection{CamRejectReason::kWrongVersion,
+                     "CAM protocolVersion " + std::to_string(h.protocol_version) +
+                         " (only 2, EN 302 637-2 V1.4.1, is decoded)"};
+  }
+  return std::nullopt;
+}
+
+// Check 6: freshness against our clock; the generation time (TimestampIts, ms) in *gen_its.
+std::optional<Rejection> CheckFreshness(const CamReceiverConfig& config, const Cam& cam,
+                                        int64_t now_utc_us, int64_t* gen_its) {
+  int64_t now_its = 0;
+  try {
+    now_its = TimestampItsFromUtcUs(now_utc_us);
+  } catch (const core::Error& e) {
+    return Rejection{CamRejectReason::kReceiverClock, e.what()};
+  }
+  *gen_its = ResolveGenerationDeltaTime(cam.generation_delta_time, now_its);
+  if (*gen_its - now_its > config.max_future_ms) {
+    return Rejection{CamRejectReason::kFuture,
+                     std::to_string(*gen_its - now_its) + " ms ahead of the receiver clock"};
+  }
+  if (now_its - *gen_its > config.max_age_ms) {
+    return Rejection{CamRejectReason::kStale, std::to_string(now_its - *gen_its) + " ms old"};
+  }
+  return std::nullopt;
+}
+
+// Check 7, static plausibility, while the report is filled in from the CAM (which has a vehicle
+// high-frequency container).
+std::optional<Rejection> MakeReport(const CamReceiverConfig& config,
+                                    const core::LocalTangentPlane& site, const Cam& cam,
+                                    int64_t gen_its, int64_t now_utc_us, VehicleReport* out) {
+  const BasicVehicleContainerHighFrequency& hf = *cam.vehicle_hf;
+  const ReferencePosition& rp = cam.reference_position;
+  if (rp.latitude == kLatitudeUnavailable || rp.longitude == kLongitudeUnavailable) {
+    return Rejection{CamRejectReason::kPositionUnavailable, "latitude/longitude unavailable"};
+  }
+  VehicleReport& v = *out;
+  v.station_id = cam.header.station_id;
+  v.station_type = cam.station_type;
+  v.t_us = UtcUsFromTimestampIts(gen_its);
+  v.received_us = now_utc_us;
+  v.geo.lat_deg = rp.latitude * kWireDegPerUnit;
+  v.geo.lon_deg = rp.longitude * kWireDegPerUnit;
+  v.geo.alt_m = rp.altitude == kAltitudeUnavailable ? 0.0 : rp.altitude / 100.0;
+  v.position_m = site.ToLocalM(v.geo);
+  const double dist = cv::norm(v.position_m - config.rsu_position_m);
+  if (!(dist <= config.max_distance_m)) {
+    return Rejection{CamRejectReason::kTooFar, std::to_string(dist) + " m from the RSU"};
+  }
+  v.speed_mps = hf.speed.value == kSpeedValueUnavailable ? kNaN : hf.speed.value / 100.0;
+  v.heading_compass_deg =
+      hf.heading.value == kHeadingValueUnavailable ? kNaN : hf.heading.value / 10.0;
+  if (v.heading_compass_deg >= 360.0) v.heading_compass_deg = 0.0;  // 3600 is north again
+  if (std::isfinite(v.speed_mps) && v.speed_mps > config.max_speed_mps) {
+    return Rejection{CamRejectReason::kImplausibleSpeed, std::to_string(v.speed_mps) + " m/s"};
+  }
+  const Acceleration& acc = hf.longitudinal_acceleration;
+  v.longitudinal_acceleration_mps2 =
+      acc.value == kAccelerationUnavailable ? kNaN : acc.value / 10.0;
+  if (std::isfinite(v.longitudinal_acceleration_mps2) &&
+      std::abs(v.longitudinal_acceleration_mps2) > config.max_acceleration_mps2) {
+    return Rejection{CamRejectReason::kImplausibleAcceleration,
+                     std::to_string(v.longitudinal_acceleration_mps2) + " m/s2 reported"};
+  }
+  if (std::isfinite(v.speed_mps) && std::isfinite(v.heading_compass_deg)) {
+    v.velocity_mps = core::DirectionFromHeadingDeg(v.heading_compass_deg) * v.speed_mps;
+  } else {
+    v.velocity_mps = {kNaN, kNaN};
+  }
+  v.length_m = hf.vehicle_length.value >= 1022 ? kNaN : hf.vehicle_length.value / 10.0;
+  v.width_m = hf.vehicle_width >= 61 ? kNaN : hf.vehicle_width / 10.0;
+  v.position_confidence_m =
+      rp.semi_major_confidence >= 4094 ? kNaN : rp.semi_major_confidence / 100.0;
+  return std::nullopt;
+}
+
+// Check 8, dynamic plausibility against the station's last accepted CAM (`last`, generated at
+// last_its_ms): position jump and speed change consistent with the elapsed time.
+std::optional<Rejection> CheckMotion(const CamReceiverConfig& config, const VehicleReport& last,
+                                     int64_t last_its_ms, const VehicleReport& v, int64_t gen_its) {
+  const double dt = (gen_its - last_its_ms) / 1000.0;
+  const double v_prev = std::isfinite(last.speed_mps) ? last.speed_mps : config.max_speed_mps;
+  const double v_now = std::isfinite(v.speed_mps) ? v.speed_mps : config.max_speed_mps;
+  const double moved = cv::norm(v.position_m - last.position_m);
+  const double allowed = std::max(v_prev, v_now) * dt +
+                         0.5 * config.max_acceleration_mps2 * dt * dt + config.position_tolerance_m;
+  if (moved > allowed) {
+    return Rejection{CamRejectReason::kImplausibleJump, std::to_string(moved) + " m in " +
+                                                            std::to_string(dt) + " s (allowed " +
+                                                            std::to_string(allowed) + " m)"};
+  }
+  if (std::isfinite(v.speed_mps) && std::isfinite(last.speed_mps)) {
+    const double dv = std::abs(v.speed_mps - last.speed_mps);
+    if (dv > config.max_acceleration_mps2 * dt + config.speed_tolerance_mps) {
+      return Rejection{CamRejectReason::kImplausibleAcceleration,
+                       std::to_string(dv) + " m/s speed change in " + std::to_string(dt) + " s"};
+    }
+  }
+  return std::nullopt;
 }
 
 }  // namespace
@@ -158,92 +293,23 @@ CamReceiver::Result CamReceiver::Receive(const uint8_t* datagram, size_t size, i
 }
 
 CamReceiver::Result CamReceiver::Process(const uint8_t* datagram, size_t size, int64_t now_utc_us) {
-  if (size > config_.max_datagram_bytes) {
-    return Reject(CamRejectReason::kOversized,
-                  std::to_string(size) + " bytes > " + std::to_string(config_.max_datagram_bytes));
-  }
-  const GnBtpPacket pkt = config_.framing == Framing::kEthernet ? ParseEthernetGnBtp(datagram, size)
-                                                                : ParseGnBtp(datagram, size);
-  if (pkt.destination_port != kBtpPortCam) {
-    return Reject(CamRejectReason::kNotCamPort,
-                  "BTP-B port " + std::to_string(pkt.destination_port));
-  }
-  {
-    BitReader header(pkt.payload, pkt.payload_size);
-    const ItsPduHeader h = DecodeItsPduHeader(header);
-    if (h.message_id != kMessageIdCam) {
-      return Reject(CamRejectReason::kWrongMessageId,
-                    "messageID " + std::to_string(h.message_id) + " on the CAM port");
-    }
-    if (h.protocol_version != 2) {
-      return Reject(CamRejectReason::kWrongVersion,
-                    "CAM protocolVersion " + std::to_string(h.protocol_version) +
-                        " (only 2, EN 302 637-2 V1.4.1, is decoded)");
-    }
-  }
+  GnBtpPacket pkt;
+  if (auto r = CheckFraming(config_, datagram, size, &pkt))
+    return Reject(r->reason, std::move(r->detail));
+  if (auto r = CheckItsPduHeader(pkt)) return Reject(r->reason, std::move(r->detail));
   const Cam cam = DecodeCam(pkt.payload, pkt.payload_size);
   if (!cam.vehicle_hf) return Reject(CamRejectReason::kNotVehicle, "RSU high-frequency container");
-  const BasicVehicleContainerHighFrequency& hf = *cam.vehicle_hf;
-
-  // Freshness against our clock.
-  int64_t now_its = 0;
-  try {
-    now_its = TimestampItsFromUtcUs(now_utc_us);
-  } catch (const core::Error& e) {
-    return Reject(CamRejectReason::kReceiverClock, e.what());
-  }
-  const int64_t gen_its = ResolveGenerationDeltaTime(cam.generation_delta_time, now_its);
-  if (gen_its - now_its > config_.max_future_ms) {
-    return Reject(CamRejectReason::kFuture,
-                  std::to_string(gen_its - now_its) + " ms ahead of the receiver clock");
-  }
-  if (now_its - gen_its > config_.max_age_ms) {
-    return Reject(CamRejectReason::kStale, std::to_string(now_its - gen_its) + " ms old");
-  }
-
-  // Static plausibility.
-  const ReferencePosition& rp = cam.reference_position;
-  if (rp.latitude == kLatitudeUnavailable || rp.longitude == kLongitudeUnavailable) {
-    return Reject(CamRejectReason::kPositionUnavailable, "latitude/longitude unavailable");
-  }
+  int64_t gen_its = 0;
+  if (auto r = CheckFreshness(config_, cam, now_utc_us, &gen_its))
+    return Reject(r->reason, std::move(r->detail));
   VehicleReport v;
-  v.station_id = cam.header.station_id;
-  v.station_type = cam.station_type;
-  v.t_us = UtcUsFromTimestampIts(gen_its);
-  v.received_us = now_utc_us;
-  v.geo.lat_deg = rp.latitude * kWireDegPerUnit;
-  v.geo.lon_deg = rp.longitude * kWireDegPerUnit;
-  v.geo.alt_m = rp.altitude == kAltitudeUnavailable ? 0.0 : rp.altitude / 100.0;
-  v.position_m = site_.ToLocalM(v.geo);
-  const double dist = cv::norm(v.position_m - config_.rsu_position_m);
-  if (!(dist <= config_.max_distance_m)) {
-    return Reject(CamRejectReason::kTooFar, std::to_string(dist) + " m from the RSU");
-  }
-  v.speed_mps = hf.speed.value == kSpeedValueUnavailable ? kNaN : hf.speed.value / 100.0;
-  v.heading_compass_deg = hf.heading.value == kHeadingValueUnavailable ? kNaN : hf.heading.value / 10.0;
-  if (v.heading_compass_deg >= 360.0) v.heading_compass_deg = 0.0;  // 3600 is north again
-  if (std::isfinite(v.speed_mps) && v.speed_mps > config_.max_speed_mps) {
-    return Reject(CamRejectReason::kImplausibleSpeed, std::to_string(v.speed_mps) + " m/s");
-  }
-  const Acceleration& acc = hf.longitudinal_acceleration;
-  v.longitudinal_acceleration_mps2 =
-      acc.value == kAccelerationUnavailable ? kNaN : acc.value / 10.0;
-  if (std::isfinite(v.longitudinal_acceleration_mps2) &&
-      std::abs(v.longitudinal_acceleration_mps2) > config_.max_acceleration_mps2) {
-    return Reject(CamRejectReason::kImplausibleAcceleration,
-                  std::to_string(v.longitudinal_acceleration_mps2) + " m/s2 reported");
-  }
-  if (std::isfinite(v.speed_mps) && std::isfinite(v.heading_compass_deg)) {
-    v.velocity_mps = core::DirectionFromHeadingDeg(v.heading_compass_deg) * v.speed_mps;
-  } else {
-    v.velocity_mps = {kNaN, kNaN};
-  }
-  v.length_m = hf.vehicle_length.value >= 1022 ? kNaN : hf.vehicle_length.value / 10.0;
-  v.width_m = hf.vehicle_width >= 61 ? kNaN : hf.vehicle_width / 10.0;
-  v.position_confidence_m =
-      rp.semi_major_confidence >= 4094 ? kNaN : rp.semi_major_confidence / 100.0;
+  if (auto r = MakeReport(config_, site_, cam, gen_its, now_utc_us, &v))
+    return Reject(r->reason, std::move(r->detail));
+  return CheckStation(v, gen_its, now_utc_us);
+}
 
-  // Per station.
+CamReceiver::Result CamReceiver::CheckStation(const VehicleReport& v, int64_t gen_its,
+                                              int64_t now_utc_us) {
   auto it = stations_.find(v.station_id);
   if (it != stations_.end() &&
       now_utc_us - it->second.last_accepted_us > config_.expiry_ms * 1000) {
@@ -251,65 +317,55 @@ CamReceiver::Result CamReceiver::Process(const uint8_t* datagram, size_t size, i
     ++stats_.expired;
     it = stations_.end();
   }
-  if (it == stations_.end()) {
+  if (it == stations_.end()) return AddStation(v, gen_its, now_utc_us);
+  return UpdateStation(&it->second, v, gen_its, now_utc_us);
+}
+
+CamReceiver::Result CamReceiver::AddStation(const VehicleReport& v, int64_t gen_its,
+                                            int64_t now_utc_us) {
+  if (stations_.size() >= config_.max_stations) {
+    Expire(now_utc_us);
     if (stations_.size() >= config_.max_stations) {
-      Expire(now_utc_us);
-      if (stations_.size() >= config_.max_stations) {
-        return Reject(CamRejectReason::kTooManyStations,
-                      std::to_string(stations_.size()) + " stations tracked");
-      }
-    }
-    Station s;
-    s.last = v;
-    s.last_its_ms = gen_its;
-    s.last_accepted_us = now_utc_us;
-    s.tokens = config_.rate_limit_burst - 1.0;
-    s.tokens_us = now_utc_us;
-    stations_.emplace(v.station_id, s);
-    ++stats_.accepted;
-    Result res;
-    res.report = v;
-    return res;
-  }
-  Station& s = it->second;
-  if (gen_its <= s.last_its_ms) {
-    return Reject(CamRejectReason::kOutOfOrder, "generated " +
-                                                    std::to_string(s.last_its_ms - gen_its) +
-                                                    " ms before the last accepted CAM");
-  }
-  // Token bucket on arrival time.
-  const double refill = (now_utc_us - s.tokens_us) * 1e-6 * config_.rate_limit_hz;
-  const double tokens = std::min(config_.rate_limit_burst, s.tokens + std::max(0.0, refill));
-  if (tokens < 1.0) {
-    s.tokens = tokens;
-    s.tokens_us = now_utc_us;
-    return Reject(CamRejectReason::kRateLimited, "station " + std::to_string(v.station_id));
-  }
-  // Dynamic plausibility against the last accepted CAM of this station.
-  const double dt = (gen_its - s.last_its_ms) / 1000.0;
-  const double v_prev = std::isfinite(s.last.speed_mps) ? s.last.speed_mps : config_.max_speed_mps;
-  const double v_now = std::isfinite(v.speed_mps) ? v.speed_mps : config_.max_speed_mps;
-  const double moved = cv::norm(v.position_m - s.last.position_m);
-  const double allowed = std::max(v_prev, v_now) * dt +
-                         0.5 * config_.max_acceleration_mps2 * dt * dt +
-                         config_.position_tolerance_m;
-  if (moved > allowed) {
-    return Reject(CamRejectReason::kImplausibleJump, std::to_string(moved) + " m in " +
-                                                         std::to_string(dt) + " s (allowed " +
-                                                         std::to_string(allowed) + " m)");
-  }
-  if (std::isfinite(v.speed_mps) && std::isfinite(s.last.speed_mps)) {
-    const double dv = std::abs(v.speed_mps - s.last.speed_mps);
-    if (dv > config_.max_acceleration_mps2 * dt + config_.speed_tolerance_mps) {
-      return Reject(CamRejectReason::kImplausibleAcceleration,
-                    std::to_string(dv) + " m/s speed change in " + std::to_string(dt) + " s");
+      return Reject(CamRejectReason::kTooManyStations,
+                    std::to_string(stations_.size()) + " stations tracked");
     }
   }
-  s.tokens = tokens - 1.0;
-  s.tokens_us = now_utc_us;
+  Station s;
   s.last = v;
   s.last_its_ms = gen_its;
   s.last_accepted_us = now_utc_us;
+  s.tokens = config_.rate_limit_burst - 1.0;
+  s.tokens_us = now_utc_us;
+  stations_.emplace(v.station_id, s);
+  return Accept(v);
+}
+
+CamReceiver::Result CamReceiver::UpdateStation(Station* s, const VehicleReport& v, int64_t gen_its,
+                                               int64_t now_utc_us) {
+  if (gen_its <= s->last_its_ms) {
+    return Reject(CamRejectReason::kOutOfOrder, "generated " +
+                                                    std::to_string(s->last_its_ms - gen_its) +
+                                                    " ms before the last accepted CAM");
+  }
+  // Token bucket on arrival time.
+  const double refill = (now_utc_us - s->tokens_us) * 1e-6 * config_.rate_limit_hz;
+  const double tokens = std::min(config_.rate_limit_burst, s->tokens + std::max(0.0, refill));
+  if (tokens < 1.0) {
+    s->tokens = tokens;
+    s->tokens_us = now_utc_us;
+    return Reject(CamRejectReason::kRateLimited, "station " + std::to_string(v.station_id));
+  }
+  if (auto r = CheckMotion(config_, s->last, s->last_its_ms, v, gen_its))
+    return Reject(r->reason, std::move(r->detail));
+  s->tokens = tokens - 1.0;
+  s->tokens_us = now_utc_us;
+  s->last = v;
+  s->last_its_ms = gen_its;
+  s->last_accepted_us = now_utc_us;
+  return Accept(v);
+}
+
+CamReceiver::Result CamReceiver::Accept(const VehicleReport& v) {
   ++stats_.accepted;
   Result res;
   res.report = v;

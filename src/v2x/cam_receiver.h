@@ -88,16 +88,16 @@ struct CamReceiverConfig {
 
 struct VehicleReport {
   uint32_t station_id = 0;
-  int station_type = 0;      // DE StationType (5 passenger car, 6 bus, ...)
-  int64_t t_us = 0;          // UTC of generation (TimestampIts resolved from generationDeltaTime)
-  int64_t received_us = 0;   // UTC of reception
-  cv::Point2d position_m;    // site metres, x east, y north
-  core::GeoPosition geo;     // WGS84 (alt 0 when unavailable)
-  double speed_mps = 0;      // NaN when unavailable
-  double heading_compass_deg = 0;    // compass degrees [0, 360); NaN when unavailable
-  cv::Point2d velocity_mps;  // from speed and heading (NaN components when either is missing)
-  double length_m = 0;       // NaN when unavailable
-  double width_m = 0;        // NaN when unavailable
+  int station_type = 0;     // DE StationType (5 passenger car, 6 bus, ...)
+  int64_t t_us = 0;         // UTC of generation (TimestampIts resolved from generationDeltaTime)
+  int64_t received_us = 0;  // UTC of reception
+  cv::Point2d position_m;   // site metres, x east, y north
+  core::GeoPosition geo;    // WGS84 (alt 0 when unavailable)
+  double speed_mps = 0;     // NaN when unavailable
+  double heading_compass_deg = 0;  // compass degrees [0, 360); NaN when unavailable
+  cv::Point2d velocity_mps;        // from speed and heading (NaN components when either is missing)
+  double length_m = 0;             // NaN when unavailable
+  double width_m = 0;              // NaN when unavailable
   double longitudinal_acceleration_mps2 = 0;  // NaN when unavailable
   double position_confidence_m = 0;  // semi-major axis of the 95 % ellipse; NaN unavailable
 };
@@ -140,6 +140,13 @@ class CamReceiver {
   };
   Result Reject(CamRejectReason r, std::string detail);
   Result Process(const uint8_t* datagram, size_t size, int64_t now_utc_us);
+  // Check 8 for a report that passed checks 1-7 (generated at gen_its, TimestampIts ms).
+  Result CheckStation(const VehicleReport& v, int64_t gen_its, int64_t now_utc_us);
+  // A station not tracked (or just expired): room in the table, then its first report.
+  Result AddStation(const VehicleReport& v, int64_t gen_its, int64_t now_utc_us);
+  // A tracked station: order, rate limit and motion against its last accepted CAM.
+  Result UpdateStation(Station* s, const VehicleReport& v, int64_t gen_its, int64_t now_utc_us);
+  Result Accept(const VehicleReport& v);
 
   CamReceiverConfig config_;
   core::LocalTangentPlane site_;
