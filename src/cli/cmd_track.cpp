@@ -28,25 +28,6 @@ struct Args {
   bool strict = false;
 };
 
-// MOT16+ sequences carry frameRate / seqLength in <seq>/seqinfo.ini (det file in <seq>/det/).
-void ReadSeqInfo(const std::string& det_path, double* fps, int64_t* frames) {
-  const auto slash = det_path.find_last_of('/');
-  const std::string det_dir = slash == std::string::npos ? "." : det_path.substr(0, slash);
-  std::ifstream in(det_dir + "/../seqinfo.ini");
-  std::string line;
-  while (std::getline(in, line)) {
-    const auto eq = line.find('=');
-    if (eq == std::string::npos) continue;
-    const std::string key = line.substr(0, eq);
-    try {
-      if (key == "frameRate" && *fps <= 0) *fps = std::stod(line.substr(eq + 1));
-      if (key == "seqLength" && *frames <= 0) *frames = std::stoll(line.substr(eq + 1));
-    } catch (const std::exception&) {
-      spdlog::warn("{}/../seqinfo.ini: ignoring unreadable '{}'", det_dir, line);
-    }
-  }
-}
-
 track::TrackerConfig MakeConfig(const Args& a, bool tracker_given) {
   if (a.tracker != "sort" && a.tracker != "default") {
     throw core::Error("--tracker: expected sort or default, got '" + a.tracker + "'");
@@ -81,11 +62,14 @@ void RunTrack(const Args& a, bool tracker_given) {
     for (const auto& m : det.stats.messages) spdlog::warn("  {}", m);
   }
   track::MotRunOptions run;
-  run.fps = a.fps;
-  run.last_frame = a.frames;
   run.min_score = a.min_score;
-  ReadSeqInfo(a.det, &run.fps, &run.last_frame);
-  if (run.fps <= 0) run.fps = 30.0;
+  track::MotSeqInfo given;  // --fps / --frames win over seqinfo.ini
+  given.frame_rate = a.fps;
+  given.length = a.frames;
+  const track::MotSeqInfo seq = track::ReadMotSeqInfo(a.det, given);
+  for (const auto& w : seq.warnings) spdlog::warn("{}", w);
+  run.fps = seq.frame_rate > 0 ? seq.frame_rate : 30.0;
+  run.last_frame = seq.length;
 
   const track::TrackerConfig config = MakeConfig(a, tracker_given);
   track::TrackerStats stats;

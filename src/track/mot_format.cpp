@@ -176,6 +176,29 @@ void WriteMotRecords(std::ostream& out, const std::vector<MotRecord>& records) {
   for (const auto& r : records) WriteLine(out, r.frame, r.id, r.box, r.score);
 }
 
+MotSeqInfo ReadMotSeqInfo(const std::string& det_path, const MotSeqInfo& known) {
+  MotSeqInfo info = known;
+  const auto slash = det_path.find_last_of('/');
+  const std::string det_dir = slash == std::string::npos ? "." : det_path.substr(0, slash);
+  info.path = det_dir + "/../seqinfo.ini";
+  std::ifstream in(info.path);
+  info.found = static_cast<bool>(in);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string key = line.substr(0, eq);
+    try {
+      if (key == "frameRate" && info.frame_rate <= 0)
+        info.frame_rate = std::stod(line.substr(eq + 1));
+      if (key == "seqLength" && info.length <= 0) info.length = std::stoll(line.substr(eq + 1));
+    } catch (const std::exception&) {
+      info.warnings.push_back(info.path + ": ignoring unreadable '" + line + "'");
+    }
+  }
+  return info;
+}
+
 std::string DescribeReadStats(const MotReadStats& stats) {
   std::ostringstream s;
   s << stats.records << " records";

@@ -1,4 +1,5 @@
-// MOTChallenge text files (detections, ground truth, tracker output), read and written.
+// MOTChallenge text files (detections, ground truth, tracker output), read and written, and the
+// seqinfo.ini of MOT16+ sequences (ReadMotSeqInfo, below).
 //
 // Line format (MOT15 and later; commas, or spaces/tabs as py-motmetrics also accepts):
 //   frame, id, bb_left, bb_top, bb_width, bb_height, conf[, x, y, z | class, visibility]
@@ -74,5 +75,33 @@ void WriteMotRecords(std::ostream& out, const std::vector<MotRecord>& records);
 
 // One-line human summary of `stats` ("321 records, 2 lines skipped (non-finite value: 2)").
 std::string DescribeReadStats(const MotReadStats& stats);
+
+// --- seqinfo.ini --------------------------------------------------------------------------------
+//
+// MOT16 and later sequences describe themselves in <seq>/seqinfo.ini, beside the <seq>/det/
+// folder of their detection file (MOT15 has none):
+//   [Sequence]
+//   frameRate=30
+//   seqLength=600
+// Only the lines `frameRate=<number>` and `seqLength=<integer>` are read (key spelled exactly,
+// no spaces before '='); sections, other keys and lines without '=' are ignored. A value is the
+// number at its start (std::stod / std::stoll); one that does not start with a number (or is out
+// of range) is skipped with a warning, and its field stays unknown (docs/TRACKING.md, "Bad
+// input").
+struct MotSeqInfo {
+  double frame_rate = 0;              // frameRate, frames per second; <= 0: unknown
+  int64_t length = 0;                 // seqLength, frames; <= 0: unknown
+  std::string path;                   // the file consulted: <dir of det_path>/../seqinfo.ini
+  bool found = false;                 // it could be opened
+  std::vector<std::string> warnings;  // "<path>: ignoring unreadable '<line>'", for the log
+};
+
+// The seqinfo.ini of the sequence whose detection file is `det_path` (<seq>/det/det.txt ->
+// <seq>/det/../seqinfo.ini). Fields of `known` that are already known (> 0, e.g. given on the
+// command line) are kept and their key is not read; likewise the first value > 0 read for a key
+// is kept over later lines. A missing file is not an error: the result is `known` with
+// found = false, and the caller falls back (`p2cws track`: 30 fps, the last frame of the
+// detections). Never throws.
+MotSeqInfo ReadMotSeqInfo(const std::string& det_path, const MotSeqInfo& known = {});
 
 }  // namespace p2cws::track

@@ -1,6 +1,6 @@
 p2cws_add_test(test_track
-  SOURCES test_linear_assignment.cpp test_mot_format.cpp test_mot_metrics.cpp test_kalman.cpp
-          test_tracker.cpp test_tracker_config.cpp
+  SOURCES test_linear_assignment.cpp test_mot_format.cpp test_mot_seqinfo.cpp test_mot_metrics.cpp
+          test_kalman.cpp test_tracker.cpp test_tracker_config.cpp
   LIBS p2cws_track)
 
 # Runs the p2cws binary (env P2CWS_BIN); build it first.
