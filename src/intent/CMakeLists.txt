@@ -1,5 +1,5 @@
-# Intention stage (Section V): windowing protocol, models, training, evaluation, study and
-# runtime inference. LibTorch is confined to intent_model.cpp and trainer.cpp; every header
+# Intention stage (Section V): windowing protocol, models, training, evaluation, study,
+# runtime inference and the work behind `p2cws intent` (commands.h). LibTorch is confined to intent_model.cpp and trainer.cpp; every header
 # is torch-free, so the CLI and the tests compile fast.
 if(NOT P2CWS_WITH_TORCH)
   message(STATUS "p2cws_intent: skipped (P2CWS_WITH_TORCH=OFF)")
@@ -23,9 +23,10 @@ add_library(p2cws_intent
   live.cpp
   intent_model.cpp
   trainer.cpp
+  commands.cpp
 )
 target_link_libraries(p2cws_intent
-  PUBLIC p2cws_core p2cws_features
+  PUBLIC p2cws_core p2cws_features nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_imgproc opencv_imgcodecs
-  PRIVATE ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json spdlog::spdlog)
+  PRIVATE ${TORCH_LIBRARIES} spdlog::spdlog)
 target_compile_definitions(p2cws_intent PUBLIC P2CWS_HAVE_TORCH=1)
