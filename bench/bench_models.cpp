@@ -1,8 +1,8 @@
 // Per-model latency of Detect() / Estimate() on the configs' default backend (XNNPACK since
-// docs/PERFORMANCE.md; tools/bench_peers.sh compares backends and peers) at 1 and 2 threads: CenterNet at its
-// native 512x512 and a reduced input, BlazePose lite / full / heavy on a 256x256 crop. Inputs are a
-// real frame of the demo video (vtest.avi frame 200) so that no shortcut for constant input
-// applies. Run: build/bench/bench_models --benchmark_repetitions=5
+// docs/PERFORMANCE.md; tools/bench_peers.sh compares backends and peers) at 1 and 2 threads:
+// CenterNet at its native 512x512 and a reduced input, BlazePose lite / full / heavy on a 256x256
+// crop. Inputs are a real frame of the demo video (vtest.avi frame 200) so that no shortcut for
+// constant input applies. Run: build/bench/bench_models --benchmark_repetitions=5
 //               --benchmark_report_aggregates_only=true
 // Figures go to docs/PERFORMANCE.md with the machine; nothing here asserts a time.
 #include <benchmark/benchmark.h>

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "orientation/orientation.h"
 #include "eval/orientation_dataset.h"
 #include "eval/orientation_eval.h"
+#include "orientation/orientation.h"
 #include "pose/pose_estimator.h"
 
 namespace {
@@ -31,8 +31,8 @@ const Fixture& LabelledPeople() {
   static Fixture f = [] {
     Fixture x;
     try {
-      x.samples = eval::LoadOrientationList(
-          std::string(P2CWS_SOURCE_DIR) + "/tests/fixtures/orientation/vtest_orientation.csv");
+      x.samples = eval::LoadOrientationList(std::string(P2CWS_SOURCE_DIR) +
+                                            "/tests/fixtures/orientation/vtest_orientation.csv");
       eval::SampleImages images(x.samples);
       for (const auto& s : x.samples) {
         std::string err;

@@ -75,10 +75,11 @@ CommandRegistrar reg("run", [](CLI::App& app) {
                 "One pipeline thread (detection, then pose, per frame). Default: the next "
                 "frame's detection and a share of the pose crops run on a second thread, with "
                 "the same results (docs/PERFORMANCE.md)");
-  cmd->add_option("--vehicle-reports", a->vehicle_reports,
-                  "Recorded OBU vehicle reports (JSON Lines: id, t_s, x_m/y_m or lat/lon, "
-                  "speed_mps, heading_compass_deg), replayed in video time into the warning engine and "
-                  "fused with the camera's vehicle tracks");
+  cmd->add_option(
+      "--vehicle-reports", a->vehicle_reports,
+      "Recorded OBU vehicle reports (JSON Lines: id, t_s, x_m/y_m or lat/lon, "
+      "speed_mps, heading_compass_deg), replayed in video time into the warning engine and "
+      "fused with the camera's vehicle tracks");
   cmd->add_option("--pcap", a->pcap,
                   "Also write the ETSI DENMs / CPMs the RSU would send (pcap, GeoNetworking; needs "
                   "the site's reference_position)");

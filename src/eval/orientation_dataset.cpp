@@ -13,10 +13,10 @@
 #include <opencv2/videoio.hpp>
 #include <sstream>
 
-#include "orientation/orientation.h"
-#include "eval/orientation_eval.h"
 #include "core/error.h"
 #include "core/paths.h"
+#include "eval/orientation_eval.h"
+#include "orientation/orientation.h"
 
 namespace p2cws::eval {
 namespace {
@@ -529,7 +529,8 @@ std::vector<OrientationSample> LoadTud(const std::string& al_path, const std::st
           }
         }
       }
-      if (!std::isnan(hara_deg)) s.truth_deg = orientation::WrapDeg(conv.sign * hara_deg + conv.offset_deg);
+      if (!std::isnan(hara_deg))
+        s.truth_deg = orientation::WrapDeg(conv.sign * hara_deg + conv.offset_deg);
       out.push_back(s);
     }
   }

@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "orientation/orientation.h"
 #include "core/error.h"
+#include "orientation/orientation.h"
 
 namespace p2cws::eval {
 namespace {

@@ -6,8 +6,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "orientation/orientation.h"
 #include "core/error.h"
+#include "orientation/orientation.h"
 
 namespace p2cws::eval {
 namespace {
@@ -150,7 +150,8 @@ void WriteErrorPerAnglePng(const std::vector<double>& truth_deg,
   for (size_t i = 0; i < truth_deg.size() && i < errors_deg.size(); ++i) {
     if (!std::isfinite(errors_deg[i]) || !std::isfinite(truth_deg[i])) continue;
     // Bins centred on multiples of w: [k w - w/2, k w + w/2).
-    const int b = static_cast<int>(std::floor(orientation::WrapDeg(truth_deg[i] + w / 2) / w)) % bins;
+    const int b =
+        static_cast<int>(std::floor(orientation::WrapDeg(truth_deg[i] + w / 2) / w)) % bins;
     sum[b] += errors_deg[i];
     ++shown;
   }
@@ -177,8 +178,9 @@ void WriteEstimateScatterPng(const std::vector<double>& truth_deg,
   cv::line(canvas.Image(), canvas.P(0, 0), canvas.P(360, 360), kRef, 1, cv::LINE_AA);
   for (size_t i = 0; i < truth_deg.size() && i < estimate_deg.size(); ++i) {
     if (!std::isfinite(estimate_deg[i]) || !std::isfinite(truth_deg[i])) continue;
-    cv::circle(canvas.Image(), canvas.P(orientation::WrapDeg(truth_deg[i]), orientation::WrapDeg(estimate_deg[i])), 4, kBar,
-               cv::FILLED, cv::LINE_AA);
+    cv::circle(canvas.Image(),
+               canvas.P(orientation::WrapDeg(truth_deg[i]), orientation::WrapDeg(estimate_deg[i])),
+               4, kBar, cv::FILLED, cv::LINE_AA);
   }
   canvas.Save(path);
 }

@@ -3,10 +3,10 @@
 #include <map>
 #include <set>
 
-#include "orientation/orientation.h"
-#include "eval/orientation_dataset.h"
 #include "core/error.h"
+#include "eval/orientation_dataset.h"
 #include "io/video_source.h"
+#include "orientation/orientation.h"
 #include "pipeline/pipeline.h"
 
 namespace p2cws::eval {

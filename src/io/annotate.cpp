@@ -125,7 +125,8 @@ void Annotator::DrawWarnings(const core::FrameResult& r, cv::Mat* image) const {
   for (const auto& v : r.vehicles) {
     if (!v.from_obu) continue;
     // Footprint rectangle along the heading (compass: x = sin, y = cos).
-    const cv::Point2d f(std::sin(v.heading_compass_deg * kDeg), std::cos(v.heading_compass_deg * kDeg));
+    const cv::Point2d f(std::sin(v.heading_compass_deg * kDeg),
+                        std::cos(v.heading_compass_deg * kDeg));
     const cv::Point2d l(-f.y, f.x);
     std::vector<cv::Point> pts;
     for (const auto& [a, b] : {std::pair{0.5, 0.5}, {0.5, -0.5}, {-0.5, -0.5}, {-0.5, 0.5}}) {

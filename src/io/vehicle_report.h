@@ -48,13 +48,13 @@
 namespace p2cws::io {
 
 struct VehicleReport {
-  std::string id;            // station id as sent; an integer id becomes its decimal text
-  double t_s = 0;            // sender time, seconds, the site's time base
-  cv::Point2d position_m;    // site ground plane, metres (x east, y north)
-  double speed_mps = 0;      // >= 0
-  double heading_compass_deg = 0;    // compass, clockwise from north, [0, 360)
-  cv::Point2d velocity_mps;  // speed along the heading, site metres per second
-  double length_m = 4.5;     // footprint (defaults: a passenger car)
+  std::string id;                  // station id as sent; an integer id becomes its decimal text
+  double t_s = 0;                  // sender time, seconds, the site's time base
+  cv::Point2d position_m;          // site ground plane, metres (x east, y north)
+  double speed_mps = 0;            // >= 0
+  double heading_compass_deg = 0;  // compass, clockwise from north, [0, 360)
+  cv::Point2d velocity_mps;        // speed along the heading, site metres per second
+  double length_m = 4.5;           // footprint (defaults: a passenger car)
   double width_m = 1.8;
   bool has_size = false;  // length_m / width_m were in the message
   bool from_geo = false;  // position came as lat/lon

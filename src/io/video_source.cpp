@@ -8,8 +8,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <thread>
 
-#include "core/system.h"
 #include "core/error.h"
+#include "core/system.h"
 
 namespace p2cws::io {
 namespace fs = std::filesystem;
@@ -259,7 +259,8 @@ bool VideoSource::ReadCapture(cv::Mat* image) {
     // Live: a stream that fails reads for read_timeout_s (or failed many in a row) is lost.
     Count([](VideoSourceStats& st) { ++st.decode_failures; });
     const double since_fresh_s =
-        static_cast<double>(core::SteadyMicros() - std::max(last_fresh_steady_us_, reopen_steady_us_)) /
+        static_cast<double>(core::SteadyMicros() -
+                            std::max(last_fresh_steady_us_, reopen_steady_us_)) /
         1e6;
     if (++failures <= config_.max_consecutive_failures && capture_.isOpened() &&
         since_fresh_s < config_.read_timeout_s) {

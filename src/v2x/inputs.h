@@ -83,7 +83,7 @@ class RsuGeo {
 // Wire helpers (round to the DE's unit, clamp to its valid range).
 int32_t LatitudeWire(double lat_deg);
 int32_t LongitudeWire(double lon_deg);
-Speed SpeedWire(double speed_mps);        // unavailable for NaN
+Speed SpeedWire(double speed_mps);                // unavailable for NaN
 Heading HeadingWire(double heading_compass_deg);  // unavailable for NaN
 
 }  // namespace p2cws::v2x

@@ -1,5 +1,6 @@
-// Conflict scenarios for the warning engine's bench (docs/WARNINGS.md, "Scenario bench"): the YAML file format and
-// its loader. This is a boundary parser (it reads files); the engine itself does no I/O.
+// Conflict scenarios for the warning engine's bench (docs/WARNINGS.md, "Scenario bench"): the YAML
+// file format and its loader. This is a boundary parser (it reads files); the engine itself does no
+// I/O.
 //
 //   name: CPNA-25 50 km/h            # free text (required)
 //   description: ...                 # optional; the physics behind the expectation

@@ -1,5 +1,5 @@
-// The scenario bench (docs/WARNINGS.md, "Scenario bench"): plays scenario files through the warning engine and
-// scores them against their expectations.
+// The scenario bench (docs/WARNINGS.md, "Scenario bench"): plays scenario files through the warning
+// engine and scores them against their expectations.
 //
 // Playback: ticks at rate_hz from the earliest path time to 1 s past the latest (plus
 // lost_after_s, so that the engine's cancels are seen); at each tick every object whose path
@@ -92,7 +92,8 @@ BenchReport Summarise(std::vector<ScenarioResult> results);
 // then the rates.
 std::string FormatBenchTable(const BenchReport& report);
 // {"scenarios": [{"file", "name", "pass", "first_warning": [{"pedestrian", "vehicle", "level",
-//  "t_s"}], ...}], "sensitivity", "specificity", "median_lead_s"} (docs/WARNINGS.md's shape; each scenario
+//  "t_s"}], ...}], "sensitivity", "specificity", "median_lead_s"} (docs/WARNINGS.md's shape; each
+//  scenario
 // also has "expect", "warning_s", "lead_s", "max_level", "outcome" and "error" when it failed).
 nlohmann::json BenchReportJson(const BenchReport& report);
 

@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
-#include "eval/orientation_dataset.h"
-#include "eval/orientation_eval.h"
 #include "common/run_cli.h"
 #include "common/test_paths.h"
 #include "core/paths.h"
+#include "eval/orientation_dataset.h"
+#include "eval/orientation_eval.h"
 
 namespace {
 
@@ -241,8 +241,7 @@ TEST(EvalOrientationCli, TudFolderEndToEnd) {
   const std::string dir = Tmp("tud");
   ::mkdir(dir.c_str(), 0755);
   ::mkdir((dir + "/test").c_str(), 0755);
-  cv::imwrite(dir + "/test/00001.png",
-              p2cws::eval::LoadImageRef({p2cws::core::DemoVideo(), 100}));
+  cv::imwrite(dir + "/test/00001.png", p2cws::eval::LoadImageRef({p2cws::core::DemoVideo(), 100}));
   Write(dir + "/viewpoints_test.al",
         "<?xml version=\"1.0\"?>\n<annotationlist><annotation>"
         "<image><name>test/00001.png</name></image>"

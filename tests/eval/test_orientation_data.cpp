@@ -6,9 +6,9 @@
 #include <fstream>
 #include <string>
 
-#include "eval/orientation_dataset.h"
 #include "core/error.h"
 #include "core/paths.h"
+#include "eval/orientation_dataset.h"
 
 namespace p2cws::eval {
 namespace {

@@ -51,7 +51,7 @@ TEST(LiveIntent, TenFpsRowsAreResampledToThirtyHz) {
   ASSERT_TRUE(live->WindowRows(1, 300000, &rows));
   ASSERT_EQ(rows.size(), 7u);
   for (int k = 0; k < 7; ++k) {
-    const double t = 0.1 + k / 30.0;                               // 0.1, 0.133, ..., 0.3 s
+    const double t = 0.1 + k / 30.0;                                   // 0.1, 0.133, ..., 0.3 s
     EXPECT_NEAR(rows[k].values[features::kFeatPSpeed], t, 1e-6) << k;  // linear in time
     // Held, not interpolated: 6 before t = 0.2, 11 from it.
     EXPECT_EQ(rows[k].values[features::kFeatELoc], t < 0.2 - 1e-9 ? 6.f : 11.f) << k;

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "orientation/orientation.h"
-#include "eval/orientation_eval.h"
 #include "core/error.h"
+#include "eval/orientation_eval.h"
+#include "orientation/orientation.h"
 
 namespace p2cws::orientation {
 using namespace p2cws::eval;  // NOLINT(google-build-using-namespace)

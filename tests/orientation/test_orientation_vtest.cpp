@@ -8,11 +8,11 @@
 #include <set>
 #include <string>
 
-#include "orientation/orientation.h"
-#include "eval/orientation_dataset.h"
-#include "eval/orientation_eval.h"
 #include "common/test_paths.h"
 #include "core/paths.h"
+#include "eval/orientation_dataset.h"
+#include "eval/orientation_eval.h"
+#include "orientation/orientation.h"
 #include "pose/pose_estimator.h"
 
 namespace p2cws::orientation {

@@ -1,5 +1,5 @@
-// `p2cws scenarios` as a user runs it: the --json shape of docs/WARNINGS.md against the golden output
-// (scenarios_golden.json, written from this command and checked by hand against the files'
+// `p2cws scenarios` as a user runs it: the --json shape of docs/WARNINGS.md against the golden
+// output (scenarios_golden.json, written from this command and checked by hand against the files'
 // derivations), the table, and exit status 2 with the file and key named for a bad file.
 #include <gtest/gtest.h>
 
