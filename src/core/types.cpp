@@ -10,20 +10,20 @@ bool BoxTlwhPx::Valid() const {
          h > 0;
 }
 
-float Iou(const BoxTlwhPx& a, const BoxTlwhPx& b) {
-  const float ix = std::max(0.f, std::min(a.Right(), b.Right()) - std::max(a.x, b.x));
-  const float iy = std::max(0.f, std::min(a.Bottom(), b.Bottom()) - std::max(a.y, b.y));
-  const float inter = ix * iy;
-  const float uni = a.Area() + b.Area() - inter;
-  return uni > 0 ? inter / uni : 0.f;
+double Iou(const BoxTlwhPx& a, const BoxTlwhPx& b) {
+  const double ix = std::max(0.0, std::min(a.Right(), b.Right()) - std::max(a.x, b.x));
+  const double iy = std::max(0.0, std::min(a.Bottom(), b.Bottom()) - std::max(a.y, b.y));
+  const double inter = ix * iy;
+  const double uni = a.Area() + b.Area() - inter;
+  return uni > 0 ? inter / uni : 0.0;
 }
 
 BoxTlwhPx ClipBox(const BoxTlwhPx& b, int width, int height) {
-  const float x0 = std::clamp(b.x, 0.f, static_cast<float>(width));
-  const float y0 = std::clamp(b.y, 0.f, static_cast<float>(height));
-  const float x1 = std::clamp(b.Right(), 0.f, static_cast<float>(width));
-  const float y1 = std::clamp(b.Bottom(), 0.f, static_cast<float>(height));
-  return {x0, y0, std::max(0.f, x1 - x0), std::max(0.f, y1 - y0)};
+  const double x0 = std::clamp(b.x, 0.0, static_cast<double>(width));
+  const double y0 = std::clamp(b.y, 0.0, static_cast<double>(height));
+  const double x1 = std::clamp(b.Right(), 0.0, static_cast<double>(width));
+  const double y1 = std::clamp(b.Bottom(), 0.0, static_cast<double>(height));
+  return {x0, y0, std::max(0.0, x1 - x0), std::max(0.0, y1 - y0)};
 }
 
 const char* ObjectClassName(ObjectClass c) {

@@ -19,20 +19,23 @@
 
 namespace p2cws::core {
 
-// Axis-aligned box, top-left corner plus size, image pixels.
+// Axis-aligned box, top-left corner plus size, image pixels. Double, end to end: a detector's
+// float32 output converts exactly, and the tracker's filtered boxes, MOT files' decimals and the
+// features computed from them (the `pcnc` arithmetic is float64 in the reference) keep their
+// precision.
 struct BoxTlwhPx {
-  float x = 0, y = 0, w = 0, h = 0;
+  double x = 0, y = 0, w = 0, h = 0;
 
-  float Area() const { return w > 0 && h > 0 ? w * h : 0.f; }
-  float Right() const { return x + w; }
-  float Bottom() const { return y + h; }
-  float CenterX() const { return x + 0.5f * w; }
-  float CenterY() const { return y + 0.5f * h; }
+  double Area() const { return w > 0 && h > 0 ? w * h : 0.0; }
+  double Right() const { return x + w; }
+  double Bottom() const { return y + h; }
+  double CenterX() const { return x + 0.5 * w; }
+  double CenterY() const { return y + 0.5 * h; }
   bool Valid() const;  // finite, positive size
 };
 
 // Intersection over union; 0 when either box is empty.
-float Iou(const BoxTlwhPx& a, const BoxTlwhPx& b);
+double Iou(const BoxTlwhPx& a, const BoxTlwhPx& b);
 // Clips `b` to [0,width) x [0,height); may return an empty box.
 BoxTlwhPx ClipBox(const BoxTlwhPx& b, int width, int height);
 
@@ -67,11 +70,11 @@ struct Track {
   int id = -1;
   ObjectClass cls = ObjectClass::kPerson;
   TrackState state = TrackState::kTentative;
-  BoxTlwhPx box;                   // current estimate (filtered) in pixels
-  float vx_pxps = 0, vy_pxps = 0;  // centre velocity, pixels per second
-  float score = 0;                 // score of the last associated detection
-  int hits = 0;                    // total associated detections
-  int age_frames = 0;              // frames since creation
+  BoxTlwhPx box;                    // current estimate (filtered) in pixels
+  double vx_pxps = 0, vy_pxps = 0;  // centre velocity, pixels per second
+  float score = 0;                  // score of the last associated detection
+  int hits = 0;                     // total associated detections
+  int age_frames = 0;               // frames since creation
   int frames_since_update = 0;
 };
 

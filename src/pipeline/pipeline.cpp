@@ -386,8 +386,8 @@ void Pipeline::SceneStep(const core::Frame& frame, core::FrameResult* r) {
         mem.has_pose = true;
         for (int k = 0; k < 2; ++k) {
           const auto& heel = pose.image[k == 0 ? core::kLeftHeel : core::kRightHeel];
-          mem.heels_rel[k] = {(heel.u_px - t.box.x) / std::max(t.box.w, 1.f),
-                              (heel.v_px - t.box.y) / std::max(t.box.h, 1.f)};
+          mem.heels_rel[k] = {(heel.u_px - t.box.x) / std::max(t.box.w, 1.0),
+                              (heel.v_px - t.box.y) / std::max(t.box.h, 1.0)};
         }
       } else if (mem.has_pose) {
         p.pose_held = true;

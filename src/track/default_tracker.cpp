@@ -67,7 +67,7 @@ void DefaultTracker::MatchPass(const std::vector<int>& dets, const std::vector<i
   cost_.assign(static_cast<size_t>(nd) * nt, std::numeric_limits<double>::infinity());
   for (int a = 0; a < nd; ++a) {
     for (int b = 0; b < nt; ++b) {
-      const float iou = core::Iou(dets_[free_dets[a]].box, boxes_[free_tracks[b]]);
+      const double iou = core::Iou(dets_[free_dets[a]].box, boxes_[free_tracks[b]]);
       if (iou >= min_iou) cost_[static_cast<size_t>(a) * nt + b] = 1.0 - iou;
     }
   }

@@ -27,13 +27,12 @@ KalmanBoxFilter::Measurement KalmanBoxFilter::BoxToMeasurement(const core::BoxTl
 
 core::BoxTlwhPx KalmanBoxFilter::StateToBox(const State& x) {
   if (!(x(2) > 0) || !(x(3) > 0)) {
-    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
     return {nan, nan, nan, nan};
   }
   const double w = std::sqrt(x(2) * x(3));
   const double h = x(2) / w;
-  return {static_cast<float>(x(0) - 0.5 * w), static_cast<float>(x(1) - 0.5 * h),
-          static_cast<float>(w), static_cast<float>(h)};
+  return {x(0) - 0.5 * w, x(1) - 0.5 * h, w, h};
 }
 
 void KalmanBoxFilter::Predict(double dt) {

@@ -88,9 +88,8 @@ class LineReader {
       rec.id = static_cast<int>(v[1]);
     }
     if (v[4] <= 0 || v[5] <= 0) return Skip(line_no, "non-positive width or height");
-    rec.box = {static_cast<float>(v[2] - 1.0), static_cast<float>(v[3] - 1.0),
-               static_cast<float>(v[4]), static_cast<float>(v[5])};
-    if (!rec.box.Valid()) return Skip(line_no, "box out of float range");
+    rec.box = {v[2] - 1.0, v[3] - 1.0, v[4], v[5]};
+    if (!rec.box.Valid()) return Skip(line_no, "box not finite or not positive");
     rec.score = static_cast<float>(v[6]);
     if (options_.kind == MotFileKind::kTracks && !seen_.insert({rec.frame, rec.id}).second) {
       return Skip(line_no, "duplicate id in frame");

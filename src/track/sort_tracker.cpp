@@ -49,7 +49,7 @@ std::vector<std::pair<int, int>> SortTracker::Associate(
   std::vector<std::pair<int, int>> pairs;
   const int nd = static_cast<int>(dets.size()), nt = static_cast<int>(boxes.size());
   if (nd == 0 || nt == 0) return pairs;
-  const std::vector<float> iou = IouMatrix(dets, boxes);
+  const std::vector<double> iou = IouMatrix(dets, boxes);
   const float thr = config_.iou_threshold;
 
   // Shortcut of sort.py: if every detection and every track has at most one pair above the

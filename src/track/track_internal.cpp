@@ -19,8 +19,8 @@ core::Track TrackSlot::ToTrack(const core::BoxTlwhPx& box, double frame_rate_hz)
   t.cls = Class();
   t.state = state;
   t.box = box;
-  t.vx_pxps = static_cast<float>(kf.RateU() * frame_rate_hz);
-  t.vy_pxps = static_cast<float>(kf.RateV() * frame_rate_hz);
+  t.vx_pxps = kf.RateU() * frame_rate_hz;
+  t.vy_pxps = kf.RateV() * frame_rate_hz;
   t.score = score;
   t.hits = hits;
   t.age_frames = age;
@@ -62,9 +62,9 @@ std::vector<core::Detection> ValidDetections(const std::vector<core::Detection>&
   return out;
 }
 
-std::vector<float> IouMatrix(const std::vector<const core::Detection*>& dets,
-                             const std::vector<core::BoxTlwhPx>& boxes) {
-  std::vector<float> iou(dets.size() * boxes.size());
+std::vector<double> IouMatrix(const std::vector<const core::Detection*>& dets,
+                              const std::vector<core::BoxTlwhPx>& boxes) {
+  std::vector<double> iou(dets.size() * boxes.size());
   for (size_t i = 0; i < dets.size(); ++i) {
     for (size_t j = 0; j < boxes.size(); ++j)
       iou[i * boxes.size() + j] = core::Iou(dets[i]->box, boxes[j]);

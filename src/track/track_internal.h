@@ -54,8 +54,8 @@ std::vector<core::Detection> ValidDetections(const std::vector<core::Detection>&
                                              TrackerStats* stats);
 
 // IoU of every detection (rows) with every track box (columns).
-std::vector<float> IouMatrix(const std::vector<const core::Detection*>& dets,
-                             const std::vector<core::BoxTlwhPx>& boxes);
+std::vector<double> IouMatrix(const std::vector<const core::Detection*>& dets,
+                              const std::vector<core::BoxTlwhPx>& boxes);
 
 // Every slot's box extrapolated by dt frames (Tracker::Predict of both trackers).
 std::vector<core::Track> PredictSlots(const std::vector<TrackSlot>& slots, double dt,

@@ -33,7 +33,7 @@ TEST(CenterNetReal, FindsAllFourPedestriansOnPoseExample) {
   int persons = 0;
   for (const auto& d : dets) persons += d.cls == core::ObjectClass::kPerson;
   for (const auto& gt : kPoseExamplePeople) {
-    float best = 0;
+    double best = 0;
     for (const auto& d : dets) {
       if (d.cls == core::ObjectClass::kPerson) best = std::max(best, core::Iou(d.box, gt));
     }
@@ -71,7 +71,7 @@ void ExpectTheSevenPeopleAndTwoVehiclesOnVtestFrame200(const DetectorConfig& con
     vehicles += core::IsVehicle(d.cls);
   }
   auto best_iou = [&](const core::BoxTlwhPx& gt, bool vehicle) {
-    float best = 0;
+    double best = 0;
     for (const auto& d : dets) {
       if (vehicle ? core::IsVehicle(d.cls) : d.cls == core::ObjectClass::kPerson) {
         best = std::max(best, core::Iou(d.box, gt));
@@ -170,7 +170,7 @@ TEST(CenterNetReal, LetterboxMapsBoxesBackToTheFrame) {
     ++persons;
     core::BoxTlwhPx moved = d.box;
     moved.y += 96;
-    float best = 0;
+    double best = 0;
     for (const auto& s : stretched) best = std::max(best, core::Iou(s.box, moved));
     EXPECT_GT(best, 0.9f) << "letterbox person at " << d.box.x << "," << d.box.y;
   }

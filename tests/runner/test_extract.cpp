@@ -2,7 +2,9 @@
 // hand-made track file, hand-checked rows of MOT15 TUD-Campus, and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -137,6 +139,52 @@ TEST(Extract, TudCampusRowsHandChecked) {
     EXPECT_EQ(c.Cell(i, "v_dist"), "0");  // no vehicle file: 0, 0, 0
     EXPECT_EQ(c.Cell(i, "video"), "tud");
   }
+}
+
+// Boxes with decimals (the reference tracker's output) against a float64 implementation of the
+// documented formulas (tests/runner/pcnc_reference.py, written from docs/FEATURES.md): equal to
+// 1e-9 in every row and column. Boxes read as float32 differed by up to ~1e-4 here.
+TEST(Extract, EqualsAFloat64ReferenceOnDecimalBoxes) {
+  const std::string peds = testing::SharedData("mot15/TUD-Campus/reference-tracker/test.txt");
+  const std::string vehs = testing::SharedData("mot15/TUD-Campus/gt/gt.txt");
+  P2CWS_REQUIRE_SHARED(peds);
+  P2CWS_REQUIRE_SHARED(vehs);
+  const std::string out = ::testing::TempDir() + "/extract_f64.csv";
+  const std::string ref = ::testing::TempDir() + "/extract_f64_ref.csv";
+  const auto r =
+      testing::RunP2cws("extract --pedestrians " + peds + " --vehicles " + vehs + " --site " +
+                            kSrc + "/tests/fixtures/sites/tud-campus.yaml --fps 25 --out " + out,
+                        true);
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::string cmd = "python3 " + kSrc + "/tests/runner/pcnc_reference.py " + peds + " " +
+                          vehs + " 25 '50,420,250,440' " + ref;
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const Csv ours = ReadCsv(out), want = ReadCsv(ref);
+  ASSERT_EQ(ours.rows.size(), want.rows.size());
+  std::map<std::pair<std::string, std::string>, size_t> at;
+  for (size_t i = 0; i < ours.rows.size(); ++i)
+    at[{ours.Cell(i, "frame"), ours.Cell(i, "ped_id")}] = i;
+  int compared = 0;
+  double worst = 0;
+  for (size_t k = 0; k < want.rows.size(); ++k) {
+    const auto key = std::make_pair(want.Cell(k, "frame"), want.Cell(k, "ped_id"));
+    ASSERT_TRUE(at.count(key)) << key.first << "/" << key.second;
+    const size_t i = at[key];
+    for (const char* col :
+         {"p_speed", "n_group", "v_dist", "v_angle", "v_speed", "e_dist", "e_angle"}) {
+      const double w = want.Num(k, col);
+      if (std::isnan(w)) {
+        EXPECT_EQ(ours.Cell(i, col), "") << key.first << "/" << key.second << " " << col;
+        continue;
+      }
+      const double o = ours.Num(i, col);
+      worst = std::max(worst, std::abs(o - w));
+      EXPECT_NEAR(o, w, 1e-9) << key.first << "/" << key.second << " " << col;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 1200);  // 222 rows x 7 columns, minus the undefined angles
+  RecordProperty("max_abs_difference", std::to_string(worst));
 }
 
 TEST(Extract, BadInputIsRefusedWithFileAndKey) {

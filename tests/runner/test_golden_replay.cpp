@@ -6,8 +6,10 @@
 // The hashes change only with a deliberate change of behaviour; regenerate them then (the
 // commands are below) and say so in the commit. History:
 //   * recorded before the layout / one-runner redesign (same bytes after it);
-//   * boxes of MOT / track files and of the pipeline kept in double end to end (the pcnc
-//     features' float32 rounding gone, docs/FEATURES.md): every file changed.
+//   * boxes kept in double end to end (core::BoxTlwhPx; the tracker's filtered boxes were
+//     rounded to float32 before the features): every file changed, by precision only — the
+//     same 162 events (kinds, levels, conflict ids, times), the same tracks and pedestrians in
+//     every frame, P(crossing) within 2e-6.
 //
 //   build/p2cws run --input /usr/share/doc/opencv-doc/examples/data/vtest.avi \
 //     --site sites/vtest.yaml --vehicle-reports sites/vtest-obu.jsonl --max-frames 300 \
@@ -31,11 +33,11 @@
 namespace {
 
 constexpr const char* kFramesSha =
-    "928cdb9f05f79b5e3bfbe05ffbb76c1e669877d51287d3c3c477a031b9c1aac9";
+    "73066e0847802ad55c451e73a1cc9fd14a8643664b45a38a6d4b0e3e28be42d5";
 constexpr const char* kEventsSha =
-    "fdf0395d282db6cbae9a6d4ac68f179dc73c200b676bf5ac81e64b10cfb1c3e9";
+    "c6201fb6877d3fb84f56a7ddb903337850537a5900811044a7ff0323723f56b3";
 constexpr const char* kFeaturesSha =
-    "1f851fe00eb8ac59fc648493654055fd6f57beb2a71d1f1dc53ab5329c6c84f6";
+    "3618e80180c21d90cc66bc018c100239a92b3d827c685cb7a20c24f743f25887";
 
 std::string Sha256(const std::string& path) {
   const std::string cmd = "sha256sum '" + path + "' 2>/dev/null";
