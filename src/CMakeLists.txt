@@ -8,8 +8,9 @@ add_library(p2cws_core
   core/geo.cpp
   core/warning.cpp
   core/system.cpp
+  core/yaml_file.cpp
 )
-target_link_libraries(p2cws_core PUBLIC opencv_core spdlog::spdlog)
+target_link_libraries(p2cws_core PUBLIC opencv_core spdlog::spdlog yaml-cpp)
 target_compile_definitions(p2cws_core PRIVATE
   P2CWS_DEFAULT_MODEL_DIR="${P2CWS_MODEL_DIR}"
   P2CWS_DEFAULT_DATA_DIR="${P2CWS_DATA_DIR}"

@@ -79,7 +79,8 @@ CommandRegistrar reg("extract", [](CLI::App& app) {
                   "metric (the paper's equations in metres)");
   cmd->add_option("--video-id", a->video_id,
                   "Value of the `video` column (default: the input's file stem)");
-  cmd->add_option("--max-frames", a->max_frames, "With --video: stop after N frames");
+  cmd->add_option("--max-frames", a->max_frames, "With --video: stop after N frames (N >= 0)")
+      ->check(CLI::NonNegativeNumber);
   cmd->callback([a] { ExtractMain(*a); });
 });
 

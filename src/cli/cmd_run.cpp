@@ -83,7 +83,8 @@ CommandRegistrar reg("run", [](CLI::App& app) {
   cmd->add_option("--pcap", a->pcap,
                   "Also write the ETSI DENMs / CPMs the RSU would send (pcap, GeoNetworking; needs "
                   "the site's reference_position)");
-  cmd->add_option("--max-frames", a->max_frames, "Stop after N frames");
+  cmd->add_option("--max-frames", a->max_frames, "Stop after N frames (N >= 0)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--pose-variant", a->pose_variant, "BlazePose lite | full | heavy");
   cmd->add_option("--threads", a->threads,
                   "Inference threads, set once for the run (0: OpenCV's default)");

@@ -29,7 +29,8 @@ CommandRegistrar reg("serve", [](CLI::App& app) {
       "serve", "Run the road-side unit service: live camera, MQTT, dashboard (docs/SERVICE.md)");
   cmd->add_option("--config", a->config, "Service config YAML (see configs/service.yaml)")
       ->required();
-  cmd->add_option("--run-for", a->run_for_s, "Stop after this many seconds (tests, soak)");
+  cmd->add_option("--run-for", a->run_for_s, "Stop after this many seconds (tests, soak)")
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--http-port", a->http_port, "Override http.port (0: any free port)");
   cmd->callback([a] { ServeMain(*a); });
 });

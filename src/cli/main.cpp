@@ -49,7 +49,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help / --version exit 0; every command-line mistake is a user error: exit 2, like a
+    // bad file (CLI11's own codes, 100+, would mean nothing to a caller).
+    return app.exit(e) == 0 ? 0 : 2;
   } catch (const p2cws::core::Error& e) {
     spdlog::error("{}", e.what());
     return 2;

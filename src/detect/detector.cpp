@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/paths.h"
+#include "core/yaml_file.h"
 #include "nn/model.h"
 
 namespace p2cws::detect {
@@ -83,7 +84,7 @@ void LoadDetectorConfig(const YAML::Node& node, const std::string& where, Detect
   if (!node || node.IsNull()) return;
   if (!node.IsMap()) throw core::Error(where + ": expected a map of detector settings");
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = core::KeyText(kv.first, where);
     const YAML::Node& v = kv.second;
     const std::string at = where + "." + key;
     try {

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/paths.h"
+#include "core/yaml_file.h"
 
 namespace p2cws::pipeline {
 
@@ -19,7 +20,7 @@ void ForKeys(const YAML::Node& node, const std::string& where, F f) {
   if (!node || node.IsNull()) return;
   if (!node.IsMap()) throw core::Error(where + ": expected a map");
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = core::KeyText(kv.first, where);
     const std::string at = where + "." + key;
     try {
       if (!f(key, kv.second, at)) throw core::Error(at + ": unknown key");
@@ -138,7 +139,7 @@ void LoadWarn(const YAML::Node& node, const std::string& where, WarnStageConfig*
   if (!node.IsMap()) throw core::Error(where + ": expected a map");
   YAML::Node engine(YAML::NodeType::Map);
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = core::KeyText(kv.first, where);
     const std::string at = where + "." + key;
     try {
       auto positive = [&](double* v) {
@@ -165,15 +166,7 @@ void LoadWarn(const YAML::Node& node, const std::string& where, WarnStageConfig*
 }
 
 YAML::Node ReadYaml(const std::string& path, const char* what) {
-  try {
-    return YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw core::Error(std::string(what) + " '" + path + "': cannot read file");
-  } catch (const YAML::ParserException& e) {
-    throw core::Error(std::string(what) + " '" + path + "': YAML error at line " +
-                      std::to_string(e.mark.line + 1) + ", column " +
-                      std::to_string(e.mark.column + 1) + ": " + e.msg);
-  }
+  return core::LoadYamlFile(path, what);
 }
 
 // Applies the pipeline sections of `root` to `c`; site keys are accepted when `site_keys_ok`.
@@ -192,7 +185,7 @@ void ApplySections(const YAML::Node& root, const std::string& path, PipelineConf
                                                   "site",
                                                   "description"};
   for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = core::KeyText(kv.first, path);
     const std::string where = path + ": " + key;
     if (key == "detector")
       detect::LoadDetectorConfig(kv.second, where, &c->detector);

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/paths.h"
+#include "core/yaml_file.h"
 #include "nn/model.h"
 
 namespace p2cws::pose {
@@ -20,7 +21,7 @@ void LoadPoseConfig(const YAML::Node& node, const std::string& where, PoseConfig
   if (!node || node.IsNull()) return;
   if (!node.IsMap()) throw core::Error(where + ": expected a map of pose settings");
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = core::KeyText(kv.first, where);
     const std::string at = where + "." + key;
     try {
       if (key == "variant")

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/log_throttle.h"
 #include "core/system.h"
 #include "pipeline/detect_ahead.h"
 
@@ -50,58 +51,128 @@ std::unique_ptr<Runner> Runner::Start(const RunnerConfig& config,
   r->sinks_ = std::move(sinks);
   r->progress_ = std::move(progress);
   r->counters_ = std::make_unique<Counters>();
+  r->start_steady_us_ = core::SteadyMicros();
+  r->info_.input = config.source.uri;
+  r->info_.live = config.runtime.live;
+  if (!config.vehicle_reports_file.empty()) r->LoadReplay();
+  if (!config.runtime.live) {
+    // A file: everything is checked before the first frame, errors go to the caller.
+    r->Begin(io::VideoSource::Open(config.source));
+    return r;
+  }
+  // Live: the camera may not be there yet. The caller's control plane (status, health, signals)
+  // runs from now on; the camera is opened, and the rest started, on a thread of its own.
+  r->starter_ = std::thread([p = r.get()] { p->OpenLoop(); });
+  return r;
+}
 
-  auto source = io::VideoSource::Open(config.source);
-  pipeline::PipelineConfig pc = config.pipeline;
-  if (pc.site) site::CheckImageSize(*pc.site, source->Width(), source->Height(), config.source.uri);
+void Runner::LoadReplay() {
+  const pipeline::PipelineConfig& pc = config_.pipeline;
+  const bool warnings = config_.pipeline_enabled && pc.site && pc.site->ground && pc.warn.enabled;
+  if (!warnings)
+    throw core::Error(config_.vehicle_reports_file +
+                      ": vehicle reports need the warning stage (a site with a ground_plane)");
+  if (!reports_) throw core::Error("runner: vehicle reports need a validator");
+  io::VehicleReportLog log =
+      io::ReadVehicleReportFile(config_.vehicle_reports_file, reports_->Config());
+  for (size_t i = 0; i < log.errors.size(); ++i) {
+    if (i < 10)
+      spdlog::warn("{}", log.errors[i]);
+    else if (i == 10)
+      spdlog::warn("... and {} more bad lines", log.errors.size() - 10);
+  }
+  report_lines_rejected_ = static_cast<int64_t>(log.errors.size());
+  spdlog::info("vehicle reports {}: {} reports, {} lines rejected", config_.vehicle_reports_file,
+               log.reports.size(), log.errors.size());
+  replay_ = std::make_unique<io::VehicleReportReplay>(std::move(log));
+}
+
+void Runner::OpenLoop() {
+  io::VideoSourceConfig sc = config_.source;
+  sc.wait_for_first_frame = false;  // one attempt per call: this loop backs off, and stops
+  double delay_s = std::max(0.1, sc.reconnect_delay_s);
+  core::LogThrottle throttle(3, 60);
+  while (!stop_requested_) {
+    std::unique_ptr<io::VideoSource> source;
+    try {
+      source = io::VideoSource::Open(sc);
+    } catch (const core::Error& e) {
+      {
+        std::lock_guard<std::mutex> lock(start_mu_);
+        camera_problem_ = std::string("camera unavailable: ") + e.what();
+      }
+      if (auto n = throttle.Allow("open"); n >= 0)
+        spdlog::warn("runner: {} (retrying in {:.1f} s){}", e.what(), delay_s, core::Suppressed(n));
+      std::unique_lock<std::mutex> lock(start_mu_);
+      start_cv_.wait_for(lock, std::chrono::duration<double>(delay_s),
+                         [&] { return stop_requested_.load(); });
+      delay_s = std::min(2 * delay_s, std::max(delay_s, sc.reconnect_max_delay_s));
+      continue;
+    }
+    try {
+      Begin(std::move(source));
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(start_mu_);
+      fatal_ = std::current_exception();
+      start_cv_.notify_all();
+    }
+    return;
+  }
+}
+
+void Runner::Begin(std::unique_ptr<io::VideoSource> source) {
+  pipeline::PipelineConfig pc = config_.pipeline;
+  if (pc.site)
+    site::CheckImageSize(*pc.site, source->Width(), source->Height(), config_.source.uri);
   pc.source_fps = source->Fps();
-  pc.live = config.runtime.live;  // the adaptive detect interval acts only on a live source
+  pc.live = config_.runtime.live;  // the adaptive detect interval acts only on a live source
   // Live, OBU and CAM reports carry UNIX time (GNSS): the warning stage reads them at each
   // frame's unix_us. Offline, a recorded file is in the video's own time.
-  pc.reports_unix_time = config.runtime.live;
-  if (config.pipeline_enabled) {
-    r->pipeline_ = pipeline::Pipeline::Create(pc);
-    if (reports) r->pipeline_->SetVehicleReports(reports);
+  pc.reports_unix_time = config_.runtime.live;
+  if (config_.pipeline_enabled) {
+    pipeline_ = pipeline::Pipeline::Create(pc);
+    if (reports_) pipeline_->SetVehicleReports(reports_);
   }
-  if (!config.vehicle_reports_file.empty()) {
-    if (!r->pipeline_ || !r->pipeline_->WarningsActive())
-      throw core::Error(config.vehicle_reports_file +
-                        ": vehicle reports need the warning stage (a site with a ground_plane)");
-    if (!reports) throw core::Error("runner: vehicle reports need a validator");
-    io::VehicleReportLog log =
-        io::ReadVehicleReportFile(config.vehicle_reports_file, reports->Config());
-    for (size_t i = 0; i < log.errors.size(); ++i) {
-      if (i < 10)
-        spdlog::warn("{}", log.errors[i]);
-      else if (i == 10)
-        spdlog::warn("... and {} more bad lines", log.errors.size() - 10);
-    }
-    r->report_lines_rejected_ = static_cast<int64_t>(log.errors.size());
-    spdlog::info("vehicle reports {}: {} reports, {} lines rejected", config.vehicle_reports_file,
-                 log.reports.size(), log.errors.size());
-    r->replay_ = std::make_unique<io::VehicleReportReplay>(std::move(log));
+  info_.input = config_.source.uri;
+  info_.width_px = source->Width();
+  info_.height_px = source->Height();
+  info_.fps = source->Fps();
+  info_.frame_count = source->FrameCount();
+  info_.site = pc.site;
+  info_.pipeline = pipeline_.get();
+  info_.live = config_.runtime.live;
+  for (Sink* s : sinks_) s->Open(info_);
+
+  wall_origin_us_ = core::UnixMicros();
+  steady_origin_us_ = core::SteadyMicros();
+  std::vector<Runtime::SinkFn> fns = {[this](const ProcessedFrame& p) { Count(p); }};
+  for (Sink* s : sinks_) fns.push_back([s](const ProcessedFrame& p) { s->Write(p); });
+  std::unique_ptr<Runtime> rt =
+      Runtime::Start(config_.runtime, std::move(source), MakeStaged(), std::move(fns));
+  std::lock_guard<std::mutex> lock(start_mu_);
+  runtime_ = std::move(rt);
+  camera_problem_.clear();
+  start_cv_.notify_all();
+}
+
+bool Runner::RightSize(const core::Frame& f) {
+  if (f.image_bgr.empty() ||
+      (f.image_bgr.cols == info_.width_px && f.image_bgr.rows == info_.height_px))
+    return true;  // an empty image is the pipeline's to count (a decode failure)
+  ++wrong_size_frames_;
+  last_wrong_size_steady_us_ = core::SteadyMicros();
+  const std::string what = "camera frames are " + std::to_string(f.image_bgr.cols) + "x" +
+                           std::to_string(f.image_bgr.rows) + ", the run started at " +
+                           std::to_string(info_.width_px) + "x" + std::to_string(info_.height_px) +
+                           " (the site's size): frames skipped";
+  {
+    std::lock_guard<std::mutex> lock(start_mu_);
+    wrong_size_problem_ = what;
   }
-
-  RunInfo& info = r->info_;
-  info.input = config.source.uri;
-  info.width_px = source->Width();
-  info.height_px = source->Height();
-  info.fps = source->Fps();
-  info.frame_count = source->FrameCount();
-  info.site = pc.site;
-  info.pipeline = r->pipeline_.get();
-  info.live = config.runtime.live;
-  for (Sink* s : r->sinks_) s->Open(info);
-
-  r->wall_origin_us_ = core::UnixMicros();
-  r->steady_origin_us_ = core::SteadyMicros();
-  r->start_steady_us_ = r->steady_origin_us_;
-  Runner* self = r.get();
-  std::vector<Runtime::SinkFn> fns = {[self](const ProcessedFrame& p) { self->Count(p); }};
-  for (Sink* s : r->sinks_) fns.push_back([s](const ProcessedFrame& p) { s->Write(p); });
-
-  r->runtime_ = Runtime::Start(config.runtime, std::move(source), r->MakeStaged(), std::move(fns));
-  return r;
+  static core::LogThrottle throttle(3, 60);
+  if (auto n = throttle.Allow("size"); n >= 0)
+    spdlog::warn("runner: frame {}: {}{}", f.index, what, core::Suppressed(n));
+  return false;
 }
 
 StagedProcess Runner::MakeStaged() {
@@ -112,7 +183,8 @@ StagedProcess Runner::MakeStaged() {
     staged.depth = 1;
     auto pending = std::make_shared<std::optional<core::Frame>>();
     auto started = std::make_shared<int64_t>(0);
-    staged.start = [pending, started](core::Frame f) {
+    staged.start = [this, pending, started](core::Frame f) {
+      if (!RightSize(f)) return;
       *started = core::SteadyMicros();
       *pending = std::move(f);
     };
@@ -139,7 +211,9 @@ StagedProcess Runner::MakeStaged() {
   } else {
     ahead_ = std::make_unique<pipeline::DetectAhead>(pipeline_.get());
     StagedProcess staged;
-    staged.start = [this](core::Frame f) { ahead_->Push(Stamp(std::move(f))); };
+    staged.start = [this](core::Frame f) {
+      if (RightSize(f)) ahead_->Push(Stamp(std::move(f)));
+    };
     staged.pending = [this] { return ahead_->Pending(); };
     staged.ready = [this] { return ahead_->FrontReady(); };
     staged.set_notify = [this](std::function<void()> notify) {
@@ -223,19 +297,47 @@ void Runner::Count(const ProcessedFrame& p) {
   }
 }
 
-bool Runner::WaitFor(double seconds) const { return runtime_->WaitFor(seconds); }
+Runtime* Runner::Started() const {
+  std::lock_guard<std::mutex> lock(start_mu_);
+  return runtime_.get();
+}
+
+void Runner::CheckStart() const {
+  std::lock_guard<std::mutex> lock(start_mu_);
+  if (fatal_) std::rethrow_exception(fatal_);
+}
+
+bool Runner::WaitFor(double seconds) const {
+  Runtime* rt = nullptr;
+  {
+    std::unique_lock<std::mutex> lock(start_mu_);
+    start_cv_.wait_for(lock, std::chrono::duration<double>(seconds),
+                       [&] { return runtime_ || fatal_; });
+    rt = runtime_.get();
+  }
+  return rt != nullptr && rt->WaitFor(seconds);
+}
 
 void Runner::Finish() {
-  runtime_->Wait();
+  CheckStart();
+  if (Runtime* rt = Started()) rt->Wait();
   Stop();
 }
 
 void Runner::Stop() {
-  if (stopped_ || !runtime_) return;
+  if (stopped_) return;
   stopped_ = true;
-  runtime_->Stop();
-  if (ahead_) ahead_.reset();  // joins the helper thread; the runtime no longer calls it
+  {
+    std::lock_guard<std::mutex> lock(start_mu_);
+    stop_requested_ = true;
+    start_cv_.notify_all();
+  }
+  if (starter_.joinable()) starter_.join();  // an open in progress ends within its timeout
   wall_s_ = static_cast<double>(core::SteadyMicros() - start_steady_us_) / 1e6;
+  Runtime* rt = Started();
+  if (!rt) return;  // the camera never opened: no frame, nothing to close
+  rt->Stop();
+  if (ahead_) ahead_.reset();  // joins the helper thread; the runtime no longer calls it
   RunEnd end;
   end.last_t_us = counters_->last_t_us;
   end.last_unix_us = counters_->last_unix_us;
@@ -250,9 +352,37 @@ void Runner::Stop() {
   }
 }
 
-RuntimeStats Runner::Stats() const { return runtime_->Stats(); }
-bool Runner::Progressing(double within_s) const { return runtime_->Progressing(within_s); }
-const io::VideoSource& Runner::Source() const { return runtime_->Source(); }
+RuntimeStats Runner::Stats() const {
+  if (Runtime* rt = Started()) return rt->Stats();
+  RuntimeStats s;  // the camera is not open yet
+  s.source_state = io::SourceState::kReconnecting;
+  return s;
+}
+
+bool Runner::Progressing(double within_s) const {
+  Runtime* rt = Started();
+  return rt != nullptr && rt->Progressing(within_s);
+}
+
+io::VideoSourceStats Runner::SourceStats() const {
+  Runtime* rt = Started();
+  return rt ? rt->Source().Stats() : io::VideoSourceStats{};
+}
+
+std::vector<std::string> Runner::Problems() const {
+  std::vector<std::string> out;
+  {
+    std::lock_guard<std::mutex> lock(start_mu_);
+    if (!runtime_ && !camera_problem_.empty()) out.push_back(camera_problem_);
+    if (!runtime_ && camera_problem_.empty()) out.push_back("camera: connecting");
+  }
+  const int64_t last = last_wrong_size_steady_us_.load();
+  if (last > 0 && core::SteadyMicros() - last < 2000000) {
+    std::lock_guard<std::mutex> lock(start_mu_);
+    out.push_back(wrong_size_problem_);
+  }
+  return out;
+}
 
 pipeline::PipelineStats Runner::PipelineStatsNow() const {
   std::lock_guard<std::mutex> lock(stats_mu_);
@@ -331,7 +461,8 @@ nlohmann::json Runner::Summary() const {
                   {"detect_interval", st.detect_interval},
                   {"detect_interval_max_seen", st.detect_interval_max_seen},
                   {"tracks_freed", st.tracks_freed},
-                  {"decode_failures", runtime_->Source().Stats().decode_failures},
+                  {"decode_failures", SourceStats().decode_failures},
+                  {"frames_wrong_size", wrong_size_frames_.load()},
                   {"warnings", warnings},
                   {"v2x", nullptr},
                   {"stages", stages},

@@ -21,19 +21,25 @@
 //   Inputs : RunnerConfig; sinks (not owned, must outlive the runner); a vehicle report
 //            validator (not owned; may be null) that the pipeline's warning stage reads.
 //   Outputs: sinks' Write() for every processed frame on the publisher thread; Summary().
-//   Errors : Start() throws core::Error for a source that cannot be opened, a site whose image
-//            size is not the source's, a bad pipeline config or model. Per-frame failures are
-//            counted (stages, decode, sinks), never fatal.
+//   Errors : offline, Start() throws core::Error for a source that cannot be opened, a site
+//            whose image size is not the source's, a bad pipeline config or model. Live, Start()
+//            returns at once and the camera is opened on a thread of the runner's, retried with
+//            backoff for as long as it takes (Problems() says why it is not open); what fails
+//            after it opened is thrown by CheckStart(). Per-frame failures are counted (stages,
+//            decode, sinks, frames whose size is not the site's), never fatal.
 //   Threads: Start / WaitFor / Stop / Finish / Summary from one thread; Stats(),
 //            PipelineStatsNow() and Progressing() from any.
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
+#include <exception>
 #include <functional>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "io/vehicle_report.h"
@@ -109,19 +115,28 @@ class Runner {
 
   // Waits at most `seconds`; true when the source has ended and every frame was published.
   bool WaitFor(double seconds) const;
+  // Live: throws what made the start fail after the camera opened (a site whose image size is
+  // not the camera's, a model that cannot load); nothing while it is still connecting.
+  void CheckStart() const;
   // Stops the source and the threads (what they hold is finished and published), then closes
   // the sinks. Idempotent.
   void Stop();
   // Waits for the source to end, then Stop().
   void Finish();
 
+  // Before the camera opens: zeros, source state kReconnecting.
   RuntimeStats Stats() const;
   bool Progressing(double within_s) const;
-  const io::VideoSource& Source() const;
+  io::VideoSourceStats SourceStats() const;
+  // What makes the unit degraded now: the camera not (yet) open and why, frames of another size
+  // than the site's in the last 2 s. Empty when all is well.
+  std::vector<std::string> Problems() const;
   // A copy of the pipeline's counters, updated after each frame (default-constructed without a
   // pipeline).
   pipeline::PipelineStats PipelineStatsNow() const;
-  const pipeline::Pipeline* Pipeline() const { return pipeline_.get(); }
+  // The pipeline (null before the camera opened or when disabled) and what the sinks were told
+  // (valid once started).
+  const pipeline::Pipeline* Pipeline() const { return Started() ? pipeline_.get() : nullptr; }
   const RunInfo& Info() const { return info_; }
 
   // The run's summary (summary.json, docs/OUTPUTS.md): frames, time, per-stage timings and
@@ -130,6 +145,11 @@ class Runner {
 
  private:
   Runner() = default;
+  void LoadReplay();
+  void OpenLoop();                                      // live: open the camera, then Begin()
+  void Begin(std::unique_ptr<io::VideoSource> source);  // pipeline, sinks, threads
+  Runtime* Started() const;                             // null until Begin() is done
+  bool RightSize(const core::Frame& f);  // false: counted, logged (throttled), to be skipped
   // The worker's steps: one frame at a time (Process, or no pipeline) or DetectAhead.
   StagedProcess MakeStaged();
   core::Frame Stamp(core::Frame f) const;
@@ -147,7 +167,16 @@ class Runner {
   std::unique_ptr<pipeline::DetectAhead> ahead_;
   std::unique_ptr<io::VehicleReportReplay> replay_;
   int64_t report_lines_rejected_ = 0;
-  std::unique_ptr<Runtime> runtime_;
+  std::unique_ptr<Runtime> runtime_;  // set once by Begin() (start_mu_)
+  std::thread starter_;               // live: OpenLoop()
+  std::atomic<bool> stop_requested_{false};
+  mutable std::mutex start_mu_;
+  mutable std::condition_variable start_cv_;
+  std::string camera_problem_;  // why the camera is not open yet
+  std::exception_ptr fatal_;    // what ended the live start
+  std::atomic<int64_t> wrong_size_frames_{0};
+  std::atomic<int64_t> last_wrong_size_steady_us_{0};
+  std::string wrong_size_problem_;
   int64_t wall_origin_us_ = 0, steady_origin_us_ = 0;
   int64_t start_steady_us_ = 0;
   double wall_s_ = 0;

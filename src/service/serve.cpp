@@ -36,10 +36,12 @@ core::LogThrottle& Throttle() {
   return t;
 }
 
-json HealthJson(const ServeConfig& c, const runner::RuntimeStats& rt, const MqttLink* link,
-                bool progressing) {
+json HealthJson(const ServeConfig& c, const runner::Runner& runner, const MqttLink* link) {
+  const runner::RuntimeStats rt = runner.Stats();
+  const bool progressing = runner.Progressing(c.watchdog_progress_s);
   json reasons = json::array();
-  if (rt.source_state != io::SourceState::kOk) {
+  for (const std::string& p : runner.Problems()) reasons.push_back(p);
+  if (rt.source_state != io::SourceState::kOk && reasons.empty()) {
     reasons.push_back(std::string("camera ") + io::SourceStateName(rt.source_state));
   }
   if (rt.frames_processed == 0) {
@@ -73,6 +75,7 @@ std::string ControlLoop(const ServeConfig& c, const runner::Runner& runner, Mqtt
   auto last_status = std::chrono::steady_clock::now() - std::chrono::hours(1);
   auto last_watchdog = last_status;
   while (true) {
+    runner.CheckStart();  // live: what failed once the camera opened ends the service (exit 2)
     if (runner.WaitFor(0.1)) return "source ended";
     const auto now = std::chrono::steady_clock::now();
     if (g_signal_stop || (stop && *stop)) return "signal";
@@ -93,7 +96,7 @@ std::string ControlLoop(const ServeConfig& c, const runner::Runner& runner, Mqtt
     if (now - last_status < std::chrono::duration<double>(c.status_period_s)) continue;
     last_status = now;
     const runner::RuntimeStats rs = runner.Stats();
-    json h = HealthJson(c, rs, link, progressing);
+    json h = HealthJson(c, runner, link);
     if (link) {
       json status = h;
       status["state"] = h["healthy"].get<bool>() ? "online" : "degraded";
@@ -137,7 +140,7 @@ runner::RunnerConfig RunnerConfigOf(const ServeConfig& c) {
 void AddServiceSummary(const runner::Runner& runner, const MqttStats& mqtt,
                        const io::VehicleReportStats& reports, int64_t emitted, json* s) {
   const runner::RuntimeStats rt = runner.Stats();
-  const io::VideoSourceStats src = runner.Source().Stats();
+  const io::VideoSourceStats src = runner.SourceStats();
   (*s)["runtime"] = {{"captured", rt.frames_in},
                      {"processed", rt.frames_processed},
                      {"dropped_capture", rt.dropped_capture},
@@ -187,6 +190,22 @@ struct RecordSinks {
 
 json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer producer) {
   const auto t0 = std::chrono::steady_clock::now();
+  // SIGTERM / SIGINT from the first instant: a stop while models load or the camera is away
+  // still ends with the summary and exit 0.
+  g_signal_stop = false;
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  struct sigaction old_term {
+  }, old_int{};
+  sigaction(SIGTERM, &sa, &old_term);
+  sigaction(SIGINT, &sa, &old_int);
+  struct RestoreSignals {
+    struct sigaction *term, *intr;
+    ~RestoreSignals() {
+      sigaction(SIGTERM, term, nullptr);
+      sigaction(SIGINT, intr, nullptr);
+    }
+  } restore{&old_term, &old_int};
   // Site: its reference position lets OBUs send lat/lon, and V2X positions are relative to it.
   std::optional<site::Site> site;
   if (!c.site_path.empty()) site = site::LoadSite(c.site_path);
@@ -228,14 +247,14 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
   auto health = [&]() -> json {
     runner::Runner* r = rt_ptr.load();
     if (r == nullptr) return {{"healthy", false}, {"reasons", {"starting"}}};
-    return HealthJson(c, r->Stats(), link.get(), r->Progressing(c.watchdog_progress_s));
+    return HealthJson(c, *r, link.get());
   };
   auto metrics = [&]() -> std::string {
     runner::Runner* r = rt_ptr.load();
     if (r == nullptr) return "p2cws_up 1\n";
     const MqttStats ms = link ? link->Stats() : MqttStats{};
     std::string text =
-        MetricsText(r->Stats(), r->Source().Stats(), link ? &ms : nullptr,
+        MetricsText(r->Stats(), r->SourceStats(), link ? &ms : nullptr,
                     link ? link->State() : BrokerState::kDisconnected, reports.Stats(),
                     reports.NumVehicles(), live_ptr ? live_ptr->Emitted() : 0);
     if (r->Pipeline()) text += PipelineMetricsText(r->PipelineStatsNow());
@@ -248,21 +267,6 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
   if (v2x) sinks.push_back(&*v2x);
   std::optional<RecordSinks> record;
   if (!c.record_dir.empty()) record.emplace(c).Add(c, &sinks);
-
-  g_signal_stop = false;
-  struct sigaction sa {};
-  sa.sa_handler = OnStopSignal;
-  struct sigaction old_term {
-  }, old_int{};
-  sigaction(SIGTERM, &sa, &old_term);
-  sigaction(SIGINT, &sa, &old_int);
-  struct RestoreSignals {
-    struct sigaction *term, *intr;
-    ~RestoreSignals() {
-      sigaction(SIGTERM, term, nullptr);
-      sigaction(SIGINT, intr, nullptr);
-    }
-  } restore{&old_term, &old_int};
 
   spdlog::info("serve: opening source {}", c.source.uri);
   std::unique_ptr<runner::Runner> runner = runner::Runner::Start(rc, &reports, sinks);

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/paths.h"
+#include "core/yaml_file.h"
 #include "service/serve.h"
 
 namespace p2cws::service {
@@ -30,7 +31,8 @@ struct Section {
     if (Absent()) return;
     if (!node.IsMap()) throw core::Error(file + ": " + prefix + ": expected a map");
     for (const auto& kv : node) {
-      const std::string k = kv.first.as<std::string>();
+      const std::string k = core::KeyText(
+          kv.first, prefix.empty() ? file : file + ": " + prefix.substr(0, prefix.size() - 1));
       if (!allowed.count(k)) Fail(k, "unknown key");
     }
   }
@@ -210,6 +212,7 @@ void LoadRuntime(const Section& top, const std::string& path, ServeConfig* cp) {
   rt.Get("live", &c.runtime.live);
   rt.Get("publish_queue", &c.runtime.publish_queue);
   rt.Get("max_frames", &c.runtime.max_frames);
+  if (c.runtime.max_frames < -1) rt.Fail("max_frames", "must be >= 0 (or -1: no limit)");
   rt.Get("pipeline_threads", &c.pipeline_threads);
   if (c.pipeline_threads != 1 && c.pipeline_threads != 2)
     rt.Fail("pipeline_threads", "must be 1 or 2");
@@ -227,15 +230,7 @@ void LoadRecord(const Section& top, const std::string& path, ServeConfig* cp) {
 }  // namespace
 
 ServeConfig LoadServeConfig(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw core::Error("service config '" + path + "': cannot read file");
-  } catch (const YAML::ParserException& e) {
-    throw core::Error("service config '" + path + "': YAML error at line " +
-                      std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
+  const YAML::Node root = core::LoadYamlFile(path, "service config");
   if (!root.IsMap()) throw core::Error("service config '" + path + "': top level must be a map");
   ServeConfig c;
   c.path = path;
@@ -256,6 +251,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
   top.Positive("watchdog_progress_s", &c.watchdog_progress_s);
   top.Positive("status_period_s", &c.status_period_s);
   top.Get("run_for_s", &c.run_for_s);
+  if (!(c.run_for_s >= 0) || !std::isfinite(c.run_for_s)) top.Fail("run_for_s", "must be >= 0");
 
   LoadSource(top, path, &c);
   LoadPipeline(top, path, &c);

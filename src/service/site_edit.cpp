@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/yaml_file.h"
 #include "site/site.h"
 
 namespace p2cws::service {
@@ -26,7 +27,7 @@ json YamlToJson(const YAML::Node& n) {
     }
     case YAML::NodeType::Map: {
       json o = json::object();
-      for (const auto& kv : n) o[kv.first.as<std::string>()] = YamlToJson(kv.second);
+      for (const auto& kv : n) o[core::KeyText(kv.first, "site")] = YamlToJson(kv.second);
       return o;
     }
     case YAML::NodeType::Scalar: {

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/yaml_file.h"
 
 namespace p2cws::site {
 
@@ -97,7 +98,7 @@ void CheckKeys(const std::string& path, const YAML::Node& map, const std::string
                const std::set<std::string>& known) {
   if (!map.IsMap()) Fail(path, map, where, "expected a map");
   for (const auto& kv : map) {
-    const std::string k = kv.first.as<std::string>();
+    const std::string k = core::KeyText(kv.first, where.empty() ? path : path + ": " + where);
     if (!known.count(k)) {
       std::string list;
       for (const auto& s : known) list += (list.empty() ? "" : ", ") + s;
@@ -494,14 +495,7 @@ Site ParseSite(const YAML::Node& root, const std::string& path) {
 }
 
 Site LoadSite(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw core::Error("site '" + path + "': cannot read file");
-  } catch (const YAML::ParserException& e) {
-    throw core::Error(path + ":" + std::to_string(e.mark.line + 1) + ": YAML error: " + e.msg);
-  }
+  const YAML::Node root = core::LoadYamlFile(path, "site");
   if (!root.IsMap()) throw core::Error(path + ": a site file is a YAML map");
   std::set<std::string> known = {"name",
                                  "image_size_px",

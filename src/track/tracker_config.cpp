@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/yaml_file.h"
 #include "track/tracker.h"
 
 namespace p2cws::track {
@@ -91,7 +92,7 @@ void Collect(const YAML::Node& node, const std::string& path, bool with_groups, 
   if (!node || node.IsNull()) return;
   if (!node.IsMap()) throw core::Error(Where(path, node) + ": expected a map of tracker settings");
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = core::KeyText(kv.first, path);
     const std::string key_path = path + "." + key;
     if (with_groups && (key == "pedestrian" || key == "vehicle")) {
       (*groups)[key] = {key_path, kv.second};
@@ -101,7 +102,7 @@ void Collect(const YAML::Node& node, const std::string& path, bool with_groups, 
       if (kv.second.IsNull()) continue;
       if (!kv.second.IsMap()) throw core::Error(Where(key_path, kv.second) + ": expected a map");
       for (const auto& kk : kv.second) {
-        const std::string sub = kk.first.as<std::string>();
+        const std::string sub = core::KeyText(kk.first, key_path);
         if (std::find(KalmanKeys().begin(), KalmanKeys().end(), sub) == KalmanKeys().end()) {
           std::string allowed;
           for (const auto& k : KalmanKeys()) allowed += (allowed.empty() ? "" : ", ") + k;

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/yaml_file.h"
 
 namespace p2cws::warn {
 namespace {
@@ -141,7 +142,7 @@ void Apply(const YAML::Node& node, const std::string& path, const std::vector<Pa
   if (!node || node.IsNull()) return;
   if (!node.IsMap()) throw core::Error(path + Line(node) + ": expected a map of parameters");
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = core::KeyText(kv.first, path);
     const std::string key_path = path + "." + key;
     if (group && group(key, kv.second)) continue;
     const Param* param = nullptr;

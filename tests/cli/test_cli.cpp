@@ -137,6 +137,40 @@ TEST(BadInput, CorruptModelFileIsAClearError) {
   EXPECT_NE(r.out.find(dir + "/centernet.onnx"), std::string::npos) << r.out;
 }
 
+// The exit-code contract (docs/TESTING.md): 0 ok, 2 for every user error — a bad option value
+// included — with a message naming the option, file, key or line.
+TEST(BadInput, ExitCodeContract) {
+  P2CWS_REQUIRE_BINARY();
+  const std::string dir = TempDir("exit");
+  testing::CliResult r = P2cws("run --max-frames abc --out " + dir);
+  EXPECT_EQ(r.status, 2) << r.out;  // CLI11 alone: 105+
+  EXPECT_NE(r.out.find("--max-frames"), std::string::npos) << r.out;
+  r = P2cws("run --max-frames -5 --out " + dir);  // once "no limit"
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--max-frames"), std::string::npos) << r.out;
+  r = P2cws("serve --config " + dir + "/none.yaml --run-for -1");
+  EXPECT_EQ(r.status, 2) << r.out;
+  r = P2cws("--help");
+  EXPECT_EQ(r.status, 0) << r.out;
+  // A map key that is a list: named with its line, not "bad conversion" and exit 3.
+  std::ofstream(dir + "/key.yaml") << "image_size_px: [768, 576]\n? [a, b]\n: 1\n";
+  r = P2cws("site check --site " + dir + "/key.yaml");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("key.yaml: line 2: a key must be a plain name"), std::string::npos) << r.out;
+  std::ofstream(dir + "/key-serve.yaml") << "rsu_id: x\nsource: {uri: demo, {a: 1}: 2}\n";
+  r = P2cws("serve --config " + dir + "/key-serve.yaml");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("key-serve.yaml: source: line 2: a key must be a plain name"),
+            std::string::npos)
+      << r.out;
+  // Deep nesting: yaml-cpp's guard, said as such.
+  std::ofstream(dir + "/deep.yaml")
+      << "a: " << std::string(3000, '[') << std::string(3000, ']') << "\n";
+  r = P2cws("site check --site " + dir + "/deep.yaml");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("deep.yaml': nested deeper than"), std::string::npos) << r.out;
+}
+
 TEST(BadInput, ImageWithoutPeopleGivesAnEmptyResult) {
   P2CWS_REQUIRE_BINARY();
   P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));

@@ -4,6 +4,7 @@
 // closed with the last frame's times. No models: the pipeline is off.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
@@ -101,6 +102,48 @@ TEST(RunnerTime, LiveUnixTimeIsTheArrivalOnTheWallClock) {
     if (i > 0) EXPECT_GE(sink.unix_us[i], sink.unix_us[i - 1]);  // monotonic
   }
   EXPECT_TRUE(sink.end.live);
+}
+
+// A frame of another size mid-stream (a camera that came back at another resolution, a folder
+// with one odd image) is counted and skipped, never run through a site of the first size; the
+// unit says why it is degraded while it lasts.
+TEST(RunnerTime, FrameOfAnotherSizeIsCountedAndSkipped) {
+  const std::string dir = ImageFolder("runner-size", 5);
+  cv::imwrite(dir + "/002.png", cv::Mat(24, 32, CV_8UC3, cv::Scalar(1, 2, 3)));
+  RecordingSink sink;
+  auto r = Runner::Start(Config(dir, false), nullptr, {&sink});
+  ASSERT_TRUE(r->WaitFor(20));
+  const auto problems = r->Problems();
+  r->Stop();
+  EXPECT_EQ(sink.index, (std::vector<int64_t>{0, 1, 3, 4}));
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].find("32x24"), std::string::npos) << problems[0];
+  EXPECT_NE(problems[0].find("64x48"), std::string::npos) << problems[0];
+  EXPECT_EQ(r->Summary()["frames_wrong_size"], 1);
+  EXPECT_EQ(r->Summary()["frames"], 4);
+}
+
+// Live with a camera that is not there: Start() returns at once, the runner says why it is not
+// running, and Stop() ends it promptly — the service's control plane never waits for a camera.
+TEST(RunnerTime, LiveCameraAbsentDoesNotBlock) {
+  RunnerConfig c = Config("rtsp://127.0.0.1:9/absent", true);
+  c.source.open_timeout_s = 1;
+  c.source.reconnect_delay_s = 0.2;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto r = Runner::Start(c, nullptr, {});
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 0.5);
+  EXPECT_FALSE(r->WaitFor(1.5));
+  EXPECT_FALSE(r->Progressing(5));
+  EXPECT_EQ(r->Stats().source_state, io::SourceState::kReconnecting);
+  const auto problems = r->Problems();
+  ASSERT_FALSE(problems.empty());
+  EXPECT_NE(problems[0].find("camera unavailable"), std::string::npos) << problems[0];
+  EXPECT_NE(problems[0].find("absent"), std::string::npos) << problems[0];
+  r->CheckStart();  // nothing fatal: still connecting
+  r->Stop();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  EXPECT_EQ(r->Summary()["frames"], 0);
+  EXPECT_EQ(r->Summary()["input"], "rtsp://127.0.0.1:9/absent");
 }
 
 }  // namespace
