@@ -7,3 +7,7 @@ p2cws_add_test(test_fusion SOURCES test_fusion.cpp LIBS p2cws_service)
 p2cws_add_test(test_serve SOURCES test_serve.cpp LIBS p2cws_core p2cws_site p2cws_v2x
   PkgConfig::MOSQUITTO_TEST nlohmann_json::nlohmann_json)
 add_dependencies(test_serve p2cws)
+# Start-up with the camera away: status, stop on --run-for and SIGTERM (the p2cws binary).
+p2cws_add_test(test_serve_boot SOURCES test_serve_boot.cpp LIBS PkgConfig::MOSQUITTO_TEST
+  nlohmann_json::nlohmann_json)
+add_dependencies(test_serve_boot p2cws)
