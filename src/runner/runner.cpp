@@ -146,7 +146,7 @@ void Runner::Begin(std::unique_ptr<io::VideoSource> source) {
   wall_origin_us_ = core::UnixMicros();
   steady_origin_us_ = core::SteadyMicros();
   std::vector<Runtime::SinkFn> fns = {[this](const ProcessedFrame& p) { Count(p); }};
-  for (Sink* s : sinks_) fns.push_back([s](const ProcessedFrame& p) { s->Write(p); });
+  for (Sink* s : sinks_) fns.emplace_back([s](const ProcessedFrame& p) { s->Write(p); });
   std::unique_ptr<Runtime> rt =
       Runtime::Start(config_.runtime, std::move(source), MakeStaged(), std::move(fns));
   std::lock_guard<std::mutex> lock(start_mu_);

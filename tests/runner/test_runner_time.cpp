@@ -20,7 +20,7 @@ namespace {
 // A folder of `n` small images (10 fps: the image-folder source's default rate is checked
 // through t_us differences, not assumed).
 std::string ImageFolder(const std::string& name, int n) {
-  const std::string dir = ::testing::TempDir() + "/" + name;
+  std::string dir = ::testing::TempDir() + "/" + name;
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   for (int i = 0; i < n; ++i) {
