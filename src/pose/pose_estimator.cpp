@@ -45,7 +45,9 @@ void LoadPoseConfig(const YAML::Node& node, const std::string& where, PoseConfig
 }
 
 SquareRoi RoiFromBox(const core::BoxTlwhPx& box, float roi_scale) {
-  return {box.CenterX(), box.CenterY(), std::max(box.w, box.h) * roi_scale};
+  // The ROI is float (the crop's affine map); the box is double (core::BoxTlwhPx).
+  return {static_cast<float>(box.CenterX()), static_cast<float>(box.CenterY()),
+          static_cast<float>(std::max(box.w, box.h) * roi_scale)};
 }
 
 void CropSquare(const cv::Mat& image, const SquareRoi& roi, int size, cv::Mat* out) {

@@ -374,7 +374,7 @@ std::vector<std::string> Runner::Problems() const {
   {
     std::lock_guard<std::mutex> lock(start_mu_);
     if (!runtime_ && !camera_problem_.empty()) out.push_back(camera_problem_);
-    if (!runtime_ && camera_problem_.empty()) out.push_back("camera: connecting");
+    if (!runtime_ && camera_problem_.empty()) out.emplace_back("camera: connecting");
   }
   const int64_t last = last_wrong_size_steady_us_.load();
   if (last > 0 && core::SteadyMicros() - last < 2000000) {

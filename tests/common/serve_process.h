@@ -2,10 +2,10 @@
 // by CTest): stdout and stderr into CONFIG.out / CONFIG.err, a signal and the exit status.
 #pragma once
 
-#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <string>

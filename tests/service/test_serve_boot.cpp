@@ -23,7 +23,7 @@ using p2cws::testing::ServeProcess;
 using p2cws::testing::WaitFor;
 
 std::string AbsentCameraConfig(const std::string& name, int broker_port) {
-  const std::string cfg = ::testing::TempDir() + "/" + name + ".yaml";
+  std::string cfg = ::testing::TempDir() + "/" + name + ".yaml";
   std::ofstream(cfg) << "rsu_id: " << name << "\n"
                      << "source: {uri: 'rtsp://127.0.0.1:9/absent', open_timeout_s: 1,"
                         " reconnect_delay_s: 0.5}\n"
