@@ -7,3 +7,9 @@ p2cws_add_test(test_fusion SOURCES test_fusion.cpp LIBS p2cws_service)
 p2cws_add_test(test_serve SOURCES test_serve.cpp LIBS p2cws_core p2cws_site p2cws_v2x
   PkgConfig::MOSQUITTO_TEST nlohmann_json::nlohmann_json)
 add_dependencies(test_serve p2cws)
+# The site editor's save path (service/site_edit.h, atomic_file.h).
+p2cws_add_test(test_site_edit SOURCES test_site_edit.cpp LIBS p2cws_service p2cws_site yaml-cpp)
+# The committed fuzz corpus of the editor's JSON -> YAML path, replayed in the normal build.
+p2cws_add_test(test_site_json_corpus SOURCES test_site_json_corpus.cpp LIBS p2cws_service
+  p2cws_site yaml-cpp)
+target_include_directories(test_site_json_corpus PRIVATE ${CMAKE_SOURCE_DIR}/tests/fuzz)
