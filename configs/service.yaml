@@ -39,6 +39,19 @@ http:
   bind: 127.0.0.1                 # loopback only; put a reverse proxy in front for remote access
   port: 8080
   jpeg_rate_hz: 5
+  allowed_hosts: []               # names besides the bind address, localhost, 127.0.0.1, [::1]
+                                  # (e.g. [rsu-7.example, "proxy.example:8443"]); others get 421
+  auth:
+    enabled: true                 # false: anyone reaching the port may change the site (loopback only!)
+    # token_file: /var/lib/p2cws/dashboard.token   # default <state_dir>/dashboard.token, made 0600
+  threads: 32                     # request workers; slow clients never hold one (docs/SERVICE.md)
+  header_timeout_s: 5             # request head complete within this of the accept, else 408
+  request_timeout_s: 10           # whole request (body too) within this, else 408
+  max_connections: 512            # waiting for their request, all clients
+  max_connections_per_client: 128 # open per client address (its oldest waiting one makes room)
+
+# state_dir: /var/lib/p2cws       # kept across restarts (the dashboard token); default
+                                  # /var/lib/p2cws when writable, else ./var
 
 v2x:                              # ETSI DENM/CPM out, CAM in (docs/V2X.md); needs site.reference_position
   enabled: false                  # the section alone turns it on; false keeps it off

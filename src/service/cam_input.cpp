@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "core/system.h"
+#include "service/metrics.h"
 #include "v2x/cam_receiver.h"
 #include "v2x/udp.h"
 
@@ -29,6 +30,10 @@ void CamInput::Loop() {
     if (!d) continue;
     const int64_t now_us = core::UnixMicros();
     const auto res = receiver_->Receive(d->bytes.data(), d->bytes.size(), now_us);
+    {
+      std::lock_guard<std::mutex> lock(live_mu_);
+      live_ = receiver_->stats();
+    }
     if (!res.report) continue;
     const v2x::VehicleReport& v = *res.report;
     io::VehicleReport r;
@@ -53,6 +58,15 @@ nlohmann::json CamInput::Stats() const {
           {"cam_accepted", receiver_->stats().accepted},
           {"cam_rejected", receiver_->stats().rejected_total()},
           {"cam_reports_accepted", submitted_.load()}};
+}
+
+std::string CamInput::MetricsText() const {
+  v2x::CamReceiverStats s;
+  {
+    std::lock_guard<std::mutex> lock(live_mu_);
+    s = live_;
+  }
+  return CamMetricsText(s, submitted_.load());
 }
 
 }  // namespace p2cws::service

@@ -5,16 +5,17 @@
 
 #include <atomic>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 
 #include "core/geo.h"
 #include "io/vehicle_report.h"
+#include "v2x/cam_receiver.h"
 
 namespace p2cws::v2x {
 class UdpReceiver;
-class CamReceiver;
 }  // namespace p2cws::v2x
 
 namespace p2cws::service {
@@ -30,6 +31,9 @@ class CamInput {
   void Stop();
   // cam_received, cam_accepted, cam_rejected, cam_reports_accepted.
   nlohmann::json Stats() const;
+  // The counters so far, from any thread (a copy the receiving thread refreshes per datagram):
+  // Prometheus text (service/metrics.h CamMetricsText).
+  std::string MetricsText() const;
 
  private:
   void Loop();
@@ -38,6 +42,8 @@ class CamInput {
   io::VehicleReportValidator* reports_;
   std::atomic<bool> stop_{false};
   std::atomic<int64_t> submitted_{0};
+  mutable std::mutex live_mu_;
+  v2x::CamReceiverStats live_;  // guarded by live_mu_
   std::thread thread_;
 };
 

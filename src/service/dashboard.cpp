@@ -5,10 +5,15 @@
 
 #include <chrono>
 #include <opencv2/imgcodecs.hpp>
+#include <thread>
 
 #include "core/error.h"
+#include "core/log_throttle.h"
 #include "core/system.h"
+#include "service/http_policy.h"
+#include "service/http_router.h"
 #include "service/site_edit.h"
+#include "service/site_json.h"
 
 namespace p2cws::service {
 namespace {
@@ -39,31 +44,132 @@ json PedestrianJson(const PedestrianObject& p) {
       {"crosswalk_id", p.crosswalk_id.empty() ? json(nullptr) : json(p.crosswalk_id)}};
 }
 
+const char* RejectName(Dashboard::Reject r) {
+  switch (r) {
+    case Dashboard::Reject::kHost:
+      return "host";
+    case Dashboard::Reject::kContentType:
+      return "content_type";
+    case Dashboard::Reject::kOrigin:
+      return "origin";
+    case Dashboard::Reject::kAuth:
+      return "auth";
+    case Dashboard::Reject::kTooDeep:
+      return "too_deep";
+    default:
+      return "bad_json";
+  }
+}
+
+core::LogThrottle& Throttle() {
+  static core::LogThrottle t(3, 60);
+  return t;
+}
+
+// The pages themselves: scripts inline, nothing from elsewhere, never inside a frame (a page on
+// another origin could otherwise overlay the editor and steer clicks).
+void SendPage(httplib::Response& res, const char* html) {
+  res.set_header("Content-Security-Policy",
+                 "default-src 'self'; script-src 'self' 'unsafe-inline'; style-src 'self' "
+                 "'unsafe-inline'; img-src 'self' data:; frame-ancestors 'none'");
+  res.set_content(html, "text/html; charset=utf-8");
+}
+
 }  // namespace
+
+std::string Dashboard::Refuse(Reject reason, const std::string& client, const std::string& why) {
+  ++rejected_[static_cast<int>(reason)];
+  if (auto n = Throttle().Allow(std::string("refuse-") + RejectName(reason)); n >= 0) {
+    spdlog::warn("dashboard: refused a request from {}: {}{}", client, why, core::Suppressed(n));
+  }
+  return why;
+}
+
+std::string Dashboard::RejectMetricsText() const {
+  std::string o =
+      "# HELP p2cws_http_rejected_total Dashboard requests refused, by reason\n"
+      "# TYPE p2cws_http_rejected_total counter\n";
+  for (int i = 0; i < static_cast<int>(Reject::kCount); ++i) {
+    o += std::string("p2cws_http_rejected_total{reason=\"") + RejectName(static_cast<Reject>(i)) +
+         "\"} " + std::to_string(rejected_[i].load()) + "\n";
+  }
+  return o;
+}
 
 std::unique_ptr<Dashboard> Dashboard::Start(const DashboardConfig& config, HealthFn health,
                                             MetricsFn metrics) {
+  const std::string where = (config.config_file.empty() ? "" : config.config_file + ": ") + "http";
   if (config.port < 0 || config.port > 65535) {
-    throw core::Error("http: 'port' " + std::to_string(config.port) + " outside 0-65535");
+    throw core::Error(where + ".port: " + std::to_string(config.port) + " outside 0-65535");
   }
-  if (!(config.jpeg_rate_hz > 0)) throw core::Error("http: 'jpeg_rate_hz' must be > 0");
+  if (!(config.jpeg_rate_hz > 0)) throw core::Error(where + ".jpeg_rate_hz: must be > 0");
   std::unique_ptr<Dashboard> d(new Dashboard());
   d->config_ = config;
   d->health_ = std::move(health);
   d->metrics_ = std::move(metrics);
-  d->server_ = std::make_unique<httplib::Server>();
-  httplib::Server& srv = *d->server_;
-  Dashboard* self = d.get();
+  if (config.auth_enabled) {
+    if (config.token_file.empty()) throw core::Error(where + ".auth.token_file: is required");
+    bool created = false;
+    try {
+      d->token_ = LoadOrCreateToken(config.token_file, &created);
+    } catch (const core::Error& e) {
+      throw core::Error(where + ".auth.token_file: " + e.what());
+    }
+    spdlog::info("dashboard: saving the site needs the bearer token in {}{}", config.token_file,
+                 created ? " (new)" : "");
+  } else {
+    spdlog::warn("dashboard: http.auth is disabled: anyone who can reach {} can change the site",
+                 config.bind_address);
+  }
+  d->router_ = std::make_unique<HttpRouter>();
+  httplib::Server& srv = *d->router_;
   srv.set_payload_max_length(config.max_body_bytes);
-  srv.set_read_timeout(5, 0);
-  srv.set_write_timeout(5, 0);
+  srv.set_default_headers({{"X-Content-Type-Options", "nosniff"},
+                           {"X-Frame-Options", "DENY"},
+                           {"Referrer-Policy", "no-referrer"}});
+  d->AddPageRoutes();
+  d->AddApiRoutes();
+  d->AddSiteRoutes();
+  srv.set_exception_handler(
+      [](const httplib::Request& req, httplib::Response& res, const std::exception_ptr& ep) {
+        try {
+          std::rethrow_exception(ep);
+        } catch (const std::exception& e) {  // logged, not shown: it may name local paths
+          spdlog::warn("dashboard: {} {} failed: {}", req.method, req.path, e.what());
+        } catch (...) {
+        }
+        SendJson(res, {{"error", "internal error"}}, 500);
+      });
+  d->allowed_hosts_ = AllowedHosts(config.bind_address, config.allowed_hosts);
+  d->port_ = config.port;  // port 0: known once bound, before anyone can know it
+  d->front_ = HttpFront::Start(config.bind_address, config.port, config.limits, d->router_.get());
+  d->port_ = d->front_->Port();
+  spdlog::info("dashboard: http://{}:{}/", config.bind_address, d->port_);
+  return d;
+}
 
+void Dashboard::AddPageRoutes() {
+  Dashboard* self = this;
+  httplib::Server& srv = *router_;
+  // Every request, every route: the Host must name this unit (DNS rebinding sends another).
+  srv.set_pre_routing_handler([self](const httplib::Request& req, httplib::Response& res) {
+    if (req.get_header_value_count("Host") != 1) {  // RFC 9112 §3.2
+      self->Refuse(Reject::kHost, req.remote_addr, "no Host header, or several");
+      SendJson(res, {{"error", "exactly one Host header is required"}}, 400);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (!HostAllowed(req.get_header_value("Host"), self->allowed_hosts_, self->port_)) {
+      self->Refuse(Reject::kHost, req.remote_addr, "Host not served here");
+      SendJson(res, {{"error", "misdirected request: this Host is not served here"}}, 421);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
   srv.Get("/", [](const httplib::Request&, httplib::Response& res) {
-    res.set_content(DashboardPageHtml(), "text/html; charset=utf-8");
+    SendPage(res, DashboardPageHtml());
   });
-  srv.Get("/editor", [](const httplib::Request&, httplib::Response& res) {
-    res.set_content(EditorPageHtml(), "text/html; charset=utf-8");
-  });
+  srv.Get("/editor",
+          [](const httplib::Request&, httplib::Response& res) { SendPage(res, EditorPageHtml()); });
   srv.Get("/frame.jpg", [self](const httplib::Request& req, httplib::Response& res) {
     std::string body;
     {
@@ -111,6 +217,11 @@ std::unique_ptr<Dashboard> Dashboard::Start(const DashboardConfig& config, Healt
         },
         [self](bool) { --self->mjpeg_clients_; });
   });
+}
+
+void Dashboard::AddApiRoutes() {
+  Dashboard* self = this;
+  httplib::Server& srv = *router_;
   srv.Get("/api/state", [self](const httplib::Request&, httplib::Response& res) {
     SendJson(res, self->StateJson());
   });
@@ -122,72 +233,91 @@ std::unique_ptr<Dashboard> Dashboard::Start(const DashboardConfig& config, Healt
              ok ? 200 : 503);
   });
   srv.Get("/metrics", [self](const httplib::Request&, httplib::Response& res) {
-    res.set_content(self->metrics_ ? self->metrics_() : std::string(),
-                    "text/plain; version=0.0.4; charset=utf-8");
+    std::string text = self->metrics_ ? self->metrics_() : std::string();
+    text += self->RejectMetricsText();
+    if (self->front_) text += self->front_->MetricsText();
+    res.set_content(text, "text/plain; version=0.0.4; charset=utf-8");
   });
+}
+
+void Dashboard::AddSiteRoutes() {
+  Dashboard* self = this;
+  httplib::Server& srv = *router_;
   srv.Get("/api/site", [self](const httplib::Request&, httplib::Response& res) {
     if (self->config_.site_path.empty()) {
       SendJson(res, {{"error", "no site file configured"}}, 404);
       return;
     }
     try {
-      json j = ReadSiteJson(self->config_.site_path);
+      json j = ReadSiteJson(self->config_.site_path);  // the file's name, never its directory
       j["writable"] = true;
+      j["auth_required"] = self->config_.auth_enabled;
       SendJson(res, j);
     } catch (const core::Error& e) {
       SendJson(res, {{"error", e.what()}}, 500);
     }
   });
   srv.Post("/api/site", [self](const httplib::Request& req, httplib::Response& res) {
-    if (self->config_.site_path.empty()) {
-      SendJson(res, {{"ok", false}, {"error", "no site file configured"}}, 404);
-      return;
-    }
-    const json body = json::parse(req.body, nullptr, false);
-    if (body.is_discarded() || !body.is_object()) {
-      SendJson(res, {{"ok", false}, {"error", "request body is not a JSON object"}}, 400);
-      return;
-    }
-    const json site = body.contains("site") ? body["site"] : body;
-    std::lock_guard<std::mutex> lock(self->site_mu_);
-    const SiteSaveResult r = SaveSiteJson(self->config_.site_path, site, req.has_param("dry_run"));
-    if (r.ok && !req.has_param("dry_run")) {
-      spdlog::info("dashboard: site saved to {}", self->config_.site_path);
-    }
-    SendJson(res, r.ToJson(), r.ok ? 200 : 422);
+    self->HandleSitePost(req, res);
   });
-  srv.set_exception_handler(
-      [](const httplib::Request&, httplib::Response& res, const std::exception_ptr& ep) {
-        std::string what = "internal error";
-        try {
-          std::rethrow_exception(ep);
-        } catch (const std::exception& e) {
-          what = e.what();
-        } catch (...) {
-        }
-        SendJson(res, {{"error", what}}, 500);
-      });
+}
 
-  if (config.port == 0) {
-    d->port_ = srv.bind_to_any_port(config.bind_address.c_str());
-  } else {
-    d->port_ = srv.bind_to_port(config.bind_address.c_str(), config.port) ? config.port : -1;
+// POST /api/site: the checks of a state-changing request (docs/SERVICE.md "Who may call
+// what"), in this order, then the save.
+void Dashboard::HandleSitePost(const httplib::Request& req, httplib::Response& res) {
+  const bool dry_run = req.has_param("dry_run");
+  auto refuse = [&](Reject reason, int status, const std::string& why) {
+    SendJson(res, {{"ok", false}, {"error", Refuse(reason, req.remote_addr, why)}}, status);
+  };
+  // A cross-origin page can send text/plain, form or multipart bodies without a CORS
+  // preflight, never application/json (Fetch standard, "CORS-safelisted request-header").
+  if (!IsJsonContentType(req.get_header_value("Content-Type"))) {
+    return refuse(Reject::kContentType, 415, "Content-Type must be application/json");
   }
-  if (d->port_ <= 0) {
-    throw core::Error("http: cannot listen on " + config.bind_address + ":" +
-                      std::to_string(config.port) + " (in use, or not an address of this host)");
+  if (req.has_header("Origin") &&
+      !OriginAllowed(req.get_header_value("Origin"), allowed_hosts_, port_)) {
+    return refuse(Reject::kOrigin, 403, "cross-origin request refused (Origin not allowed)");
   }
-  d->thread_ = std::thread([self] { self->server_->listen_after_bind(); });
-  spdlog::info("dashboard: http://{}:{}/", config.bind_address, d->port_);
-  return d;
+  if (req.get_header_value("Sec-Fetch-Site") == "cross-site") {
+    return refuse(Reject::kOrigin, 403, "cross-site request refused (Sec-Fetch-Site)");
+  }
+  if (!dry_run && config_.auth_enabled &&
+      !TokensEqual(BearerToken(req.get_header_value("Authorization")), token_)) {
+    res.set_header("WWW-Authenticate", "Bearer realm=\"p2cws dashboard\"");  // RFC 6750 §3
+    return refuse(Reject::kAuth, 401,
+                  "saving needs the header 'Authorization: Bearer <token>'; the token is in " +
+                      config_.token_file + " on the unit");
+  }
+  if (config_.site_path.empty()) {
+    SendJson(res, {{"ok", false}, {"error", "no site file configured"}}, 404);
+    return;
+  }
+  // Nesting is bounded before anything parses or converts the body (a 10 000-deep array).
+  if (JsonNestingDepth(req.body) > kMaxSiteJsonDepth) {
+    return refuse(Reject::kTooDeep, 400,
+                  "JSON nested deeper than " + std::to_string(kMaxSiteJsonDepth) + " levels");
+  }
+  const json body = json::parse(req.body, nullptr, false);
+  if (body.is_discarded() || !body.is_object()) {
+    return refuse(Reject::kBadJson, 400, "request body is not a JSON object");
+  }
+  const json site = body.contains("site") ? body["site"] : body;
+  std::lock_guard<std::mutex> lock(site_mu_);
+  const SiteSaveResult r = SaveSiteJson(config_.site_path, site, dry_run, config_.validate_site);
+  if (r.ok && !dry_run) spdlog::info("dashboard: site saved to {}", config_.site_path);
+  if (!r.ok) {
+    if (auto n = Throttle().Allow("site-refused"); n >= 0) {
+      spdlog::info("dashboard: site edit refused: {}{}", r.error, core::Suppressed(n));
+    }
+  }
+  SendJson(res, r.ToJson(), r.ok ? 200 : 422);
 }
 
 Dashboard::~Dashboard() { Stop(); }
 
 void Dashboard::Stop() {
   stopping_ = true;
-  if (server_) server_->stop();
-  if (thread_.joinable()) thread_.join();
+  if (front_) front_->Stop();
 }
 
 void Dashboard::UpdateFrame(const cv::Mat& raw_bgr, const cv::Mat& annotated_bgr,

@@ -1,5 +1,6 @@
-// Dashboard — the RSU's local HTTP server (cpp-httplib, its own threads), bound to 127.0.0.1
-// unless configured otherwise. docs/SERVICE.md documents every route.
+// Dashboard — the RSU's local HTTP server, bound to 127.0.0.1 unless configured otherwise:
+// cpp-httplib's request handling behind the front of service/http_front.h (slow clients cannot
+// hold its threads). docs/SERVICE.md documents every route and who may call it.
 //
 //   GET  /              live page: annotated view (periodic JPEG), pedestrians with P(crossing),
 //                       active warnings, health
@@ -9,15 +10,20 @@
 //   GET  /stream.mjpg   the annotated view as MJPEG (multipart/x-mixed-replace)
 //   GET  /api/state     JSON: health, pedestrians, active warnings
 //   GET  /api/site      JSON: the site keys of the site file, its reprojection error
-//   POST /api/site      JSON site keys -> validated with site::LoadSite, saved (?dry_run=1: check)
+//   POST /api/site      JSON site keys -> validated with site::LoadSite and validate_site, saved
+//                       (?dry_run=1: check); needs Content-Type application/json, an allowed
+//                       Origin when one is sent, and (unless dry_run) the bearer token
 //   GET  /metrics       Prometheus text format
 //   GET  /healthz       200 {"status":"ok"} or 503 {"status":"degraded","reasons":[...]}
+//
+// Every request: a Host that is not in the allow-list (service/http_policy.h) gets 421.
 //
 // Contract
 //   Inputs : DashboardConfig; Update*/OnWarning from the publisher thread (thread-safe); a health
 //            callback (JSON with "healthy" and "reasons") and a metrics callback (text).
-//   Errors : Start() throws core::Error when the address cannot be bound. Request handlers never
-//            throw out: a bad request gets a 4xx with a JSON error.
+//   Errors : Start() throws core::Error when the address cannot be bound or the token file is
+//            unusable ("FILE: http.auth.token_file: ..."). Request handlers never throw out: a
+//            bad request gets a 4xx with a JSON error, counted (/metrics) and logged throttled.
 #pragma once
 
 #include <atomic>
@@ -28,16 +34,23 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <string>
-#include <thread>
 #include <vector>
 
+#include "service/http_front.h"
 #include "service/messages.h"
 
 namespace httplib {
-class Server;
+struct Request;
+struct Response;
+}  // namespace httplib
+
+namespace p2cws::site {
+struct Site;
 }
 
 namespace p2cws::service {
+
+class HttpRouter;
 
 struct DashboardConfig {
   std::string bind_address = "127.0.0.1";  // loopback unless an operator opens it up
@@ -47,6 +60,16 @@ struct DashboardConfig {
   std::string site_path;  // the site file the editor edits ("" : read-only)
   size_t max_body_bytes = 1 << 20;
   int max_mjpeg_clients = 2;  // each holds a server thread
+  // Host names besides the bind address, localhost, 127.0.0.1 and [::1] ("name" or
+  // "name:port"; docs/SERVICE.md "Who may call what").
+  std::vector<std::string> allowed_hosts;
+  bool auth_enabled = true;  // POST /api/site needs "Authorization: Bearer <token>"
+  std::string token_file;    // the token (created when absent; required with auth)
+  std::string config_file;   // the service config, to name it in errors ("" : none)
+  HttpLimits limits;         // the slow-client defence (service/http_front.h)
+  // A check of an edited site, once valid, against the running unit (e.g. the camera's image
+  // size): "" to accept it, else the reason it is refused. Empty: no check.
+  std::function<std::string(const site::Site&)> validate_site;
 };
 
 class Dashboard {
@@ -66,18 +89,31 @@ class Dashboard {
   void OnWarning(const WarningMessage& w);
   nlohmann::json ActiveWarnings() const;
 
-  int Port() const { return port_; }
+  int Port() const { return port_.load(); }
+
+  // Why a request was refused, counted in p2cws_http_rejected_total{reason}.
+  enum class Reject { kHost, kContentType, kOrigin, kAuth, kTooDeep, kBadJson, kCount };
 
  private:
   Dashboard() = default;
   nlohmann::json StateJson() const;
+  void AddPageRoutes();
+  void AddApiRoutes();
+  void AddSiteRoutes();
+  void HandleSitePost(const httplib::Request& req, httplib::Response& res);
+  // Counts and logs (throttled) a refused request; returns `why`.
+  std::string Refuse(Reject reason, const std::string& client, const std::string& why);
+  std::string RejectMetricsText() const;
 
   DashboardConfig config_;
   HealthFn health_;
   MetricsFn metrics_;
-  std::unique_ptr<httplib::Server> server_;
-  std::thread thread_;
-  int port_ = 0;
+  std::unique_ptr<HttpRouter> router_;
+  std::unique_ptr<HttpFront> front_;
+  std::atomic<int> port_{0};
+  std::vector<std::string> allowed_hosts_;
+  std::string token_;  // never logged
+  std::atomic<int64_t> rejected_[static_cast<int>(Reject::kCount)] = {};
 
   mutable std::mutex mu_;
   std::string jpeg_annotated_, jpeg_raw_;

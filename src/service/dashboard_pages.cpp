@@ -83,7 +83,7 @@ const char* EditorPageHtml() {
 <style>
 body{font-family:system-ui,sans-serif;margin:0;background:#111;color:#eee}
 header{padding:8px 16px;background:#222} header a{color:#8cf}
-#wrap{display:flex;gap:16px;padding:16px;flex-wrap:wrap}
+#wrap{display:flex;gap:16px;padding:16px;flex-wrap:wrap;align-items:flex-start}
 #canvas{width:768px;max-width:100%;background:#000;cursor:crosshair;border:1px solid #333}
 fieldset{border:1px solid #444;margin:0 0 10px 0} input:not([type=radio]){width:90px}
 #status{white-space:pre-wrap;font-family:monospace;padding:6px;background:#222;min-height:3em}
@@ -111,6 +111,9 @@ road id <input id="road-id" value="road1"><br>
 <fieldset><legend>Point pair (after clicking the image point)</legend>
 x m <input id="pair-x" value="0"> y m <input id="pair-y" value="0"> <button id="add-pair">add pair</button>
 <button id="del-pair">delete last pair</button><div id="pair-px"></div></fieldset>
+<fieldset><legend>Token (saving needs it)</legend>
+<input id="token" type="password" autocomplete="off" style="width:260px" placeholder="the unit's dashboard.token">
+<button id="forget-token">forget</button><br><small>kept in this tab only (sessionStorage)</small></fieldset>
 <button id="check">check</button> <button id="save">save</button> <button id="reload">reload</button>
 <p>Reprojection error: <span id="reproj">–</span></p>
 <div id="status">loading…</div>
@@ -216,12 +219,20 @@ function showReproj(r) {
   $('reproj').textContent = (r.ground_rms_error_m === null || r.ground_rms_error_m === undefined) ? 'no ground plane'
     : 'RMS ' + r.ground_rms_error_m.toFixed(3) + ' m, max ' + r.ground_max_error_m.toFixed(3) + ' m';
 }
+$('token').value = sessionStorage.getItem('p2cws-token') || '';
+$('token').onchange = () => sessionStorage.setItem('p2cws-token', $('token').value.trim());
+$('forget-token').onclick = () => { sessionStorage.removeItem('p2cws-token'); $('token').value = ''; };
 async function post(dry) {
   const body = JSON.parse(JSON.stringify(site));
   for (const k of ['crosswalks', 'regions', 'roads', 'lanes']) if (!body[k] || !body[k].length) body[k] = null;
   if (body.ground_plane && !body.ground_plane.points.length) body.ground_plane = null;
-  const r = await (await fetch('/api/site' + (dry ? '?dry_run=1' : ''), {method: 'POST',
-      headers: {'Content-Type': 'application/json'}, body: JSON.stringify({site: body})})).json();
+  const headers = {'Content-Type': 'application/json'};
+  const token = $('token').value.trim();
+  if (token) { headers['Authorization'] = 'Bearer ' + token; sessionStorage.setItem('p2cws-token', token); }
+  const resp = await fetch('/api/site' + (dry ? '?dry_run=1' : ''), {method: 'POST', headers,
+      body: JSON.stringify({site: body})});
+  const r = await resp.json();
+  if (resp.status === 401) { status(r.error + '\nPaste it into the token field above.', 'err'); $('token').focus(); return; }
   if (r.ok) { status(dry ? 'valid' : 'saved', 'good'); showReproj(r); } else status(r.error, 'err');
 }
 $('check').onclick = () => post(true);
@@ -229,7 +240,7 @@ $('save').onclick = () => post(false);
 async function load() {
   const r = await (await fetch('/api/site', {cache: 'no-store'})).json();
   if (r.error && !r.site) { status(r.error, 'err'); return; }
-  site = r.site || {}; $('path').textContent = r.path || '';
+  site = r.site || {}; $('path').textContent = r.file || '';
   const size = site.image_size_px || [768, 576]; cv.width = size[0]; cv.height = size[1];
   fillCrosswalks(); showReproj(r);
   bg.onload = draw; bg.onerror = draw; bg.src = '/frame.jpg?raw=1&t=' + Date.now();

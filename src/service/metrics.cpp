@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "core/system.h"
+#include "v2x/cam_receiver.h"
 
 namespace p2cws::service {
 
@@ -25,6 +26,27 @@ std::string PipelineMetricsText(const pipeline::PipelineStats& p) {
        "# TYPE p2cws_pedestrians_skipped_total counter\n"
     << "p2cws_pedestrians_skipped_total{why=\"budget\"} " << p.poses_skipped_budget << "\n"
     << "p2cws_pedestrians_skipped_total{why=\"rate\"} " << p.poses_skipped_rate << "\n";
+  return o.str();
+}
+
+std::string CamMetricsText(const v2x::CamReceiverStats& s, int64_t reports_accepted) {
+  std::ostringstream o;
+  o << "# HELP p2cws_cam_total CAM datagrams received on cam_listen_port, by outcome\n"
+       "# TYPE p2cws_cam_total counter\n"
+    << "p2cws_cam_total{outcome=\"received\"} " << s.received << "\n"
+    << "p2cws_cam_total{outcome=\"accepted\"} " << s.accepted << "\n"
+    << "p2cws_cam_total{outcome=\"rejected\"} " << s.rejected_total() << "\n"
+    << "p2cws_cam_total{outcome=\"expired\"} " << s.expired << "\n";
+  o << "# HELP p2cws_cam_rejected_total Rejected CAMs by reason\n"
+       "# TYPE p2cws_cam_rejected_total counter\n";
+  for (size_t i = 1; i < s.rejected.size(); ++i) {
+    o << "p2cws_cam_rejected_total{reason=\""
+      << v2x::CamRejectReasonName(static_cast<v2x::CamRejectReason>(i)) << "\"} " << s.rejected[i]
+      << "\n";
+  }
+  o << "# HELP p2cws_cam_reports_accepted_total Vehicle reports from CAMs the validator accepted\n"
+       "# TYPE p2cws_cam_reports_accepted_total counter\n"
+    << "p2cws_cam_reports_accepted_total " << reports_accepted << "\n";
   return o.str();
 }
 

@@ -11,6 +11,10 @@
 #include "runner/runtime.h"
 #include "service/mqtt.h"
 
+namespace p2cws::v2x {
+struct CamReceiverStats;
+}
+
 namespace p2cws::service {
 
 // Frames, FPS, latency, camera state and events, MQTT, warnings, vehicle reports, memory.
@@ -18,6 +22,10 @@ std::string MetricsText(const runner::RuntimeStats& rt, const io::VideoSourceSta
                         const MqttStats* mqtt, BrokerState broker,
                         const io::VehicleReportStats& reports, size_t vehicles,
                         int64_t warnings_emitted);
+
+// The CAM input's counters (docs/V2X.md): datagrams received / accepted / expired, rejections
+// by reason, vehicle reports the validator accepted from CAMs.
+std::string CamMetricsText(const v2x::CamReceiverStats& s, int64_t reports_accepted);
 
 // The pipeline's counters (stage times, failures, skipped pedestrians).
 std::string PipelineMetricsText(const pipeline::PipelineStats& p);

@@ -183,6 +183,17 @@ struct RecordSinks {
   runner::AnnotatedVideoSink video;
 };
 
+// The dashboard's check of an edited site: drawn for the camera's image size, which is known
+// once the source is open (`size`: width << 32 | height, 0 until then: saving is refused).
+std::string CheckSiteForCamera(const site::Site& s, uint64_t size) {
+  if (size == 0) return "the camera is not open yet, so its image size is unknown: try again";
+  const int w = static_cast<int>(size >> 32), h = static_cast<int>(size & 0xffffffffu);
+  if (s.width_px == w && s.height_px == h) return "";
+  return "image_size_px: the site is drawn for " + std::to_string(s.width_px) + "x" +
+         std::to_string(s.height_px) + " but the camera delivers " + std::to_string(w) + "x" +
+         std::to_string(h) + " (the unit would not start with it)";
+}
+
 }  // namespace
 
 json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer producer) {
@@ -223,6 +234,7 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
                            [] { return static_cast<double>(core::UnixMillis()) / 1000.0; });
   }
   std::atomic<runner::Runner*> rt_ptr{nullptr};
+  std::atomic<uint64_t> camera_size{0};  // for the editor's check; set once the source is open
   std::unique_ptr<Dashboard> dash;
   LiveSink* live_ptr = nullptr;
   auto health = [&]() -> json {
@@ -239,9 +251,16 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
                     link ? link->State() : BrokerState::kDisconnected, reports.Stats(),
                     reports.NumVehicles(), live_ptr ? live_ptr->Emitted() : 0);
     if (r->Pipeline()) text += PipelineMetricsText(r->PipelineStatsNow());
+    if (cams) text += cams->MetricsText();
     return text;
   };
-  if (c.http_enabled) dash = Dashboard::Start(c.http, health, metrics);
+  if (c.http_enabled) {
+    DashboardConfig http = c.http;
+    http.validate_site = [&camera_size](const site::Site& s) {
+      return CheckSiteForCamera(s, camera_size.load());
+    };
+    dash = Dashboard::Start(http, health, metrics);
+  }
   LiveSink live(std::move(lo), link.get(), dash.get(), &reports, site);
   live_ptr = &live;
   sinks.push_back(&live);
@@ -267,6 +286,8 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
   spdlog::info("serve: opening source {}", c.source.uri);
   std::unique_ptr<runner::Runner> runner = runner::Runner::Start(rc, &reports, sinks);
   rt_ptr = runner.get();
+  camera_size = static_cast<uint64_t>(runner->Info().width_px) << 32 |
+                static_cast<uint32_t>(runner->Info().height_px);
   spdlog::info("serve: running ({} mode){}", c.runtime.live ? "live" : "offline",
                c.run_for_s > 0 ? fmt::format(", for {} s", c.run_for_s) : "");
   const std::string reason = ControlLoop(c, *runner, link.get(), site, stop, t0);

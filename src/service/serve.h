@@ -65,6 +65,9 @@ struct ServeConfig {
   // events.jsonl, summary.json; annotated.mp4 with video: true), written by the same sinks.
   std::string record_dir;  // "": none
   bool record_video = false;
+  // Files the unit keeps across restarts (the dashboard token): /var/lib/p2cws when writable,
+  // else ./var.
+  std::string state_dir;
 };
 
 // Throws core::Error "FILE: KEY: what is wrong".

@@ -1,3 +1,5 @@
+#include <sys/stat.h>
+#include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -7,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/paths.h"
+#include "service/http_policy.h"
 #include "service/serve.h"
 
 namespace p2cws::service {
@@ -143,16 +146,58 @@ void LoadMqtt(const Section& top, const std::string& path, ServeConfig* cp) {
   mq.Get("vehicle_reports_topic", &c.mqtt.vehicle_reports_topic);
 }
 
+// The default state folder: /var/lib/p2cws when it is a writable folder, else ./var (created
+// when something is first written there).
+std::string DefaultStateDir() {
+  struct stat st {};
+  if (::stat("/var/lib/p2cws", &st) == 0 && S_ISDIR(st.st_mode) &&
+      ::access("/var/lib/p2cws", W_OK) == 0) {
+    return "/var/lib/p2cws";
+  }
+  return "./var";
+}
+
+void LoadHttpLimits(const Section& http, HttpLimits* l) {
+  http.Get("threads", &l->threads);
+  if (l->threads < 1 || l->threads > 1024) http.Fail("threads", "must be in [1, 1024]");
+  http.Positive("header_timeout_s", &l->header_timeout_s);
+  http.Positive("request_timeout_s", &l->request_timeout_s);
+  if (l->request_timeout_s < l->header_timeout_s)
+    http.Fail("request_timeout_s", "must be >= header_timeout_s");
+  http.Get("max_connections", &l->max_connections);
+  if (l->max_connections < 1) http.Fail("max_connections", "must be >= 1");
+  http.Get("max_connections_per_client", &l->max_connections_per_client);
+  if (l->max_connections_per_client < 1) http.Fail("max_connections_per_client", "must be >= 1");
+}
+
 void LoadHttp(const Section& top, const std::string& path, ServeConfig* cp) {
   ServeConfig& c = *cp;
   const Section http = top.Sub("http");
-  http.CheckKeys({"enabled", "bind", "port", "jpeg_rate_hz", "jpeg_quality"});
+  http.CheckKeys({"enabled", "bind", "port", "jpeg_rate_hz", "jpeg_quality", "allowed_hosts",
+                  "auth", "threads", "header_timeout_s", "request_timeout_s", "max_connections",
+                  "max_connections_per_client"});
   http.Get("enabled", &c.http_enabled);
   http.Get("bind", &c.http.bind_address);
   http.Get("port", &c.http.port);
   http.Positive("jpeg_rate_hz", &c.http.jpeg_rate_hz);
   http.Get("jpeg_quality", &c.http.jpeg_quality);
+  http.Get("allowed_hosts", &c.http.allowed_hosts);
+  for (size_t i = 0; i < c.http.allowed_hosts.size(); ++i) {
+    const std::string& h = c.http.allowed_hosts[i];
+    if (!HostAllowed(h, {h}, 0))  // an entry must itself be a valid Host value
+      http.Fail("allowed_hosts[" + std::to_string(i) + "]",
+                "'" + h + "' is not a host name, address or name:port");
+  }
+  LoadHttpLimits(http, &c.http.limits);
+  const Section auth = http.Sub("auth");
+  auth.CheckKeys({"enabled", "token_file"});
+  auth.Get("enabled", &c.http.auth_enabled);
+  c.http.token_file = c.state_dir + "/dashboard.token";
+  auth.Get("token_file", &c.http.token_file);
+  if (c.http.token_file.empty()) auth.Fail("token_file", "must not be empty");
+  c.http.token_file = Resolve(path, c.http.token_file);
   c.http.site_path = c.site_path;
+  c.http.config_file = path;
 }
 
 void LoadVehicleReports(const Section& top, const std::string& path, ServeConfig* cp) {
@@ -242,7 +287,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
   const Section top{path, "", root};
   top.CheckKeys({"rsu_id", "source", "site", "pipeline", "mqtt", "http", "vehicle_reports",
                  "runtime", "scripted_warnings", "vehicle_reports_file", "watchdog_progress_s",
-                 "status_period_s", "run_for_s", "description", "v2x", "record"});
+                 "status_period_s", "run_for_s", "description", "v2x", "record", "state_dir"});
   top.Get("rsu_id", &c.rsu_id);
   if (c.rsu_id.empty() || c.rsu_id.find_first_of("/+# ") != std::string::npos) {
     top.Fail("rsu_id", "must be non-empty without '/', '+', '#' or spaces (it names MQTT topics)");
@@ -256,6 +301,9 @@ ServeConfig LoadServeConfig(const std::string& path) {
   top.Positive("watchdog_progress_s", &c.watchdog_progress_s);
   top.Positive("status_period_s", &c.status_period_s);
   top.Get("run_for_s", &c.run_for_s);
+  c.state_dir = DefaultStateDir();
+  top.Get("state_dir", &c.state_dir);
+  if (c.state_dir.empty()) top.Fail("state_dir", "must not be empty");
 
   LoadSource(top, path, &c);
   LoadPipeline(top, path, &c);

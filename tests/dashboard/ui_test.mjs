@@ -5,10 +5,17 @@
 //   2. a polygon drawn in the site editor lands in the saved site YAML, with the clicked pixels,
 //   3. an invalid (self-intersecting) polygon is refused with LoadSite's message and the file
 //      is left as it was,
-//   4. SIGTERM stops the service cleanly (exit 0).
+//   4. saving without the token is refused with a message naming the token file; with the
+//      token pasted into the editor's field it saves,
+//   5. a page on another origin (its own server, another port) POSTing no-cors text/plain,
+//      a text/plain form and a CORS JSON request changes nothing in the site file,
+//   6. a DNS-rebound name (Chromium's host resolver maps evil.test to 127.0.0.1) gets 421 for
+//      the pages and the raw frame,
+//   7. SIGTERM stops the service cleanly (exit 0).
 // Usage: P2CWS_BIN=build/p2cws NODE_PATH=... node tests/dashboard/ui_test.mjs [screenshot-dir]
 import {spawn} from 'node:child_process';
 import fs from 'node:fs';
+import http from 'node:http';
 import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
@@ -51,6 +58,7 @@ const port = await freePort();
 fs.writeFileSync(path.join(dir, 'svc.yaml'), [
   'rsu_id: ui-test', 'source: {uri: demo, loop: true, realtime: true}', `site: ${sitePath}`,
   'pipeline: {enabled: false}', 'mqtt: {enabled: false}', `http: {port: ${port}, jpeg_rate_hz: 5}`,
+  `state_dir: ${path.join(dir, 'state')}`,
   `scripted_warnings: ${path.join(dir, 'warn.jsonl')}`, ''].join('\n'));
 
 const serve = spawn(bin, ['serve', '--config', path.join(dir, 'svc.yaml'), '--run-for', '120'],
@@ -60,10 +68,38 @@ serve.stdout.on('data', d => serveOut += d);
 const exited = new Promise(res => serve.on('exit', code => res(code)));
 const base = `http://127.0.0.1:${port}`;
 for (let i = 0; i < 100; i++) { try { await fetch(base + '/healthz'); break; } catch { await sleep(100); } }
+const tokenFile = path.join(dir, 'state', 'dashboard.token');
+const token = fs.existsSync(tokenFile) ? fs.readFileSync(tokenFile, 'utf8').trim() : '';
+check(token.length === 64 && (fs.statSync(tokenFile).mode & 0o777) === 0o600,
+      'the token file was created with 64 hex characters, mode 0600');
+
+// The attacker: a page on another origin (another port, mapped name attacker.test).
+const wipe = '{"crosswalks":null,"lanes":null}';
+const evilPort = await freePort();
+const evil = http.createServer((req, res) => {
+  res.writeHead(200, {'Content-Type': 'text/html'});
+  res.end(`<!doctype html><body><form id="f" method="POST" enctype="text/plain"
+    action="${base}/api/site"><input name='{"crosswalks":null,"x":"' value='"}'></form>
+    <iframe name="sink"></iframe><script>
+    window.done = (async () => {
+      const out = [];
+      try { await fetch('${base}/api/site', {method: 'POST', mode: 'no-cors',
+              headers: {'Content-Type': 'text/plain'}, body: '${wipe}'}); out.push('no-cors sent'); }
+      catch (e) { out.push('no-cors: ' + e); }
+      try { await fetch('${base}/api/site', {method: 'POST', headers: {'Content-Type': 'application/json'},
+              body: '${wipe}'}); out.push('cors json sent'); }
+      catch (e) { out.push('cors json blocked'); }
+      document.getElementById('f').target = 'sink'; document.getElementById('f').submit();
+      return out;
+    })();</script></body>`);
+});
+await new Promise(r => evil.listen(evilPort, '127.0.0.1', r));
 
 const browser = await chromium.launch({executablePath: '/usr/bin/chromium', headless: true,
   args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-         '--disable-background-networking', '--disable-component-update', '--disable-sync']});
+         '--disable-background-networking', '--disable-component-update', '--disable-sync',
+         // DNS rebinding without DNS: these names resolve to the unit.
+         '--host-resolver-rules=MAP evil.test 127.0.0.1, MAP attacker.test 127.0.0.1']});
 try {
   const page = await browser.newPage({viewport: {width: 1400, height: 900}});
   // 1. The live page shows the scripted warning.
@@ -94,6 +130,15 @@ try {
                                            box.y + inner.t + (v + 0.5) * inner.h / 576);
   for (const [u, v] of [[100, 420], [300, 420], [300, 520], [100, 520]]) await click(u, v);
   await page.click('#close-polygon');
+  // Without the token: refused, and the message says where the token is.
+  await page.fill('#token', '');
+  await page.click('#save');
+  await page.locator('#status.err').waitFor({timeout: 10000});
+  const noToken = await page.locator('#status').innerText();
+  check(noToken.includes('dashboard.token') && noToken.includes('Authorization'),
+        'save without the token refused, naming the token file: ' + JSON.stringify(noToken));
+  check(!fs.readFileSync(sitePath, 'utf8').includes('grass'), 'nothing saved without the token');
+  await page.fill('#token', token);
   await page.click('#save');
   await page.locator('#status', {hasText: 'saved'}).waitFor({timeout: 10000});
   const saved = fs.readFileSync(sitePath, 'utf8');
@@ -115,13 +160,30 @@ try {
   check(err.includes('roads[0].polygon_px') && err.includes('self-intersecting'),
         'invalid polygon refused with the key named: ' + JSON.stringify(err));
   check(fs.readFileSync(sitePath, 'utf8') === saved, 'site file unchanged after the refused save');
+
+  // 5. A page on another origin tries to wipe the site three ways; nothing changes.
+  const attacker = await browser.newPage();
+  await attacker.goto(`http://attacker.test:${evilPort}/`);
+  const tried = await attacker.evaluate(() => window.done);
+  await sleep(1000);  // the form submission
+  check(fs.readFileSync(sitePath, 'utf8') === saved,
+        'cross-origin POSTs (' + tried.join(', ') + ', text/plain form) left the site unchanged');
+  await attacker.close();
+
+  // 6. A DNS-rebound name reaches nothing.
+  const rebound = `http://evil.test:${port}`;
+  for (const p of ['/editor', '/frame.jpg?raw=1', '/api/site']) {
+    const r = await page.goto(rebound + p);
+    check(r.status() === 421, `Host evil.test gets 421 for ${p} (got ${r.status()})`);
+  }
 } catch (e) {
   check(false, 'browser step threw: ' + e.message);
 } finally {
   await browser.close();
 }
 
-// 4. Clean shutdown on SIGTERM.
+evil.close();
+// 7. Clean shutdown on SIGTERM.
 serve.kill('SIGTERM');
 const code = await Promise.race([exited, sleep(15000).then(() => 'timeout')]);
 check(code === 0, 'serve exited 0 on SIGTERM (got ' + code + ')');

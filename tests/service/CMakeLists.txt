@@ -13,3 +13,9 @@ p2cws_add_test(test_site_edit SOURCES test_site_edit.cpp LIBS p2cws_service p2cw
 p2cws_add_test(test_site_json_corpus SOURCES test_site_json_corpus.cpp LIBS p2cws_service
   p2cws_site yaml-cpp)
 target_include_directories(test_site_json_corpus PRIVATE ${CMAKE_SOURCE_DIR}/tests/fuzz)
+# The dashboard's HTTP boundary, in-process (service/dashboard.h, http_front.h, http_policy.h)
+# and against `p2cws serve`.
+p2cws_add_test(test_http SOURCES test_http.cpp LIBS p2cws_service p2cws_site)
+p2cws_add_test(test_serve_http SOURCES test_serve_http.cpp LIBS p2cws_core p2cws_v2x
+  nlohmann_json::nlohmann_json)
+add_dependencies(test_serve_http p2cws)
