@@ -11,3 +11,15 @@ add_dependencies(test_serve p2cws)
 p2cws_add_test(test_serve_boot SOURCES test_serve_boot.cpp LIBS PkgConfig::MOSQUITTO_TEST
   nlohmann_json::nlohmann_json)
 add_dependencies(test_serve_boot p2cws)
+# The site editor's save path (service/site_edit.h, atomic_file.h).
+p2cws_add_test(test_site_edit SOURCES test_site_edit.cpp LIBS p2cws_service p2cws_site yaml-cpp)
+# The committed fuzz corpus of the editor's JSON -> YAML path, replayed in the normal build.
+p2cws_add_test(test_site_json_corpus SOURCES test_site_json_corpus.cpp LIBS p2cws_service
+  p2cws_site yaml-cpp)
+target_include_directories(test_site_json_corpus PRIVATE ${CMAKE_SOURCE_DIR}/tests/fuzz)
+# The dashboard's HTTP boundary, in-process (service/dashboard.h, http_front.h, http_policy.h)
+# and against `p2cws serve`.
+p2cws_add_test(test_http SOURCES test_http.cpp LIBS p2cws_service p2cws_site)
+p2cws_add_test(test_serve_http SOURCES test_serve_http.cpp LIBS p2cws_core p2cws_v2x
+  nlohmann_json::nlohmann_json)
+add_dependencies(test_serve_http p2cws)
