@@ -364,6 +364,11 @@ bool Runner::Progressing(double within_s) const {
   return rt != nullptr && rt->Progressing(within_s);
 }
 
+std::optional<std::pair<int, int>> Runner::CameraSize() const {
+  if (!Started()) return std::nullopt;
+  return std::make_pair(info_.width_px, info_.height_px);
+}
+
 io::VideoSourceStats Runner::SourceStats() const {
   Runtime* rt = Started();
   return rt ? rt->Source().Stats() : io::VideoSourceStats{};

@@ -38,8 +38,10 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "io/vehicle_report.h"
@@ -138,6 +140,8 @@ class Runner {
   // (valid once started).
   const pipeline::Pipeline* Pipeline() const { return Started() ? pipeline_.get() : nullptr; }
   const RunInfo& Info() const { return info_; }
+  // The source's image size once it is open (width, height); nullopt before.
+  std::optional<std::pair<int, int>> CameraSize() const;
 
   // The run's summary (summary.json, docs/OUTPUTS.md): frames, time, per-stage timings and
   // failures, counters, warnings, vehicle reports; then each sink's part. After Stop().

@@ -18,6 +18,7 @@
 #include "runner/runner.h"
 #include "runner/sinks.h"
 #include "service/cam_input.h"
+#include "service/instance_lock.h"
 #include "service/metrics.h"
 #include "site/site.h"
 
@@ -187,10 +188,10 @@ struct RecordSinks {
 };
 
 // The dashboard's check of an edited site: drawn for the camera's image size, which is known
-// once the source is open (`size`: width << 32 | height, 0 until then: saving is refused).
-std::string CheckSiteForCamera(const site::Site& s, uint64_t size) {
-  if (size == 0) return "the camera is not open yet, so its image size is unknown: try again";
-  const int w = static_cast<int>(size >> 32), h = static_cast<int>(size & 0xffffffffu);
+// once the source is open (nullopt until then: saving is refused).
+std::string CheckSiteForCamera(const site::Site& s, std::optional<std::pair<int, int>> size) {
+  if (!size) return "the camera is not open yet, so its image size is unknown: try again";
+  const auto [w, h] = *size;
   if (s.width_px == w && s.height_px == h) return "";
   return "image_size_px: the site is drawn for " + std::to_string(s.width_px) + "x" +
          std::to_string(s.height_px) + " but the camera delivers " + std::to_string(w) + "x" +
@@ -217,6 +218,9 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
       sigaction(SIGINT, intr, nullptr);
     }
   } restore{&old_term, &old_int};
+  // One instance per unit identity (service/instance_lock.h): a second one would share the
+  // HTTP port, the MQTT client id and the status topic.
+  const auto lock = InstanceLock::Acquire(c.state_dir, c.rsu_id);
   // Site: its reference position lets OBUs send lat/lon, and V2X positions are relative to it.
   std::optional<site::Site> site;
   if (!c.site_path.empty()) site = site::LoadSite(c.site_path);
@@ -253,7 +257,6 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
                            [] { return static_cast<double>(core::UnixMillis()) / 1000.0; });
   }
   std::atomic<runner::Runner*> rt_ptr{nullptr};
-  std::atomic<uint64_t> camera_size{0};  // for the editor's check; set once the source is open
   std::unique_ptr<Dashboard> dash;
   LiveSink* live_ptr = nullptr;
   auto health = [&]() -> json {
@@ -275,8 +278,9 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
   };
   if (c.http_enabled) {
     DashboardConfig http = c.http;
-    http.validate_site = [&camera_size](const site::Site& s) {
-      return CheckSiteForCamera(s, camera_size.load());
+    http.validate_site = [&rt_ptr](const site::Site& s) {
+      runner::Runner* r = rt_ptr.load();
+      return CheckSiteForCamera(s, r ? r->CameraSize() : std::nullopt);
     };
     dash = Dashboard::Start(http, health, metrics);
   }
@@ -290,8 +294,6 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
   spdlog::info("serve: opening source {}", c.source.uri);
   std::unique_ptr<runner::Runner> runner = runner::Runner::Start(rc, &reports, sinks);
   rt_ptr = runner.get();
-  camera_size = static_cast<uint64_t>(runner->Info().width_px) << 32 |
-                static_cast<uint32_t>(runner->Info().height_px);
   spdlog::info("serve: running ({} mode){}", c.runtime.live ? "live" : "offline",
                c.run_for_s > 0 ? fmt::format(", for {} s", c.run_for_s) : "");
   const std::string reason = ControlLoop(c, *runner, link.get(), site, stop, t0);

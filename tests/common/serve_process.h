@@ -22,10 +22,11 @@ struct ServeProcess {
       waitpid(pid, nullptr, 0);
     }
   }
+  // `tag` tells the output files of two processes of one config apart.
   void Start(const std::string& config, const std::vector<std::string>& env = {},
-             const std::string& run_for_s = "60") {
-    out_path = config + ".out";
-    err_path = config + ".err";
+             const std::string& run_for_s = "60", const std::string& tag = "") {
+    out_path = config + tag + ".out";
+    err_path = config + tag + ".err";
     pid = fork();
     if (pid == 0) {
       for (const auto& e : env) putenv(const_cast<char*>(e.c_str()));

@@ -30,7 +30,8 @@ std::string AbsentCameraConfig(const std::string& name, int broker_port) {
                      << "pipeline: {enabled: false}\n"
                      << "mqtt: {host: 127.0.0.1, port: " << broker_port << ", status_period_s: 1}\n"
                      << "http: {enabled: false}\n"
-                     << "status_period_s: 0.5\n";
+                     << "status_period_s: 0.5\n"
+                     << "state_dir: " << ::testing::TempDir() << "/" << name << "-state\n";
   return cfg;
 }
 
@@ -86,6 +87,30 @@ TEST(ServeBoot, SigtermWhileTheCameraIsAbsentEndsWithTheSummary) {
   const json s = Summary(serve.out_path);
   ASSERT_TRUE(s.is_object()) << "no summary on stdout";
   EXPECT_EQ(s["stop_reason"], "signal");
+}
+
+// A second instance with the same config (same rsu_id, same state_dir) is refused at once with
+// exit 2, naming the PID of the one that runs; the first runs on unharmed.
+TEST(ServeBoot, SecondInstanceIsRefusedNamingTheFirst) {
+  ASSERT_NE(std::getenv("P2CWS_BIN"), nullptr) << "run through ctest";
+  MosquittoBroker broker;
+  ASSERT_TRUE(broker.Start());
+  RecordingSubscriber sub(broker.port(), "p2cws/boot-c/status", "rec-boot-c");
+  const std::string cfg = AbsentCameraConfig("boot-c", broker.port());
+  ServeProcess first;
+  first.Start(cfg);
+  const pid_t first_pid = first.pid;
+  ASSERT_TRUE(WaitFor([&] { return !sub.Messages().empty(); }, 10));
+  ServeProcess second;
+  second.Start(cfg, {}, "30", ".second");
+  EXPECT_EQ(second.Signal(0), 2);
+  std::ifstream err(second.err_path);
+  std::stringstream ss;
+  ss << err.rdbuf();
+  EXPECT_NE(ss.str().find("another p2cws serve (PID " + std::to_string(first_pid) + ")"),
+            std::string::npos)
+      << ss.str();
+  EXPECT_EQ(first.Signal(SIGTERM), 0);
 }
 
 }  // namespace
