@@ -31,6 +31,9 @@ set(P2CWS_MODEL_DIR "${CMAKE_SOURCE_DIR}/models/cache" CACHE PATH "Converted mod
 set(P2CWS_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data" CACHE PATH "Shared evaluation data")
 set(P2CWS_DEMO_VIDEO "/usr/share/doc/opencv-doc/examples/data/vtest.avi" CACHE FILEPATH
     "Bundled demo video (Debian opencv-doc)")
+# The models manifest (P2CWS_MANIFEST at run time); the package points it at
+# /usr/share/p2cws/models/manifest (scripts/package.sh).
+set(P2CWS_MANIFEST_FILE "${CMAKE_SOURCE_DIR}/models/manifest" CACHE FILEPATH "Models manifest")
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 

@@ -1,4 +1,5 @@
-// Per layer: our AVX-512F kernels (nn/pointwise.h, nn/depthwise.h) against XNNPACK's for the
+// Per layer: our kernels (nn/pointwise.h, nn/depthwise.h; the set P2CWS_NN_ISA selects, default
+// the CPU's best) against XNNPACK's for the
 // same layer, on the 1x1 and depthwise convolutions of a converted model (shapes, pads, clamps
 // from the graph; random inputs). Prints a table and totals; asserts nothing.
 //
@@ -21,6 +22,7 @@
 
 #include "core/error.h"
 #include "nn/depthwise.h"
+#include "nn/isa.h"
 #include "nn/nhwc_graph.h"
 #include "nn/onnx_graph.h"
 #include "nn/pointwise.h"
@@ -70,14 +72,17 @@ double Median(F&& run, bool cold, double work) {
 int Run(const std::string& path, bool cold) {
   if (xnn_initialize(nullptr) != xnn_status_success)
     throw core::Error("XNNPACK does not initialise");
-  if (!nn::PointwiseSupported()) throw core::Error("this CPU has no AVX-512F: no kernels of ours");
+  const nn::Isa isa = nn::SelectedIsa();
+  if (isa == nn::Isa::kBaseline)
+    throw core::Error("kernel set baseline: no kernels of ours to measure (" +
+                      nn::DescribeIsas() + ")");
   nn::NhwcGraph g = nn::LowerToNhwc(nn::ReadOnnx(path), {});
   nn::Optimize(&g);
   nn::RemoveUnused(&g);
   std::printf(
       "%s, %s\n\n| layer | shape (out) | XNNPACK us | ours us | ours / XNNPACK |\n"
       "|---|---|---|---|---|\n",
-      path.c_str(), cold ? "cold caches" : "warm caches");
+      (path + ", ours: " + nn::IsaName(isa)).c_str(), cold ? "cold caches" : "warm caches");
   double sum[2][2] = {{0, 0}, {0, 0}};  // [pointwise, depthwise][xnnpack, ours]
   for (const nn::NhwcNode& n : g.nodes) {
     if (n.dead) continue;
@@ -107,12 +112,12 @@ int Run(const std::string& path, bool cold) {
     double t_o = 0;
     std::string tag;
     if (pw) {
-      const nn::PointwiseWeights k(w, b, cout, cin);
+      const nn::PointwiseWeights k(w, b, cout, cin, isa);
       t_o = Median([&] { k.Run(x.p, nullptr, y2.p, 0, out[1] * out[2], n.out_min, n.out_max); },
                    cold, work);
       tag = "1x1 " + std::to_string(cin) + "->" + std::to_string(cout);
     } else {
-      const nn::DepthwiseWeights k(w, b, ds);
+      const nn::DepthwiseWeights k(w, b, ds, isa);
       AlignedFloats strip(k.StripFloats());
       t_o = Median([&] { k.Run(x.p, y2.p, 0, out[1], n.out_min, n.out_max, strip.p); }, cold, work);
       tag = "dw " + std::to_string(n.kernel_h) + "x" + std::to_string(n.kernel_w) + " s" +

@@ -3,6 +3,7 @@
 
 #include "cli/command.h"
 #include "core/paths.h"
+#include "nn/isa.h"
 
 namespace p2cws::cli {
 namespace {
@@ -15,6 +16,7 @@ CommandRegistrar reg("info", [](CLI::App& app) {
     show("model dir  (P2CWS_MODEL_DIR) ", core::ModelDir());
     show("data dir   (P2CWS_DATA_DIR)  ", core::DataDir());
     show("demo video (P2CWS_DEMO_VIDEO)", core::DemoVideo());
+    std::cout << "nn kernels (P2CWS_NN_ISA)    : " << nn::DescribeIsas() << "\n";
   });
 });
 }  // namespace

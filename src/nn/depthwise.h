@@ -1,37 +1,32 @@
 // nn::DepthwiseWeights — a depthwise convolution (one filter per channel, 3x3 or 5x5, stride 1
-// or 2, any zero padding) over NHWC images, by P2CWS's own AVX-512F kernels.
+// or 2, any zero padding) over NHWC images, by P2CWS's own kernels (AVX-512F or AVX2 + FMA:
+// nn/isa.h).
 //
 // Why: after our 1x1 kernels (nn/pointwise.h), XNNPACK's depthwise kernels were the largest
 // remaining cost of BlazePose (a third of full's time). The snapshot's kernels gather every
 // tap through an indirection buffer, one output pixel at a time, so each pixel's 25 taps are
 // one dependent FMA chain. These kernels keep a channel block's 9 or 25 filter vectors in
-// registers and run 4 (5x5) or 8 (3x3) output pixels side by side: independent chains, one
-// load per FMA.
+// registers (AVX2: 3x3's 9, 5x5's from L1) and run 4 or 8 output pixels side by side:
+// independent chains, one load per FMA.
 //
 // Arithmetic: y = clamp(bias + sum over taps of x * w, out_min, out_max), one FMA per tap from
 // the bias, taps in XNNPACK's order (kernel column by column, each column top to bottom), a tap
 // in the padding adding x = 0 as XNNPACK's zero buffer does: the results equal XNNPACK's bit for
-// bit (tests/nn/test_depthwise.cpp).
+// bit, whichever set runs (tests/nn/test_depthwise.cpp).
 //
-// Availability: Supports() says which shapes these kernels take; PointwiseSupported()
-// (nn/pointwise.h) says whether the CPU can run them. The XNNPACK backend leaves other
-// depthwise convolutions to XNNPACK.
+// Availability: Supports() says which shapes these kernels take; the weights are built for one
+// kernel set the CPU has (the constructor throws otherwise, as nn/pointwise.h's). The XNNPACK
+// backend leaves other depthwise convolutions to XNNPACK.
 #pragma once
 
 #include <cstddef>
 #include <memory>
 
+#include "nn/isa.h"
+#include "nn/kernels.h"
 #include "nn/nhwc_graph.h"
 
 namespace p2cws::nn {
-
-struct DepthwiseShape {
-  size_t kernel = 3;                 // kernel_h == kernel_w: 3 or 5
-  size_t stride = 1;                 // stride_h == stride_w: 1 or 2
-  size_t pad_top = 0, pad_left = 0;  // bottom and right follow from the output size
-  size_t channels = 0;
-  size_t in_h = 0, in_w = 0, out_h = 0, out_w = 0;
-};
 
 // The kernel, stride, pads and sizes of a kDepthwiseConv node of g.
 DepthwiseShape DepthwiseShapeOf(const NhwcGraph& g, const NhwcNode& n);
@@ -49,8 +44,10 @@ class DepthwiseWeights {
   // stride 2 (copying the strip costs more than its 2.25 FMAs per input pixel) nor tiny maps.
   static bool Preferred(const DepthwiseShape& shape);
   // filter: [kernel, kernel, channels] (XNNPACK's [1, kh, kw, C] layout); bias: [C] or null.
-  DepthwiseWeights(const float* filter, const float* bias, const DepthwiseShape& shape);
+  // isa: avx512 or avx2, one the CPU has (throws core::Error otherwise).
+  DepthwiseWeights(const float* filter, const float* bias, const DepthwiseShape& shape, Isa isa);
   const DepthwiseShape& Shape() const { return s_; }
+  Isa KernelIsa() const { return isa_; }
 
   // Output rows [begin, end) of y [images, out_h, out_w, C] (row r is image r / out_h, row
   // r % out_h) from x [images, in_h, in_w, C]. x and y must not overlap. `strip`: scratch of
@@ -64,6 +61,7 @@ class DepthwiseWeights {
     void operator()(float* p) const;
   };
   DepthwiseShape s_;
+  Isa isa_ = Isa::kBaseline;
   size_t blocks_ = 0;
   std::unique_ptr<float, Free> packed_;  // per block of 16 channels: [taps][16], zero-padded
   std::unique_ptr<float, Free> bias_;    // [blocks * 16], zero-padded

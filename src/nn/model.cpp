@@ -141,7 +141,11 @@ class XnnpackModel : public Model {
                           " threads");
     }
     try {
-      Build(o.own_pointwise, o.own_depthwise);
+      // Resolved by Model::Load: a set this CPU has.
+      isa_ = o.isa.value_or(Isa::kBaseline);
+      const bool ours = isa_ != Isa::kBaseline;
+      Build(o.own_pointwise && ours, o.own_depthwise && ours);
+      if (pointwise_.empty() && depthwise_.empty()) isa_ = Isa::kBaseline;
     } catch (...) {
       Release();
       throw;
@@ -171,6 +175,7 @@ class XnnpackModel : public Model {
   }
 
   int PointwiseSteps() const override { return static_cast<int>(pointwise_.size()); }
+  Isa KernelIsa() const override { return isa_; }
   int DepthwiseSteps() const override { return static_cast<int>(depthwise_.size()); }
   int FusedAdds() const override {
     return static_cast<int>(std::count_if(pointwise_.begin(), pointwise_.end(),
@@ -324,9 +329,7 @@ class XnnpackModel : public Model {
   // outputs) live in buffers owned here, set up once.
   void Build(bool own_pointwise, bool own_depthwise) {
     std::map<size_t, PointwisePlan> plans;
-    const bool avx512 = PointwiseSupported();
-    const std::vector<Role> role =
-        PlanHostSteps(own_pointwise && avx512, own_depthwise && avx512, &plans);
+    const std::vector<Role> role = PlanHostSteps(own_pointwise, own_depthwise, &plans);
     std::vector<int> seg_of(graph_.nodes.size(), -1);
     std::vector<size_t> hosts;
     int seg = 0;
@@ -415,7 +418,8 @@ class XnnpackModel : public Model {
   void BuildDepthwise(const NhwcNode& n) {
     const DepthwiseShape shape = DepthwiseShapeOf(graph_, n);
     auto step = std::make_unique<DepthwiseStep>(DepthwiseStep{
-        DepthwiseWeights(graph_.Data(n.inputs[1]).data(), graph_.Data(n.inputs[2]).data(), shape),
+        DepthwiseWeights(graph_.Data(n.inputs[1]).data(), graph_.Data(n.inputs[2]).data(), shape,
+                         isa_),
         buffers_.at(n.inputs[0])->get(), buffers_.at(n.output)->get(),
         graph_.values[n.output].shape[0] * shape.out_h, n.out_min, n.out_max});
     Step s;
@@ -483,7 +487,7 @@ class XnnpackModel : public Model {
     const size_t cin = graph_.values[p.x].shape.back();
     auto step = std::make_unique<PointwiseStep>(PointwiseStep{
         PointwiseWeights(graph_.Data(conv.inputs[1]).data(), graph_.Data(conv.inputs[2]).data(),
-                         cout, cin),
+                         cout, cin, isa_),
         buffers_.at(p.x)->get(), p.residual == kNoValue ? nullptr : buffers_.at(p.residual)->get(),
         buffers_.at(p.y)->get(), graph_.values[p.y].Count() / cout, p.out_min, p.out_max});
     Step s;
@@ -647,6 +651,7 @@ class XnnpackModel : public Model {
 
   NhwcGraph graph_;  // owns the static weights the runtimes point at
   pthreadpool_t pool_ = nullptr;
+  Isa isa_ = Isa::kBaseline;  // our kernels' set
   std::vector<std::unique_ptr<Buffer>> storage_;
   std::map<uint32_t, Buffer*> buffers_;  // every boundary value's buffer (shared: PlaceBuffers)
   std::vector<std::unique_ptr<PointwiseStep>> pointwise_;
@@ -738,15 +743,15 @@ std::unique_ptr<Model> Model::Load(const std::string& path, const ModelOptions& 
   std::ifstream probe(path, std::ios::binary);
   if (!probe) throw core::Error(path + ": model file not found or unreadable");
   if (options.backend == Backend::kXnnpack) {
-    // P2CWS_NN_OWN_KERNELS=0: every layer on XNNPACK's kernels, for comparing on a deployed unit
-    // without a rebuild (docs/MODELS.md).
-    const char* own = std::getenv("P2CWS_NN_OWN_KERNELS");
-    if (own && std::string(own) == "0") {
-      ModelOptions o = options;
-      o.own_pointwise = o.own_depthwise = false;
-      return std::make_unique<XnnpackModel>(path, o);
+    // The kernel set: the caller's, else P2CWS_NN_ISA (P2CWS_NN_OWN_KERNELS=0 = baseline), else
+    // the CPU's best (nn/isa.h); one the CPU lacks is refused here, before any weight is packed.
+    ModelOptions o = options;
+    if (!o.isa) o.isa = SelectedIsa();
+    if (!CpuHas(*o.isa)) {
+      throw core::Error(path + ": kernel set " + IsaName(*o.isa) +
+                        " asked for, but this CPU's best is " + IsaName(BestIsa()));
     }
-    return std::make_unique<XnnpackModel>(path, options);
+    return std::make_unique<XnnpackModel>(path, o);
   }
   return std::make_unique<OpenCvModel>(path, options);
 }

@@ -29,9 +29,11 @@
 #include <cstdint>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "nn/isa.h"
 #include "nn/nhwc_graph.h"
 
 namespace p2cws::nn {
@@ -49,12 +51,15 @@ struct ModelOptions {
   // equal within noise, kSegments never materialises padded copies (docs/PERFORMANCE.md).
   ConcatMode concat = ConcatMode::kSegments;
   bool optimize = true;  // xnnpack: the rewrites of nn::Optimize (off: for tests and profiling)
-  // xnnpack: 1x1 convolutions (and the residual Adds they feed) by our AVX-512F kernels
-  // (nn/pointwise.h) where the CPU has AVX-512F; off, or on another CPU: by XNNPACK's.
+  // xnnpack: 1x1 convolutions (and the residual Adds they feed) by our kernels (nn/pointwise.h)
+  // for the kernel set `isa`; off, or with baseline: by XNNPACK's.
   bool own_pointwise = true;
-  // xnnpack: depthwise convolutions by our AVX-512F kernels (nn/depthwise.h) where they are
-  // faster (DepthwiseWeights::Preferred) and the CPU has AVX-512F.
+  // xnnpack: depthwise convolutions by our kernels (nn/depthwise.h) where they are faster
+  // (DepthwiseWeights::Preferred).
   bool own_depthwise = true;
+  // xnnpack: our kernel set (nn/isa.h); empty: SelectedIsa() (P2CWS_NN_ISA, else the CPU's
+  // best). One above the CPU's throws core::Error at Load.
+  std::optional<Isa> isa;
 };
 
 class Model {
@@ -78,12 +83,14 @@ class Model {
   size_t OutputCount(int index) const;            // floats for the whole batch
   int FindOutput(const std::string& name) const;  // -1 when absent
   Backend GetBackend() const { return backend_; }
-  // How many 1x1 convolutions run on nn/pointwise.h's kernels (xnnpack, own_pointwise, AVX-512F);
-  // and how many of them carry a fused residual Add.
+  // How many 1x1 convolutions run on nn/pointwise.h's kernels (xnnpack, own_pointwise, a set
+  // other than baseline); and how many of them carry a fused residual Add.
   virtual int PointwiseSteps() const { return 0; }
   virtual int FusedAdds() const { return 0; }
   // How many depthwise convolutions run on nn/depthwise.h's kernels.
   virtual int DepthwiseSteps() const { return 0; }
+  // The kernel set our steps run (baseline when none of ours run, and for opencv).
+  virtual Isa KernelIsa() const { return Isa::kBaseline; }
   const std::string& Path() const { return path_; }
 
  protected:

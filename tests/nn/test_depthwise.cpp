@@ -1,4 +1,4 @@
-// nn/depthwise.h — our AVX-512F depthwise kernels against the arithmetic they promise
+// nn/depthwise.h — our depthwise kernels (every set this CPU has) against the arithmetic they promise
 // (XNNPACK's: bias first, one FMA per tap, taps column by column, padding taps adding x = 0),
 // by equality: a wrong tap order, padding side, stride, strip edge or channel tail gives other
 // numbers. The shipped models, ours against XNNPACK's kernels, are in test_pointwise.cpp.
@@ -10,12 +10,13 @@
 #include <memory>
 
 #include "nn/depthwise.h"
-#include "nn/pointwise.h"
+#include "test_isas.h"
 #include "test_values.h"
 
 namespace p2cws::nn {
 namespace {
 
+using testing::KernelIsas;
 using testing::Values;
 
 struct Case {
@@ -55,7 +56,7 @@ struct FreeFloats {
 };
 
 TEST(Depthwise, EqualsTheReferenceForKernelsStridesPadsAndTails) {
-  if (!PointwiseSupported()) GTEST_SKIP() << "this CPU has no AVX-512F";
+  P2CWS_REQUIRE_KERNEL_ISAS();
   // Symmetric pads and TF's SAME pads for even sizes (the extra row and column at the bottom
   // and right); maps from 1x1 (every tap but the centre in the padding) to wider than a strip
   // group; channel counts with a cut last block (1, 24, 40) and exact ones (16); two images.
@@ -66,7 +67,11 @@ TEST(Depthwise, EqualsTheReferenceForKernelsStridesPadsAndTails) {
       {5, 1, 2, 2, 2, 2, 2, 3, 24, 1},   {5, 1, 2, 2, 2, 2, 16, 16, 40, 1},
       {5, 1, 2, 2, 2, 2, 11, 13, 16, 2}, {5, 2, 2, 2, 2, 2, 16, 16, 24, 1},
       {5, 2, 1, 1, 2, 2, 12, 18, 40, 2}, {5, 2, 2, 2, 2, 2, 7, 9, 17, 1},
+      // AVX2's halves of a block: a cut first half (5), a full one (8), a cut second (12).
+      {3, 1, 1, 1, 1, 1, 6, 9, 5, 1},    {5, 1, 2, 2, 2, 2, 6, 6, 8, 1},
+      {3, 2, 1, 1, 1, 1, 9, 11, 12, 1},
   };
+  for (Isa isa : KernelIsas())
   for (const Case& k : cases) {
     const size_t out_h = (k.in_h + k.pad_top + k.pad_bottom - k.kernel) / k.stride + 1;
     const size_t out_w = (k.in_w + k.pad_left + k.pad_right - k.kernel) / k.stride + 1;
@@ -83,7 +88,7 @@ TEST(Depthwise, EqualsTheReferenceForKernelsStridesPadsAndTails) {
     s.in_w = k.in_w;
     s.out_h = out_h;
     s.out_w = out_w;
-    const DepthwiseWeights dw(w.data(), b.data(), s);
+    const DepthwiseWeights dw(w.data(), b.data(), s, isa);
     std::unique_ptr<float, FreeFloats> strip(static_cast<float*>(
         std::aligned_alloc(64, (dw.StripFloats() * sizeof(float) + 63) / 64 * 64)));
     const size_t rows = k.images * out_h;
@@ -93,7 +98,7 @@ TEST(Depthwise, EqualsTheReferenceForKernelsStridesPadsAndTails) {
     dw.Run(x.data(), y.data(), 0, rows / 2, lo, hi, strip.get());
     dw.Run(x.data(), y.data(), rows / 2, rows, lo, hi, strip.get());
     const auto want = Reference(k, x, w, b, out_h, out_w, lo, hi);
-    const std::string what = "kernel " + std::to_string(k.kernel) + " stride " +
+    const std::string what = std::string(IsaName(isa)) + " kernel " + std::to_string(k.kernel) + " stride " +
                              std::to_string(k.stride) + " in " + std::to_string(k.in_h) + "x" +
                              std::to_string(k.in_w) + "x" + std::to_string(c);
     for (size_t i = 0; i < want.size(); ++i) ASSERT_EQ(y[i], want[i]) << what << " at " << i;
