@@ -74,8 +74,8 @@ int Run(const std::string& path, bool cold) {
     throw core::Error("XNNPACK does not initialise");
   const nn::Isa isa = nn::SelectedIsa();
   if (isa == nn::Isa::kBaseline)
-    throw core::Error("kernel set baseline: no kernels of ours to measure (" +
-                      nn::DescribeIsas() + ")");
+    throw core::Error("kernel set baseline: no kernels of ours to measure (" + nn::DescribeIsas() +
+                      ")");
   nn::NhwcGraph g = nn::LowerToNhwc(nn::ReadOnnx(path), {});
   nn::Optimize(&g);
   nn::RemoveUnused(&g);

@@ -59,7 +59,8 @@ share=/usr/share/p2cws
 echo "== build ($build)"
 launcher=()
 command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-cmake -S "$ROOT" -B "$build" -DCMAKE_BUILD_TYPE=Release -DP2CWS_BUILD_TESTS=OFF \
+# shellcheck disable=SC2086  # P2CWS_PKG_CMAKE_ARGS: e.g. the cross toolchain (cross_arm64.sh)
+cmake -S "$ROOT" -B "$build" ${P2CWS_PKG_CMAKE_ARGS:-} -DCMAKE_BUILD_TYPE=Release -DP2CWS_BUILD_TESTS=OFF \
   -DP2CWS_BUILD_BENCH=OFF -DP2CWS_WITH_TORCH=ON -DP2CWS_SANITIZE=OFF "${launcher[@]}" \
   -DP2CWS_MODEL_DIR=$share/models -DP2CWS_MANIFEST_FILE=$share/models/manifest \
   -DP2CWS_DATA_DIR=$share/data > "$build.configure.log" 2>&1 ||
@@ -71,7 +72,7 @@ bin=$(find "$build" -name p2cws -type f -perm -u+x | head -1)
 echo "== stage ($stage)"
 rm -rf "$stage"
 install -D -m 755 "$bin" "$stage/usr/bin/p2cws"
-strip --strip-unneeded "$stage/usr/bin/p2cws"
+"${P2CWS_STRIP:-strip}" --strip-unneeded "$stage/usr/bin/p2cws"
 # The converted models the manifest lists (onnx: lines), and the manifest itself.
 install -d "$stage$share/models"
 install -m 644 models/manifest "$stage$share/models/manifest"

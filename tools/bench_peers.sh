@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # One command for the inference table of docs/PERFORMANCE.md: our backends (XNNPACK, OpenCV DNN)
 # against ONNX Runtime (npm onnxruntime-node) and TF.js WASM (@tensorflow/tfjs-backend-wasm, SIMD)
-# on BlazePose lite/full/heavy and CenterNet 512/384/320, at 1 and 2 threads, interleaved in one
+# on BlazePose lite/full/heavy and CenterNet 512/384/320, at 1 and 2 threads, with our kernels of
+# every set the CPU has (P2CWS_NN_ISA: avx512, avx2, baseline = XNNPACK alone) and the achieved
+# GFLOP/s against the core's FMA peak (the roofline), interleaved in one
 # run (tools/bench/bench_peers.py explains the method). Prints a Markdown table.
 #
 #   tools/bench_peers.sh [--rounds N] [--min-ms MS] [--threads 1,2] [--models a,b] [--json OUT]

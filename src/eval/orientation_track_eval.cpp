@@ -70,7 +70,8 @@ TrackOrientationEval EvaluateTrackOrientation(
   while (frame.index < last_frame && source->Read(&frame)) {
     const core::FrameResult r = pipeline->Process(frame);
     for (const auto& p : r.pedestrians)
-      history[p.track_id].push_back({p.t_us, p.body_deg_frame, p.velocity_pxps, p.box.h});
+      history[p.track_id].push_back(
+          {p.t_us, p.body_deg_frame, p.velocity_pxps, static_cast<float>(p.box.h)});
     const auto it = by_frame.find(static_cast<int>(frame.index));
     if (it != by_frame.end()) {
       for (size_t i : it->second) {

@@ -82,19 +82,19 @@ size_t DepthwiseWeights::StripFloats() const {
 void DepthwiseWeights::Run(const float* x, float* y, size_t begin, size_t end, float out_min,
                            float out_max, float* strip) const {
   if (end <= begin) return;
+#if defined(P2CWS_NN_X86)
   const internal::DepthwiseJob j{s_, packed_.get(), bias_.get(), blocks_, out_min, out_max};
   switch (isa_) {
-#if defined(P2CWS_NN_X86)
     case Isa::kAvx512:
       internal::DepthwiseAvx512(j, x, y, begin, end, strip);
       return;
     case Isa::kAvx2:
       internal::DepthwiseAvx2(j, x, y, begin, end, strip);
       return;
-#endif
     default:
       break;
   }
+#endif
   // Unreachable: the constructor accepts only a set this build and CPU have.
   throw core::Error(std::string("nn: no depthwise kernels for ") + IsaName(isa_));
 }

@@ -70,8 +70,8 @@ Isa SelectedIsa() {
                       ": not a kernel set (avx512 | avx2 | baseline)");
   }
   if (!CpuHas(isa)) {
-    throw core::Error(std::string("P2CWS_NN_ISA=") + env + " asks for more than this CPU has: " +
-                      "its best is " + IsaName(BestIsa()));
+    throw core::Error(std::string("P2CWS_NN_ISA=") + env +
+                      " asks for more than this CPU has: " + "its best is " + IsaName(BestIsa()));
   }
   return isa;
 }

@@ -417,11 +417,11 @@ class XnnpackModel : public Model {
 
   void BuildDepthwise(const NhwcNode& n) {
     const DepthwiseShape shape = DepthwiseShapeOf(graph_, n);
-    auto step = std::make_unique<DepthwiseStep>(DepthwiseStep{
-        DepthwiseWeights(graph_.Data(n.inputs[1]).data(), graph_.Data(n.inputs[2]).data(), shape,
-                         isa_),
-        buffers_.at(n.inputs[0])->get(), buffers_.at(n.output)->get(),
-        graph_.values[n.output].shape[0] * shape.out_h, n.out_min, n.out_max});
+    auto step = std::make_unique<DepthwiseStep>(
+        DepthwiseStep{DepthwiseWeights(graph_.Data(n.inputs[1]).data(),
+                                       graph_.Data(n.inputs[2]).data(), shape, isa_),
+                      buffers_.at(n.inputs[0])->get(), buffers_.at(n.output)->get(),
+                      graph_.values[n.output].shape[0] * shape.out_h, n.out_min, n.out_max});
     Step s;
     s.depthwise = step.get();
     steps_.push_back(s);

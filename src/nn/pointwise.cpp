@@ -41,19 +41,19 @@ PointwiseWeights::PointwiseWeights(const float* filter, const float* bias, size_
 void PointwiseWeights::Run(const float* x, const float* residual, float* y, size_t begin,
                            size_t end, float out_min, float out_max) const {
   if (end <= begin) return;
+#if defined(P2CWS_NN_X86)
   const internal::PointwiseJob j{packed_.get(), bias_.get(), k_, n_, blocks_, out_min, out_max};
   switch (isa_) {
-#if defined(P2CWS_NN_X86)
     case Isa::kAvx512:
       internal::PointwiseAvx512(j, x, residual, y, begin, end);
       return;
     case Isa::kAvx2:
       internal::PointwiseAvx2(j, x, residual, y, begin, end);
       return;
-#endif
     default:
       break;
   }
+#endif
   // Unreachable: the constructor accepts only a set this build and CPU have.
   throw core::Error(std::string("nn: no 1x1 kernels for ") + IsaName(isa_));
 }

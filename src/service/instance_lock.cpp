@@ -29,7 +29,8 @@ std::unique_ptr<InstanceLock> InstanceLock::Acquire(const std::string& dir,
     std::string pid = n > 0 ? std::string(buf, static_cast<size_t>(n)) : "?";
     while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
     throw core::Error("another p2cws serve (PID " + pid + ") runs as rsu_id '" + rsu_id +
-                      "': " + lock->path_ + " is locked (stop it, or give this one another "
+                      "': " + lock->path_ +
+                      " is locked (stop it, or give this one another "
                       "rsu_id)");
   }
   const std::string pid = std::to_string(::getpid()) + "\n";

@@ -20,9 +20,9 @@ inline std::vector<nn::Isa> KernelIsas() {
 
 }  // namespace p2cws::testing
 
-#define P2CWS_REQUIRE_KERNEL_ISAS()                                                        \
-  P2CWS_REQUIRE_OR_SKIP_(p2cws::testing::KernelIsas().empty(),                         \
-                         "this CPU has none of our kernel sets (" +                        \
-                             p2cws::nn::DescribeIsas() + ")",                              \
-                         "every layer runs on XNNPACK's kernels here; run on x86-64 with " \
-                         "AVX2 + FMA or AVX-512F")
+#define P2CWS_REQUIRE_KERNEL_ISAS()                                               \
+  P2CWS_REQUIRE_OR_SKIP_(                                                         \
+      p2cws::testing::KernelIsas().empty(),                                       \
+      "this CPU has none of our kernel sets (" + p2cws::nn::DescribeIsas() + ")", \
+      "every layer runs on XNNPACK's kernels here; run on x86-64 with "           \
+      "AVX2 + FMA or AVX-512F")

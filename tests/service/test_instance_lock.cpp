@@ -14,7 +14,7 @@ namespace p2cws::service {
 namespace {
 
 std::string Dir(const std::string& name) {
-  const std::string d = ::testing::TempDir() + "/lock-" + name;
+  std::string d = ::testing::TempDir() + "/lock-" + name;
   std::filesystem::remove_all(d);
   return d;
 }

@@ -27,9 +27,44 @@ import subprocess
 import sys
 import time
 
-RUNNERS = ["xnnpack", "opencv", "ort", "tfjs-wasm"]
+# "xnnpack" runs our kernels of the CPU's best set; "xnnpack-<set>" forces one (P2CWS_NN_ISA,
+# nn/isa.h): every set this CPU has is measured, baseline being XNNPACK's kernels alone.
+ISAS = ["avx512", "avx2", "baseline"]
+RUNNERS = ["xnnpack"] + [f"xnnpack-{i}" for i in ISAS] + ["opencv", "ort", "tfjs-wasm"]
 LABELS = {"xnnpack": "ours: XNNPACK", "opencv": "ours: OpenCV DNN", "ort": "ONNX Runtime",
-          "tfjs-wasm": "TF.js WASM"}
+          "tfjs-wasm": "TF.js WASM", "xnnpack-avx512": "ours: avx512",
+          "xnnpack-avx2": "ours: avx2", "xnnpack-baseline": "ours: XNNPACK only"}
+# Single-precision flops per cycle and core of each set's FMA units: 2 FMA pipes x lanes x 2.
+# Zen 4 runs a 512-bit FMA as two 256-bit halves: its AVX-512 peak equals AVX2's (32).
+FLOPS_PER_CYCLE = {"avx512": 64, "avx2": 32, "baseline": 32}
+
+
+def cpu_isas():
+    """The kernel sets this CPU has, from /proc/cpuinfo's flags (as nn/isa.cpp decides)."""
+    flags = set()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    flags = set(line.split(":", 1)[1].split())
+                    break
+    except OSError:
+        pass
+    have = []
+    if "avx512f" in flags:
+        have.append("avx512")
+    if "avx2" in flags and "fma" in flags:
+        have.append("avx2")
+    return have + ["baseline"]
+
+
+def clock_ghz():
+    try:
+        with open("/proc/cpuinfo") as f:
+            mhz = [float(l.split(":")[1]) for l in f if l.startswith("cpu MHz")]
+        return max(mhz) / 1000 if mhz else None
+    except OSError:
+        return None
 
 
 class Runner:
@@ -99,7 +134,9 @@ def main(argv):
     ap.add_argument("--min-ms", type=float, default=400)
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--models", default="")
-    ap.add_argument("--runners", default=",".join(RUNNERS))
+    ap.add_argument("--runners", default="xnnpack,isas,opencv,ort,tfjs-wasm",
+                    help="comma list of " + ", ".join(RUNNERS) + "; isas = every xnnpack-<set> "
+                    "this CPU has")
     ap.add_argument("--json", default="")
     args = ap.parse_args(argv[1:])
     with open(args.spec) as f:
@@ -111,6 +148,11 @@ def main(argv):
     runners = {}
     if "xnnpack" in wanted:
         runners["xnnpack"] = Runner("xnnpack", [args.bench_nn, "--serve", "xnnpack", args.spec])
+    for isa in cpu_isas():
+        if f"xnnpack-{isa}" in wanted or "isas" in wanted:
+            env = dict(os.environ, P2CWS_NN_ISA=isa)
+            runners[f"xnnpack-{isa}"] = Runner(
+                f"xnnpack-{isa}", [args.bench_nn, "--serve", "xnnpack", args.spec], env=env)
     if "opencv" in wanted:
         runners["opencv"] = Runner("opencv", [args.bench_nn, "--serve", "opencv", args.spec])
     if "ort" in wanted:
@@ -183,6 +225,30 @@ def main(argv):
     print(table(1))
     print("\nWall-clock time per inference:\n")
     print(table(0))
+    ghz = clock_ghz()
+    isa_cols = [n for n in cols if n.startswith("xnnpack-")]
+    if isa_cols and ghz and 1 in threads:
+        # Roofline: achieved GFLOP/s (2 flops per multiply-add, one thread, wall time) against
+        # one core's FMA peak for the set (baseline: XNNPACK picks its own best kernels).
+        print(f"\nAchieved GFLOP/s on one thread against one core's FMA peak ({ghz:.2f} GHz "
+              "from /proc/cpuinfo; peak = clock x FMA flops per cycle):\n")
+        head = ["model", "G multiply-adds"] + [f"{LABELS[n]} GFLOP/s (% of peak)" for n in isa_cols]
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for model in models:
+            macs = spec["models"][model].get("multiply_adds")
+            if not macs:
+                continue
+            row = [spec["models"][model].get("label", model), f"{macs / 1e9:.2f}"]
+            for n in isa_cols:
+                wall = series(n, model, 1, 0)
+                if not wall:
+                    row.append("n/a")
+                    continue
+                gflops = 2 * macs / (statistics.median(wall) * 1e6)
+                peak = ghz * FLOPS_PER_CYCLE[n.split("-", 1)[1]]
+                row.append(f"{gflops:.1f} ({100 * gflops / peak:.0f} % of {peak:.0f})")
+            lines.append("| " + " | ".join(row) + " |")
+        print("\n".join(lines))
     for (name, model, th), err in sorted(errors.items()):
         print(f"\n{LABELS[name]} on {model} at {th} thread(s): {err}")
     if args.json:

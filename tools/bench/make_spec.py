@@ -9,6 +9,9 @@ import json
 import os
 import sys
 
+import onnx
+from onnx import shape_inference
+
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import manifest  # noqa: E402  (tools/manifest.py)
 
@@ -17,6 +20,36 @@ ORDER = ["blazepose-lite", "blazepose-full", "blazepose-heavy", "centernet", "ce
 LABELS = {"blazepose-lite": "BlazePose lite", "blazepose-full": "BlazePose full",
           "blazepose-heavy": "BlazePose heavy", "centernet": "CenterNet 512",
           "centernet-384": "CenterNet 384", "centernet-320": "CenterNet 320"}
+
+
+def multiply_adds(path):
+    """Multiply-adds of one inference: every Conv (out elements x in channels per group x kernel
+    area) and Gemm/MatMul, from ONNX shape inference; the roofline's work (2 flops each)."""
+    model = shape_inference.infer_shapes(onnx.load(path))
+    g = model.graph
+    shapes = {}
+    for v in list(g.value_info) + list(g.output) + list(g.input):
+        dims = [d.dim_value for d in v.type.tensor_type.shape.dim]
+        if dims and all(d > 0 for d in dims):
+            shapes[v.name] = dims
+    init = {t.name: list(t.dims) for t in g.initializer}
+    total = 0
+    for n in g.node:
+        if n.op_type == "Conv" and n.output[0] in shapes and n.input[1] in init:
+            out = shapes[n.output[0]]
+            w = init[n.input[1]]  # [O, I/groups, kh, kw]
+            total += out[0] * out[1] * out[2] * out[3] * w[1] * w[2] * w[3]
+        elif n.op_type in ("Gemm", "MatMul") and n.output[0] in shapes:
+            b = init.get(n.input[1]) or shapes.get(n.input[1])
+            if b:
+                out = shapes[n.output[0]]
+                k = b[0] if n.op_type == "MatMul" or not any(
+                    a.name == "transB" and a.i for a in n.attribute) else b[1]
+                elems = 1
+                for d in out:
+                    elems *= d
+                total += elems * k
+    return total
 
 
 def main(argv):
@@ -35,6 +68,7 @@ def main(argv):
             "ort_onnx": os.path.join(ort_dir, m["onnx"]),
             "input": os.path.join(input_dir, (f"centernet-{h}" if m["task"] == "detection" else "blazepose") + ".f32"),
             "input_nhwc": [1, h, w, 3],
+            "multiply_adds": multiply_adds(os.path.join(model_dir, m["onnx"])),
         }
         if m.get("input_size_override") is not True:
             entry["tfjs_json"] = os.path.join(pkg, m["source"]["json"])
