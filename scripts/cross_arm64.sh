@@ -46,12 +46,33 @@ models=$(readlink -f "$ROOT/models/cache")
 mountpoint -q "$root/models" || mount --bind "$models" "$root/models"
 npm_pkg=${P2CWS_MODEL_PKG_DIR:-$HOME/.cache/p2cws/npm/human-models-3.0.4}
 mountpoint -q "$root/npm" || mount --bind "$npm_pkg" "$root/npm"
-trap 'for m in npm models src dev sys proc; do umount -l "$root/$m" 2> /dev/null || true; done' EXIT
+
+# arm64 maintainer scripts (python3:arm64, which libtorch-dev:arm64 pulls in through
+# python3-dev) and the built binaries run through qemu-aarch64-static: registered with the
+# kernel's binfmt_misc for this script's run (flag F: the interpreter is opened now, from the
+# chroot), unregistered at exit. The host's packages are not touched.
+binfmt=/proc/sys/fs/binfmt_misc
+register_qemu() {
+  [ -e "$root/usr/bin/qemu-aarch64-static" ] || return 0
+  mountpoint -q "$binfmt" || mount -t binfmt_misc binfmt_misc "$binfmt"
+  [ -e "$binfmt/p2cws-aarch64" ] && return 0
+  printf '%s' ':p2cws-aarch64:M::\x7fELF\x02\x01\x01\x00\x00\x00\x00\x00\x00\x00\x00\x00\x02\x00\xb7\x00:\xff\xff\xff\xff\xff\xff\xff\x00\xff\xff\xff\xff\xff\xff\xff\xff\xfe\xff\xff\xff:'"$root/usr/bin/qemu-aarch64-static"':F' \
+    > "$binfmt/register"
+}
+cleanup() {
+  [ -e "$binfmt/p2cws-aarch64" ] && echo -1 > "$binfmt/p2cws-aarch64"
+  for m in npm models src dev sys proc; do umount -l "$root/$m" 2> /dev/null || true; done
+}
+trap cleanup EXIT
 
 in_root() { chroot "$root" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root \
   LC_ALL=C.UTF-8 DEBIAN_FRONTEND=noninteractive /bin/bash -euo pipefail -c "$1"; }
 
 echo "== provision (arm64 multiarch)"
+if [ ! -e "$root/usr/bin/qemu-aarch64-static" ]; then
+  in_root "apt-get update -q > /dev/null && apt-get install -y -q --no-install-recommends qemu-user-static > /dev/null"
+fi
+register_qemu
 libs="libopencv-dev libspdlog-dev libyaml-cpp-dev libgtest-dev libgmock-dev libtorch-dev
       libopenblas0-pthread libxnnpack-dev libpthreadpool-dev libmosquitto-dev
       libcpp-httplib-dev libsystemd-dev"
@@ -59,6 +80,7 @@ in_root "
 dpkg --add-architecture arm64
 if [ ! -f /etc/p2cws-cross-chroot ]; then
   apt-get update -q > /dev/null
+  dpkg --configure -a > /dev/null 2>&1 || apt-get -f install -y -q > /dev/null 2>&1 || true
   apt-get install -y -q --no-install-recommends crossbuild-essential-arm64 cmake ccache \
     pkg-config dpkg-dev file git qemu-user-static libcli11-dev nlohmann-json3-dev \
     $(for l in $libs; do printf '%s:arm64 ' "$l"; done) > /var/log/p2cws-provision.log 2>&1 ||

@@ -17,7 +17,7 @@
 # is left out unless --with-intent-model: without it `run --site` runs without intention.
 #
 # Depends: computed by dpkg-shlibdeps from the binary's libraries (all from Debian 12), plus
-# adduser; Recommends: mosquitto (the MQTT broker) and opencv-doc (the demo video).
+# adduser and libopenblas0-pthread (LibTorch is 13x slower with the reference BLAS); Recommends: mosquitto (the MQTT broker) and opencv-doc (the demo video).
 # arm64 is built by scripts/cross_arm64.sh in a Debian 12 chroot (docs/INSTALL.md): this script
 # builds for the host's architecture only.
 set -euo pipefail
@@ -162,7 +162,7 @@ Version: $version
 Architecture: $arch
 Maintainer: P2CWS developers <p2cws@localhost>
 Installed-Size: $size
-Depends: adduser, $deps
+Depends: adduser, libopenblas0-pthread, $deps
 Recommends: mosquitto, opencv-doc
 Section: net
 Priority: optional
@@ -215,7 +215,8 @@ chmod 755 "$stage/DEBIAN/postinst" "$stage/DEBIAN/prerm" "$stage/DEBIAN/postrm"
 
 echo "== deb"
 mkdir -p "$ROOT/dist"
-dpkg-deb --root-owner-group -Zxz --build "$stage" "$out" > /dev/null
+# gzip -6: seconds for the ~120 MB staged (65 MB package); xz took over 10 minutes on 2 cores.
+dpkg-deb --root-owner-group -Zgzip -z6 --build "$stage" "$out" > /dev/null
 
 echo "== check"
 list=$build/contents.txt

@@ -38,6 +38,8 @@ chroot "$root" /bin/bash -euo pipefail -c "
 export DEBIAN_FRONTEND=noninteractive LC_ALL=C.UTF-8
 pass() { echo \"PASS: \$*\"; }
 echo '== 1. install'
+# A reused root: start from no p2cws at all (its dependencies may stay installed).
+if dpkg -s p2cws > /dev/null 2>&1; then apt-get purge -y -q p2cws > /dev/null; fi
 apt-get update -q > /dev/null
 apt-get install -y -q /tmp/$name > /tmp/install.log 2>&1 || { tail -30 /tmp/install.log; exit 1; }
 pass \"apt-get install ./$name (\$(grep -c '^Setting up' /tmp/install.log) packages set up)\"
@@ -47,13 +49,15 @@ p2cws info | tee /tmp/info.txt
 cd /tmp && rm -rf out
 p2cws run --input demo --max-frames 50 --out out/x > /tmp/run.log 2>&1 || { cat /tmp/run.log; exit 1; }
 test \"\$(wc -l < out/x/frames.jsonl)\" = 50 && test -s out/x/summary.json
-pass \"p2cws run --input demo --max-frames 50: 50 frames, \$(grep -o '\"frames_processed\": *[0-9]*' out/x/summary.json | head -1)\"
+pass \"p2cws run --input demo --max-frames 50: 50 frame lines, summary \$(grep -o '\"frames\": *[0-9]*' out/x/summary.json | head -1), \$(grep -o '\"confirmed_tracks\": *[0-9]*' out/x/summary.json)\"
 echo '== 3. the unit, as p2cws.service starts it'
 getent passwd p2cws > /dev/null && pass 'system user p2cws exists'
 cd /var/lib/p2cws
 runuser -u p2cws -- /usr/bin/p2cws serve --config /etc/p2cws/service.yaml --run-for 10 \
   > /tmp/serve.log 2>&1 || { tail -30 /tmp/serve.log; exit 1; }
-pass \"serve --run-for 10 as p2cws: exit 0 (\$(grep -o 'frames_processed[^,]*' /tmp/serve.log | tail -1))\"
+n=\$(grep -o '\"frames\": *[0-9]*' /tmp/serve.log | head -1 | grep -o '[0-9]*\$')
+test \"\${n:-0}\" -ge 50 || { echo \"serve processed \${n:-no} frames in 10 s\"; tail -30 /tmp/serve.log; exit 1; }
+pass \"serve --run-for 10 as p2cws: exit 0, \$n frames processed (the demo paced at its 10 fps)\"
 test \"\$(stat -c '%a %U' /var/lib/p2cws/dashboard.token)\" = '600 p2cws' &&
   pass 'dashboard token /var/lib/p2cws/dashboard.token: 0600, owned by p2cws'
 echo '== 4. purge'

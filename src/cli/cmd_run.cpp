@@ -57,7 +57,7 @@ CommandRegistrar reg("run", [](CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "run", "Run the pipeline over a video: annotated video, JSON Lines per frame, features");
   cmd->add_option("--input", a->input,
-                  "Video file, image folder, image, cam:N or rtsp:// URL (default: the bundled "
+                  "Video file, image folder, image, cam:N, rtsp:// URL or demo (default: the bundled "
                   "demo video, Debian opencv-doc's vtest.avi)");
   cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--site", a->site,

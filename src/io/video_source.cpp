@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/paths.h"
 #include "core/system.h"
 
 namespace p2cws::io {
@@ -27,8 +28,16 @@ bool IsImagePath(const std::string& path) {
   return false;
 }
 
-std::unique_ptr<VideoSource> VideoSource::Open(const VideoSourceConfig& config) {
-  if (config.uri.empty()) throw core::Error("video source: empty input URI");
+std::unique_ptr<VideoSource> VideoSource::Open(const VideoSourceConfig& requested) {
+  if (requested.uri.empty()) throw core::Error("video source: empty input URI");
+  VideoSourceConfig config = requested;
+  // "demo": the bundled demo video (Debian opencv-doc's vtest.avi, P2CWS_DEMO_VIDEO).
+  if (config.uri == "demo") {
+    config.uri = core::DemoVideo();
+    if (!core::FileExists(config.uri))
+      throw core::Error("video source 'demo' is " + config.uri +
+                        ": not installed (apt-get install opencv-doc, or set P2CWS_DEMO_VIDEO)");
+  }
   std::unique_ptr<VideoSource> src(new VideoSource(config));
   const std::string& uri = config.uri;
   src->live_ = StartsWith(uri, "cam:") || StartsWith(uri, "rtsp://") ||

@@ -80,8 +80,7 @@ void LoadSource(const Section& top, const std::string& path, ServeConfig* cp) {
   c.source.wait_for_first_frame = true;
   src.Get("uri", &c.source.uri);
   if (c.source.uri.empty()) src.Fail("uri", "is required");
-  if (c.source.uri == "demo") c.source.uri = core::DemoVideo();
-  c.source.uri = Resolve(path, c.source.uri);
+  if (c.source.uri != "demo") c.source.uri = Resolve(path, c.source.uri);  // io maps "demo"
   src.Get("loop", &c.source.loop);
   src.Get("realtime", &c.source.realtime);
   src.Positive("reconnect_delay_s", &c.source.reconnect_delay_s);

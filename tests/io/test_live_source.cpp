@@ -16,6 +16,8 @@
 
 #include "common/mqtt_test_util.h"  // FreeLoopbackPort, PortAccepts, WaitFor
 #include "common/rtsp_test_util.h"
+#include "common/test_paths.h"
+#include "core/error.h"
 #include "core/paths.h"
 #include "io/video_source.h"
 
@@ -141,6 +143,27 @@ TEST(FileSource, LoopedFileKeepsItsClockAndPacedFileRunsAtItsRate) {
   for (int i = 0; i < 6; ++i) ASSERT_TRUE(src->Read(&f));
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_GE(s, 0.45);  // frame 5 is due 0.5 s after open
+}
+
+TEST(FileSource, DemoNamesTheBundledVideoAndSaysWhenItIsNotInstalled) {
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
+  VideoSourceConfig c;
+  c.uri = "demo";
+  auto src = VideoSource::Open(c);
+  EXPECT_EQ(src->FrameCount(), 795);  // vtest.avi, 768x576
+  EXPECT_EQ(src->Width(), 768);
+  EXPECT_EQ(src->Height(), 576);
+  setenv("P2CWS_DEMO_VIDEO", "/nonexistent/vtest.avi", 1);
+  try {
+    VideoSource::Open(c);
+    ADD_FAILURE() << "a missing demo video opened";
+  } catch (const core::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/vtest.avi: not installed (apt-get install "
+                                         "opencv-doc"),
+              std::string::npos)
+        << e.what();
+  }
+  unsetenv("P2CWS_DEMO_VIDEO");
 }
 
 TEST(FileSource, CorruptedFileSkipsAndCountsFramesAndCompletes) {
