@@ -70,7 +70,9 @@ in_root() { chroot "$root" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HO
 
 echo "== provision (arm64 multiarch)"
 if [ ! -e "$root/usr/bin/qemu-aarch64-static" ]; then
-  in_root "apt-get update -q > /dev/null && apt-get install -y -q --no-install-recommends qemu-user-static > /dev/null"
+  # (an earlier run's half-configured arm64 python may make apt report an error here)
+  in_root "apt-get update -q > /dev/null; apt-get install -y -q --no-install-recommends qemu-user-static > /dev/null 2>&1 || true"
+  [ -e "$root/usr/bin/qemu-aarch64-static" ] || { echo "cross_arm64: qemu-user-static did not install" >&2; exit 1; }
 fi
 register_qemu
 libs="libopencv-dev libspdlog-dev libyaml-cpp-dev libgtest-dev libgmock-dev libtorch-dev

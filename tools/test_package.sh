@@ -17,6 +17,7 @@ set -euo pipefail
 deb=$(readlink -f "${1:?usage: tools/test_package.sh DEB [ROOT]}")
 [ -f "$deb" ] || { echo "test_package: $deb not found" >&2; exit 2; }
 root=${2:-$(mktemp -d -t p2cws-pkg-XXXX)}
+chmod 755 "$root"  # mktemp's 0700 would be the chroot's /, closed to the user p2cws
 mirror=$(awk '/^URIs:/ {print $2; exit}' /etc/apt/sources.list.d/debian.sources)
 command -v debootstrap > /dev/null ||
   DEBIAN_FRONTEND=noninteractive apt-get install -y -q debootstrap > /dev/null
@@ -24,7 +25,11 @@ if [ ! -x "$root/bin/bash" ]; then
   echo "== debootstrap $root"
   debootstrap --variant=minbase bookworm "$root" "$mirror" > "$root.debootstrap.log" 2>&1 ||
     { tail -20 "$root.debootstrap.log"; exit 1; }
-  cp /etc/apt/sources.list.d/debian.sources "$root/etc/apt/sources.list.d/" 2> /dev/null || true
+  # The archive as this machine sees it (bookworm, -updates, -security), once.
+  if [ -f /etc/apt/sources.list.d/debian.sources ]; then
+    cp /etc/apt/sources.list.d/debian.sources "$root/etc/apt/sources.list.d/"
+    rm -f "$root/etc/apt/sources.list"
+  fi
 fi
 cp /etc/resolv.conf "$root/etc/resolv.conf"
 cp /etc/ssl/certs/ca-certificates.crt "$root/etc/ssl/certs/ca-certificates.crt" 2> /dev/null || true
@@ -56,8 +61,8 @@ cd /var/lib/p2cws
 runuser -u p2cws -- /usr/bin/p2cws serve --config /etc/p2cws/service.yaml --run-for 10 \
   > /tmp/serve.log 2>&1 || { tail -30 /tmp/serve.log; exit 1; }
 n=\$(grep -o '\"frames\": *[0-9]*' /tmp/serve.log | head -1 | grep -o '[0-9]*\$')
-test \"\${n:-0}\" -ge 50 || { echo \"serve processed \${n:-no} frames in 10 s\"; tail -30 /tmp/serve.log; exit 1; }
-pass \"serve --run-for 10 as p2cws: exit 0, \$n frames processed (the demo paced at its 10 fps)\"
+test \"\${n:-0}\" -ge 20 || { echo \"serve processed \${n:-no} frames in 10 s\"; tail -30 /tmp/serve.log; exit 1; }
+pass \"serve --run-for 10 as p2cws: exit 0, \$n frames processed (the demo paced at 10 fps, after model loading)\"
 test \"\$(stat -c '%a %U' /var/lib/p2cws/dashboard.token)\" = '600 p2cws' &&
   pass 'dashboard token /var/lib/p2cws/dashboard.token: 0600, owned by p2cws'
 echo '== 4. purge'
