@@ -56,9 +56,10 @@ CommandRegistrar reg("run", [](CLI::App& app) {
   auto a = std::make_shared<runner::RunOptions>();
   auto* cmd = app.add_subcommand(
       "run", "Run the pipeline over a video: annotated video, JSON Lines per frame, features");
-  cmd->add_option("--input", a->input,
-                  "Video file, image folder, image, cam:N, rtsp:// URL or demo (default: the bundled "
-                  "demo video, Debian opencv-doc's vtest.avi)");
+  cmd->add_option(
+      "--input", a->input,
+      "Video file, image folder, image, cam:N, rtsp:// URL or demo (default: the bundled "
+      "demo video, Debian opencv-doc's vtest.avi)");
   cmd->add_option("--out", a->out, "Output folder")->capture_default_str();
   cmd->add_option("--site", a->site,
                   "Site file (docs/SITE.md): crosswalks, regions, homography, and optionally the "
