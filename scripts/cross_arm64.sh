@@ -44,7 +44,7 @@ for m in proc sys dev; do mountpoint -q "$root/$m" || mount --bind "/$m" "$root/
 mountpoint -q "$root/src" || mount --bind "$ROOT" "$root/src"
 models=$(readlink -f "$ROOT/models/cache")
 mountpoint -q "$root/models" || mount --bind "$models" "$root/models"
-npm_pkg=${P2CWS_MODEL_PKG_DIR:-$HOME/.cache/p2cws/npm/human-models-3.0.4}
+npm_pkg=${P2CWS_MODEL_PKG_DIR:-${P2CWS_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/p2cws}/npm/human-models-3.0.4}
 mountpoint -q "$root/npm" || mount --bind "$npm_pkg" "$root/npm"
 
 # arm64 maintainer scripts (python3:arm64, which libtorch-dev:arm64 pulls in through

@@ -50,7 +50,8 @@ version=$(sed -n 's/^project(p2cws VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)
 [ -n "$version" ] || die "no project version in CMakeLists.txt"
 models=${P2CWS_MODEL_DIR:-$ROOT/models/cache}
 [ -f "$models/centernet.onnx" ] || die "$models/centernet.onnx missing: run scripts/setup.sh first"
-pkg_dir=${P2CWS_MODEL_PKG_DIR:-$HOME/.cache/p2cws/npm/human-models-3.0.4}
+cache=${P2CWS_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/p2cws}  # as scripts/setup.sh finds it
+pkg_dir=${P2CWS_MODEL_PKG_DIR:-$cache/npm/human-models-3.0.4}
 build=${P2CWS_PKG_BUILD_DIR:-$ROOT/build-pkg-$arch}
 stage=$build/stage
 out=$ROOT/dist/p2cws_${version}_${arch}.deb
