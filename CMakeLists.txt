@@ -36,6 +36,12 @@ set(P2CWS_DEMO_VIDEO "/usr/share/doc/opencv-doc/examples/data/vtest.avi" CACHE F
 set(P2CWS_MANIFEST_FILE "${CMAKE_SOURCE_DIR}/models/manifest" CACHE FILEPATH "Models manifest")
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# The same arithmetic on every processor: GCC's default -ffp-contract=fast fuses a * b + c into
+# one FMA wherever the target has FMA (always on aarch64, never in x86-64's baseline), which
+# rounds differently, so an arm64 unit would warn at other times than an amd64 one on the same
+# input (found by scripts/cross_arm64.sh: a noisy scenario's first warning 0.4 s earlier). Our
+# kernels' FMAs are explicit intrinsics, unaffected.
+add_compile_options(-ffp-contract=off)
 
 # AddressSanitizer + UndefinedBehaviorSanitizer for the unit tests (scripts/sanitize.sh builds
 # build-asan/ with it, docs/TESTING.md). Any finding aborts the test that triggered it.
