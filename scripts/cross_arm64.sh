@@ -39,11 +39,15 @@ if [ ! -x "$root/bin/bash" ]; then
 fi
 cp /etc/resolv.conf "$root/etc/resolv.conf"
 cp /etc/ssl/certs/ca-certificates.crt "$root/etc/ssl/certs/ca-certificates.crt" 2> /dev/null || true
-mkdir -p "$root/src" "$root/models" "$root/npm"
+mkdir -p "$root/src" "$root/models" "$root/npm" "$root/shared"
 for m in proc sys dev; do mountpoint -q "$root/$m" || mount --bind "/$m" "$root/$m"; done
 mountpoint -q "$root/src" || mount --bind "$ROOT" "$root/src"
 models=$(readlink -f "$ROOT/models/cache")
 mountpoint -q "$root/models" || mount --bind "$models" "$root/models"
+# ../shared (evaluation data) where the tests look for it: /src/../shared.
+if [ -d "$ROOT/../shared" ]; then
+  mountpoint -q "$root/shared" || mount --bind "$(readlink -f "$ROOT/../shared")" "$root/shared"
+fi
 npm_pkg=${P2CWS_MODEL_PKG_DIR:-${P2CWS_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/p2cws}/npm/human-models-3.0.4}
 mountpoint -q "$root/npm" || mount --bind "$npm_pkg" "$root/npm"
 
@@ -61,7 +65,7 @@ register_qemu() {
 }
 cleanup() {
   [ -e "$binfmt/p2cws-aarch64" ] && echo -1 > "$binfmt/p2cws-aarch64"
-  for m in npm models src dev sys proc; do umount -l "$root/$m" 2> /dev/null || true; done
+  for m in shared npm models src dev sys proc; do umount -l "$root/$m" 2> /dev/null || true; done
 }
 trap cleanup EXIT
 
@@ -93,6 +97,7 @@ echo provisioned: \$(dpkg -l | grep -c ':arm64') arm64 packages
 "
 [ "$provision_only" = 1 ] && exit 0
 
+failed=0
 echo "== build (build-arm64/)"
 in_root "
 cd /src
@@ -110,8 +115,10 @@ cd /src
 qemu-aarch64-static build-arm64/p2cws info
 qemu-aarch64-static build-arm64/p2cws scenarios --dir tests/scenarios --json \
   > /tmp/scen-arm64.json 2> /tmp/scen-arm64.log || { tail -20 /tmp/scen-arm64.log; exit 1; }
-cd build-arm64 && ctest --output-on-failure -j\$(nproc) --timeout 1800 | tail -15
-"
+cd build-arm64 && ctest --output-on-failure -j\$(nproc) --timeout 1800 > /tmp/ctest-arm64.log 2>&1 || true
+tail -25 /tmp/ctest-arm64.log
+" || failed=1
+grep -q '100% tests passed' "$root/tmp/ctest-arm64.log" || failed=1
 if [ -x "$ROOT/build/p2cws" ]; then
   (cd "$ROOT" && build/p2cws scenarios --dir tests/scenarios --json > /tmp/scen-amd64.json)
   if cmp -s /tmp/scen-amd64.json "$root/tmp/scen-arm64.json"; then
@@ -119,7 +126,7 @@ if [ -x "$ROOT/build/p2cws" ]; then
   else
     echo "scenarios: arm64 and amd64 outputs differ:"
     diff <(tr ',' '\n' < /tmp/scen-amd64.json) <(tr ',' '\n' < "$root/tmp/scen-arm64.json") | head -20
-    exit 1
+    failed=1
   fi
 fi
 if [ "$package" = 1 ]; then
@@ -128,3 +135,8 @@ if [ "$package" = 1 ]; then
     P2CWS_PKG_CMAKE_ARGS='-DCMAKE_TOOLCHAIN_FILE=/src/cmake/aarch64-linux-gnu.cmake' \
     P2CWS_STRIP=aarch64-linux-gnu-strip bash scripts/package.sh --arch arm64"
 fi
+if [ "$failed" != 0 ]; then
+  echo "cross_arm64: a test or the scenario comparison failed (above)" >&2
+  exit 1
+fi
+echo "cross_arm64: all steps passed"
