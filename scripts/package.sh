@@ -17,7 +17,8 @@
 # is left out unless --with-intent-model: without it `run --site` runs without intention.
 #
 # Depends: computed by dpkg-shlibdeps from the binary's libraries (all from Debian 12), plus
-# adduser and libopenblas0-pthread (LibTorch is 13x slower with the reference BLAS); Recommends: mosquitto (the MQTT broker) and opencv-doc (the demo video).
+# adduser and libopenblas0-pthread (LibTorch is 13x slower with the reference BLAS);
+# Recommends: mosquitto (the MQTT broker) and opencv-doc (the demo video).
 # arm64 is built by scripts/cross_arm64.sh in a Debian 12 chroot (docs/INSTALL.md): this script
 # builds for the host's architecture only.
 set -euo pipefail
@@ -230,9 +231,10 @@ bad=0
 for f in "${want[@]}"; do
   grep -qxF "$f" "$list" || { echo "package: $out lacks $f" >&2; bad=1; }
 done
-if strings "$stage/usr/bin/p2cws" | grep -q "$ROOT/"; then
+strings "$stage/usr/bin/p2cws" > "$build/strings.txt"  # (a pipe into grep -q would SIGPIPE)
+if grep -qF "$ROOT/" "$build/strings.txt"; then
   echo "package: the binary names the build tree ($ROOT): a default path was not set" >&2
-  strings "$stage/usr/bin/p2cws" | grep "$ROOT/" | head -3 >&2
+  grep -F "$ROOT/" "$build/strings.txt" | head -3 >&2
   bad=1
 fi
 depends=$(dpkg-deb -f "$out" Depends)
