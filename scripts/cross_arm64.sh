@@ -101,11 +101,12 @@ failed=0
 echo "== build (build-arm64/)"
 in_root "
 cd /src
+mkdir -p build-arm64
 cmake -S . -B build-arm64 -DCMAKE_TOOLCHAIN_FILE=/src/cmake/aarch64-linux-gnu.cmake \
   -DCMAKE_BUILD_TYPE=Release -DP2CWS_BUILD_TESTS=ON -DP2CWS_BUILD_BENCH=OFF \
   -DP2CWS_ONLY_TESTS='nn;core;warn;v2x;track' -DP2CWS_WITH_TORCH=ON -DP2CWS_FUZZ_SMOKE=OFF \
-  -DP2CWS_MODEL_DIR=/models > build-arm64.configure.log 2>&1 ||
-  { tail -40 build-arm64.configure.log; exit 1; }
+  -DP2CWS_MODEL_DIR=/models > build-arm64/configure.log 2>&1 ||
+  { tail -40 build-arm64/configure.log; exit 1; }
 cmake --build build-arm64 -j\$(nproc)
 file build-arm64/p2cws
 "

@@ -59,14 +59,15 @@ out=$ROOT/dist/p2cws_${version}_${arch}.deb
 share=/usr/share/p2cws
 
 echo "== build ($build)"
+mkdir -p "$build"
 launcher=()
 command -v ccache > /dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 # shellcheck disable=SC2086  # P2CWS_PKG_CMAKE_ARGS: e.g. the cross toolchain (cross_arm64.sh)
 cmake -S "$ROOT" -B "$build" ${P2CWS_PKG_CMAKE_ARGS:-} -DCMAKE_BUILD_TYPE=Release -DP2CWS_BUILD_TESTS=OFF \
   -DP2CWS_BUILD_BENCH=OFF -DP2CWS_WITH_TORCH=ON -DP2CWS_SANITIZE=OFF "${launcher[@]}" \
   -DP2CWS_MODEL_DIR=$share/models -DP2CWS_MANIFEST_FILE=$share/models/manifest \
-  -DP2CWS_DATA_DIR=$share/data > "$build.configure.log" 2>&1 ||
-  { cat "$build.configure.log"; die "CMake configure failed"; }
+  -DP2CWS_DATA_DIR=$share/data > "$build/configure.log" 2>&1 ||
+  { cat "$build/configure.log"; die "CMake configure failed"; }
 cmake --build "$build" -j"${P2CWS_JOBS:-$(nproc)}" --target p2cws
 bin=$(find "$build" -name p2cws -type f -perm -u+x | head -1)
 [ -n "$bin" ] || die "no p2cws binary in $build"
