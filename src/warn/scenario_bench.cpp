@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -15,7 +16,6 @@
 namespace p2cws::warn {
 namespace {
 
-constexpr double kTwoPi = 6.28318530717958647692;
 constexpr double kTimeEps = 1e-6;  // seconds: tolerance of by_s comparisons (tick rounding)
 
 int64_t ToUs(double t_s) { return static_cast<int64_t>(std::llround(t_s * 1e6)); }
@@ -70,9 +70,27 @@ std::string Expected(const ScenarioResult& r) {
 
 }  // namespace
 
+double ExactLog(double x) {
+  if (!(x > 0) || !std::isfinite(x)) return std::numeric_limits<double>::quiet_NaN();
+  constexpr double kLn2 = 0.693147180559945309417;
+  constexpr double kSqrtHalf = 0.707106781186547524401;
+  int e = 0;
+  double m = std::frexp(x, &e);  // exact: x = m 2^e, m in [0.5, 1)
+  if (m < kSqrtHalf) {
+    m *= 2;  // exact
+    --e;
+  }
+  const double s = (m - 1) / (m + 1);  // |s| <= 0.1716, s^2 <= 0.0295
+  const double s2 = s * s;
+  // sum_k s2^k / (2k + 1) by Horner; the k = 12 term is below 1e-19.
+  double p = 1.0 / 25;
+  for (int k = 11; k >= 0; --k) p = p * s2 + 1.0 / (2 * k + 1);
+  return static_cast<double>(e) * kLn2 + 2 * s * p;
+}
+
 double GaussianNoise::Uniform() {
-  // 53 random bits -> [0, 1); 1 - u is in (0, 1], so the logarithm below is finite.
-  return 1.0 - static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0);
+  // 53 random bits -> [0, 1), exactly.
+  return static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0);
 }
 
 double GaussianNoise::Next() {
@@ -80,11 +98,18 @@ double GaussianNoise::Next() {
     has_spare_ = false;
     return spare_;
   }
-  const double r = std::sqrt(-2.0 * std::log(Uniform()));
-  const double phi = kTwoPi * Uniform();
-  spare_ = r * std::sin(phi);
+  // A point uniform in the unit disc (rejection: 21.5 % of pairs), then its radius mapped so that
+  // both coordinates are independent standard normals.
+  double u = 0, v = 0, s = 0;
+  do {
+    u = 2 * Uniform() - 1;
+    v = 2 * Uniform() - 1;
+    s = u * u + v * v;
+  } while (s >= 1 || s == 0);
+  const double f = std::sqrt(-2 * ExactLog(s) / s);
+  spare_ = v * f;
   has_spare_ = true;
-  return r * std::cos(phi);
+  return u * f;
 }
 
 ScenarioResult RunScenario(const Scenario& sc, const EngineConfig& config,

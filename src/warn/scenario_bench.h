@@ -34,15 +34,25 @@
 
 namespace p2cws::warn {
 
-// Standard normal deviates from a 64-bit Mersenne Twister by the Box-Muller transform
-// (Box & Muller 1958), so results do not depend on std::normal_distribution's implementation.
+// ln(x) for a finite x > 0 from + - * / and frexp only: x = m 2^e with m in [sqrt(1/2), sqrt(2)),
+// ln m = 2 atanh((m - 1) / (m + 1)) by its series to 1e-17. Within 2 ulp of std::log; the same
+// bits on every IEEE-754 machine compiled without FMA contraction (-ffp-contract=off). NaN for
+// x <= 0, NaN or infinite x.
+double ExactLog(double x);
+
+// Standard normal deviates from a 64-bit Mersenne Twister by Marsaglia's polar method (Marsaglia &
+// Bray 1964), so results do not depend on std::normal_distribution's implementation. Only IEEE-754
+// operations that are correctly rounded everywhere (+ - * / sqrt, and frexp) are used: the
+// logarithm is ExactLog below, not libm's, whose last bit differs between glibc on x86-64 and on
+// aarch64. The same seed gives the same deviates, bit for bit, on every machine (the scenarios'
+// goldens hold on arm64; docs/INSTALL.md).
 class GaussianNoise {
  public:
   explicit GaussianNoise(uint64_t seed) : rng_(seed) {}
   double Next();
 
  private:
-  double Uniform();  // in (0, 1]
+  double Uniform();  // in [0, 1)
   std::mt19937_64 rng_;
   bool has_spare_ = false;
   double spare_ = 0;

@@ -1,7 +1,10 @@
 // Motion filters and prediction (warn/kinematics.h) against hand-computed kinematics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <random>
 
 #include "warn/kinematics.h"
 #include "warn/scenario_bench.h"
@@ -162,28 +165,70 @@ TEST(KinematicFilter, ReportedVelocityIsFused) {
   EXPECT_LT(e.VelocitySigma(), 0.31);
 }
 
-TEST(GaussianNoise, BoxMullerIsDeterministicAndStandardNormal) {
+TEST(ExactLog, WithinTwoUlpOfLibmAndExactWhereTheAnswerIs) {
+  EXPECT_EQ(ExactLog(1.0), 0.0);
+  EXPECT_EQ(ExactLog(2.0), 0.693147180559945309417);  // e = 1, m = 1: exactly kLn2
+  EXPECT_TRUE(std::isnan(ExactLog(0.0)));
+  EXPECT_TRUE(std::isnan(ExactLog(-1.0)));
+  EXPECT_TRUE(std::isnan(ExactLog(std::numeric_limits<double>::infinity())));
+  EXPECT_TRUE(std::isnan(ExactLog(std::numeric_limits<double>::quiet_NaN())));
+  std::mt19937_64 rng(11);
+  double worst_ulp = 0;
+  for (int i = 0; i < 100000; ++i) {
+    // log-uniform over [2^-60, 2^4] (the polar method asks for s in (0, 1)), and the subnormals'
+    // neighbourhood once.
+    const double x = std::ldexp(1.0 + static_cast<double>(rng() >> 11) / 9007199254740992.0,
+                                static_cast<int>(rng() % 64) - 60);
+    const double ref = std::log(x);
+    const double ulp = std::nextafter(std::fabs(ref), 1e308) - std::fabs(ref);
+    worst_ulp = std::max(worst_ulp, std::fabs(ExactLog(x) - ref) / ulp);
+  }
+  EXPECT_LE(worst_ulp, 2.0);
+  EXPECT_NEAR(ExactLog(std::numeric_limits<double>::denorm_min()), -744.440071921381, 1e-9);
+}
+
+TEST(GaussianNoise, PolarMethodIsBitExactAndStandardNormal) {
   GaussianNoise a(7), b(7);
-  // The first pair from the first two 64-bit outputs of mt19937_64(7) (the generator's output
-  // sequence is fixed by the C++ standard).
+  // The first pair by hand from the 64-bit outputs of mt19937_64(7) (the generator's output
+  // sequence is fixed by the C++ standard): the first point inside the unit disc (seed 7's first four
+  // points, the first at s = 1.066, are rejected).
   std::mt19937_64 rng(7);
-  const double u1 = 1.0 - static_cast<double>(rng() >> 11) / 9007199254740992.0;
-  const double u2 = 1.0 - static_cast<double>(rng() >> 11) / 9007199254740992.0;
-  const double r = std::sqrt(-2 * std::log(u1));
-  EXPECT_DOUBLE_EQ(a.Next(), r * std::cos(2 * kPi * u2));
-  EXPECT_DOUBLE_EQ(a.Next(), r * std::sin(2 * kPi * u2));
+  double u = 0, v = 0, s = 2;
+  int rejected = -1;
+  while (s >= 1) {
+    u = 2 * (static_cast<double>(rng() >> 11) / 9007199254740992.0) - 1;
+    v = 2 * (static_cast<double>(rng() >> 11) / 9007199254740992.0) - 1;
+    s = u * u + v * v;
+    ++rejected;
+  }
+  EXPECT_EQ(rejected, 4);
+  const double f = std::sqrt(-2 * std::log(s) / s);
+  EXPECT_NEAR(a.Next(), u * f, 1e-14);
+  EXPECT_NEAR(a.Next(), v * f, 1e-14);
+  // The same deviates, bit for bit, on every machine: these were printed (%a) on x86-64 and are
+  // asserted unchanged under qemu-aarch64 by scripts/cross_arm64.sh.
+  GaussianNoise c(7);
+  const double expected[6] = {-0x1.f1f3c2f1a30bfp-1, 0x1.bed1e6a2baf15p-1, 0x1.74868e51a143dp+0,
+                              0x1.183903ee6628ep-1,  -0x1.b9789b7066c65p-1, -0x1.9c1e13533bf62p+0};
+  for (int i = 0; i < 1000; ++i) {
+    const double x = c.Next();
+    if (i < 6) EXPECT_EQ(x, expected[i]) << "deviate " << i;
+  }
+  EXPECT_EQ(c.Next(), 0x1.3d88950c4e6d2p-1);  // the 1001st
   b.Next();
   b.Next();
-  double sum = 0, sum2 = 0;
+  double sum = 0, sum2 = 0, sum4 = 0;
   const int n = 200000;
   for (int i = 0; i < n; ++i) {
     const double x = a.Next();
     EXPECT_DOUBLE_EQ(x, b.Next());
     sum += x;
     sum2 += x * x;
+    sum4 += x * x * x * x;
   }
   EXPECT_NEAR(sum / n, 0, 0.01);  // standard error 1/sqrt(n) = 0.0022
-  EXPECT_NEAR(sum2 / n, 1, 0.01);
+  EXPECT_NEAR(sum2 / n, 1, 0.01);  // standard error sqrt(2/n) = 0.0032
+  EXPECT_NEAR(sum4 / n, 3, 0.06);  // the normal's kurtosis; standard error sqrt(96/n) = 0.022
 }
 
 }  // namespace
