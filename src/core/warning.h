@@ -31,6 +31,7 @@ struct WarningEvent {
   uint64_t conflict_id = 0;
   int64_t t_us = 0;          // the decision time = the timestamp of the observations it used
   std::string crosswalk_id;  // empty when the conflict is not at a crosswalk
+  std::string lane_id;       // the lane the vehicle was matched to (empty: none); not in JSON
   int64_t pedestrian_id = -1, vehicle_id = -1;
   cv::Point2d pedestrian_position_m, vehicle_position_m;  // filtered, at t_us
   cv::Point2d pedestrian_velocity_mps, vehicle_velocity_mps;

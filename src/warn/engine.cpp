@@ -549,6 +549,8 @@ void WarningEngine::Decide(const PairKey& key, const Decision* d, int64_t t,
       e.vehicle_position_m = d->veh.position_m;
       e.vehicle_velocity_mps = d->veh.velocity_mps;
       e.vehicle_speed_mps = d->speed_mps;
+      const auto v = vehicles_.find(key.second);
+      e.lane_id = v != vehicles_.end() && v->second.lane >= 0 ? site_.lanes[v->second.lane].id : "";
       e.p_cross = d->p_cross;
       e.hypothesis = d->hypothesis;
       e.min_distance_m = d->a.min_distance_m;

@@ -212,7 +212,9 @@ TEST(GaussianNoise, PolarMethodIsBitExactAndStandardNormal) {
                               0x1.183903ee6628ep-1,  -0x1.b9789b7066c65p-1, -0x1.9c1e13533bf62p+0};
   for (int i = 0; i < 1000; ++i) {
     const double x = c.Next();
-    if (i < 6) EXPECT_EQ(x, expected[i]) << "deviate " << i;
+    if (i < 6) {
+      EXPECT_EQ(x, expected[i]) << "deviate " << i;
+    }
   }
   EXPECT_EQ(c.Next(), 0x1.3d88950c4e6d2p-1);  // the 1001st
   b.Next();
