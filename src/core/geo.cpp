@@ -1,4 +1,5 @@
 #include "core/geo.h"
+#include "core/geometry2d.h"
 
 #include <cmath>
 
@@ -24,7 +25,7 @@ GeoPosition EcefToGeodetic(double x, double y, double z) {
   // Fixed-point iteration on latitude; converges to < 1e-12 rad in a handful of steps for any
   // point near the surface.
   GeoPosition g;
-  const double p = std::hypot(x, y);
+  const double p = core::Hypot(x, y);
   g.lon_deg = std::atan2(y, x) / kDeg;
   double lat = std::atan2(z, p * (1 - kE2)), h = 0;
   for (int i = 0; i < 10; ++i) {

@@ -24,7 +24,22 @@ bool OnSegment(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& p)
 }  // namespace
 
 double Cross(const cv::Point2d& a, const cv::Point2d& b) { return a.x * b.y - a.y * b.x; }
-double Norm(const cv::Point2d& a) { return std::hypot(a.x, a.y); }
+double Hypot(double a, double b) {
+  a = std::fabs(a);
+  b = std::fabs(b);
+  if (std::isinf(a) || std::isinf(b)) return std::numeric_limits<double>::infinity();
+  const double m = std::max(a, b);  // NaN propagates through the sum below
+  if (m > 0x1p500 || (m > 0 && m < 0x1p-500)) {
+    int e = 0;
+    std::frexp(m, &e);
+    a = std::ldexp(a, -e);
+    b = std::ldexp(b, -e);
+    return std::ldexp(std::sqrt(a * a + b * b), e);
+  }
+  return std::sqrt(a * a + b * b);
+}
+
+double Norm(const cv::Point2d& a) { return Hypot(a.x, a.y); }
 
 double SignedArea(const Polygon2d& poly) {
   double a = 0;

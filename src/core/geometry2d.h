@@ -17,7 +17,12 @@ using Polygon2d = std::vector<cv::Point2d>;
 using Polyline2d = std::vector<cv::Point2d>;
 
 double Cross(const cv::Point2d& a, const cv::Point2d& b);  // a.x b.y - a.y b.x
-double Norm(const cv::Point2d& a);
+// sqrt(a² + b²) from IEEE-exact operations only (× + √, and power-of-two scaling far from 1):
+// the same bits on every CPU. std::hypot is not: glibc computes it with FMA where the target has
+// FMA (aarch64 always, x86-64's baseline never), so noisy warning scenarios decided differently
+// on arm64 (docs/INSTALL.md). Use this, not std::hypot, for anything a decision depends on.
+double Hypot(double a, double b);
+double Norm(const cv::Point2d& a);  // Hypot(a.x, a.y)
 
 // Shoelace formula; > 0 for counter-clockwise in a y-up frame (clockwise on screen, y down).
 double SignedArea(const Polygon2d& poly);

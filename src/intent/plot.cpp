@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
+#include "core/geometry2d.h"
 
 namespace p2cws::intent {
 namespace {
@@ -16,7 +17,7 @@ const cv::Scalar kPalette[] = {{178, 114, 0},  {0, 94, 213},   {115, 158, 0}, {1
                                {233, 180, 86}, {66, 228, 240}, {0, 159, 230}, {60, 60, 60}};
 
 void DashedLine(cv::Mat& img, cv::Point a, cv::Point b, const cv::Scalar& c, int thick) {
-  const double len = std::hypot(b.x - a.x, b.y - a.y);
+  const double len = core::Hypot(b.x - a.x, b.y - a.y);
   const double dash = 10, gap = 7;
   for (double s = 0; s < len; s += dash + gap) {
     const double e = std::min(len, s + dash);

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/geometry2d.h"
 
 namespace p2cws::io {
 namespace {
@@ -201,7 +202,7 @@ ReportOutcome ParseVehicleReport(std::string_view message, const VehicleReportCo
                 "speed " + Fmt(r.speed_mps) + " m/s over " + Fmt(config.max_speed_mps));
   }
   const double dist =
-      std::hypot(r.position_m.x - config.area_center_m.x, r.position_m.y - config.area_center_m.y);
+      core::Hypot(r.position_m.x - config.area_center_m.x, r.position_m.y - config.area_center_m.y);
   if (!(dist <= config.max_distance_m)) {
     return Fail(ReportReject::kOutsideArea,
                 "position " + Fmt(dist) + " m from the site, over " + Fmt(config.max_distance_m));
@@ -316,7 +317,7 @@ ReportOutcome VehicleReportValidator::CheckAndStore(const VehicleReport& r_in, d
   }
   // Distance the vehicle can have covered: the faster of the two speeds for dt, plus what the
   // acceleration bound adds, plus GNSS noise.
-  const double moved = std::hypot(r.position_m.x - p.position_m.x, r.position_m.y - p.position_m.y);
+  const double moved = core::Hypot(r.position_m.x - p.position_m.x, r.position_m.y - p.position_m.y);
   const double reach = std::max(r.speed_mps, p.speed_mps) * dt +
                        0.5 * config_.max_accel_mps2 * dt * dt + config_.jump_tolerance_m;
   if (moved > reach) {

@@ -1,4 +1,5 @@
 #include "orientation/orientation.h"
+#include "core/geometry2d.h"
 
 #include <cmath>
 
@@ -51,7 +52,7 @@ double WrapDeg(double angle_deg) {
 std::optional<double> PaperAngleDeg(const cv::Point3d& d) {
   // Sec. VI-A: the angle with (-1, 0, 0) by the inner product in the ground plane (x, z),
   // acos(-x / |(x, z)|) in [0, 180], and 360 minus it where z < 0; that is atan2(z, -x).
-  const double horizontal = std::hypot(d.x, d.z);
+  const double horizontal = core::Hypot(d.x, d.z);
   if (!std::isfinite(horizontal) || horizontal < 1e-12) return std::nullopt;
   return WrapDeg(std::atan2(d.z, -d.x) * kRadToDeg);
 }

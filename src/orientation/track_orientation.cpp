@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/geometry2d.h"
 #include "orientation/orientation.h"
 
 namespace p2cws::orientation {
@@ -32,13 +33,13 @@ TrackOrientation OrientationTracker::Update(int id, int64_t t_us, std::optional<
       return;
     }
     cv::Point2d n = c->u + a * (*u - c->u);
-    const double len = std::hypot(n.x, n.y);
+    const double len = core::Hypot(n.x, n.y);
     // Opposite directions blended half-way cancel out: take the new one.
     c->u = len > 1e-9 ? n * (1 / len) : *u;
   };
   std::optional<cv::Point2d> body =
       body_deg ? std::optional<cv::Point2d>(Unit(*body_deg)) : std::nullopt;
-  const bool moving = box_h > 0 && std::hypot(vx, vy) / box_h > config_.min_motion_heights_per_s;
+  const bool moving = box_h > 0 && core::Hypot(vx, vy) / box_h > config_.min_motion_heights_per_s;
   if (moving && config_.motion_weight > 0) {
     if (auto m = MotionPaperAngleDeg(vx, vy)) {
       const cv::Point2d um = Unit(*m);
@@ -46,7 +47,7 @@ TrackOrientation OrientationTracker::Update(int id, int64_t t_us, std::optional<
         body = um;
       } else {
         cv::Point2d f = (1 - config_.motion_weight) * *body + config_.motion_weight * um;
-        const double len = std::hypot(f.x, f.y);
+        const double len = core::Hypot(f.x, f.y);
         body = len > 1e-9 ? f * (1 / len) : um;
       }
     }

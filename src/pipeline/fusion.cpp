@@ -1,4 +1,5 @@
 #include "pipeline/fusion.h"
+#include "core/geometry2d.h"
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +14,7 @@ std::vector<VehiclePair> PairVehicles(const std::vector<cv::Point2d>& camera_m,
     const cv::Point2d& c = camera_m[i];
     if (!std::isfinite(c.x) || !std::isfinite(c.y)) continue;
     for (size_t j = 0; j < report_m.size(); ++j) {
-      const double d = std::hypot(c.x - report_m[j].x, c.y - report_m[j].y);
+      const double d = core::Hypot(c.x - report_m[j].x, c.y - report_m[j].y);
       if (d <= gate_m) pairs.emplace_back(d, i, j);
     }
   }

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "core/geometry2d.h"
 #include "v2x/transmitter.h"
 #include "warn/scenario_bench.h"
 
@@ -65,7 +66,7 @@ void V2xPublisher::Tick(int64_t t_us, const std::vector<core::WarningEvent>& eve
     h.time_to_conflict_s = e.time_to_conflict_s;
     h.level = ToHazard(e.level);
     if (e.p_cross) h.confidence = *e.p_cross;
-    h.pedestrian_speed_mps = std::hypot(e.pedestrian_velocity_mps.x, e.pedestrian_velocity_mps.y);
+    h.pedestrian_speed_mps = core::Hypot(e.pedestrian_velocity_mps.x, e.pedestrian_velocity_mps.y);
     h.pedestrian_heading_deg = CompassDeg(e.pedestrian_velocity_mps);
     hz.push_back(h);
   }

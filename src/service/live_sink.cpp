@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/geometry2d.h"
 #include "core/system.h"
 #include "service/fusion.h"
 
@@ -40,7 +41,7 @@ std::vector<PedestrianObject> Pedestrians(const core::FrameResult& r,
       p.id = pr.track_id;
       p.box_px = pr.box;
       p.position_m = pr.ground_m ? *pr.ground_m : GroundOf(site, pr.box);
-      if (pr.ground_m) p.speed_mps = std::hypot(pr.velocity_mps.x, pr.velocity_mps.y);
+      if (pr.ground_m) p.speed_mps = core::Hypot(pr.velocity_mps.x, pr.velocity_mps.y);
       p.p_crossing = PCrossing(pr, r.horizons_s);
       out.push_back(p);
     }

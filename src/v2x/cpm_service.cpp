@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "core/geo.h"
+#include "core/geometry2d.h"
 #include "v2x/its_time.h"
 
 namespace p2cws::v2x {
@@ -33,7 +34,7 @@ int Percent(double p) {
   return Clamp(p * 100.0, 0, 100);
 }
 
-double Magnitude(const cv::Point2d& v) { return std::hypot(v.x, v.y); }
+double Magnitude(const cv::Point2d& v) { return core::Hypot(v.x, v.y); }
 
 double HeadingDiffDeg(double a, double b) {
   double d = std::fmod(std::abs(a - b), 360.0);

@@ -1,4 +1,5 @@
 #include "warn/conflict.h"
+#include "core/geometry2d.h"
 
 #include <algorithm>
 #include <cmath>
@@ -17,7 +18,7 @@ double DistancePointFootprint(const cv::Point2d& p, const Footprint& f) {
   const double w = core::Cross(f.heading, d);
   const double du = std::max(0.0, std::abs(u) - f.length_m / 2);
   const double dw = std::max(0.0, std::abs(w) - f.width_m / 2);
-  return std::hypot(du, dw);
+  return core::Hypot(du, dw);
 }
 
 double GapDiskFootprint(const cv::Point2d& center, double radius_m, const Footprint& f) {
@@ -59,7 +60,7 @@ PairAssessment AssessPair(const Trajectory& ped, const Trajectory& veh, double l
   // which the footprint (inflated by the disk radius) covers it. Only gaps up to pet_clear_s
   // matter, so the vehicle samples are searched within that many steps of the pedestrian's
   // (exact for every gap in the window: an interval reaching into it has its near end in it).
-  const double reach = 0.5 * std::hypot(length_m, width_m) + r;
+  const double reach = 0.5 * core::Hypot(length_m, width_m) + r;
   const double reach2 = reach * reach;
   const int window = static_cast<int>(std::ceil(c.pet_clear_s / dt)) + 1;
   double best_pet = kInf;

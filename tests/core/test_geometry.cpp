@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "core/geo.h"
 #include "core/geometry2d.h"
@@ -10,6 +11,21 @@ namespace p2cws::core {
 namespace {
 
 const Polygon2d kSquare = {{0, 0}, {4, 0}, {4, 4}, {0, 4}};  // counter-clockwise, y up
+
+TEST(Geometry2d, HypotIsExactSqrtOfTheSumAndScalesAtTheExtremes) {
+  EXPECT_EQ(Hypot(3, 4), 5);
+  EXPECT_EQ(Hypot(-3, 4), 5);
+  EXPECT_EQ(Hypot(0, 0), 0);
+  EXPECT_EQ(Norm({0.1, 0.2}), std::sqrt(0.1 * 0.1 + 0.2 * 0.2));  // the same bits, by definition
+  // Far from 1 the power-of-two scaling keeps it finite and exact to the ulp.
+  EXPECT_DOUBLE_EQ(Hypot(3e300, 4e300), 5e300);
+  EXPECT_DOUBLE_EQ(Hypot(3e-300, 4e-300), 5e-300);
+  EXPECT_EQ(Hypot(std::numeric_limits<double>::infinity(), std::nan("")),
+            std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(std::isnan(Hypot(1, std::nan(""))));
+  // Bits fixed on every CPU (asserted under qemu-aarch64 by scripts/cross_arm64.sh).
+  EXPECT_EQ(Hypot(1.1, 2.3), 0x1.465655f122ff6p+1);
+}
 
 TEST(Geometry2d, AreaAndContainment) {
   EXPECT_DOUBLE_EQ(SignedArea(kSquare), 16.0);

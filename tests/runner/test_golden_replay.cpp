@@ -10,6 +10,11 @@
 //     rounded to float32 before the features): every file changed, by precision only — the
 //     same 162 events (kinds, levels, conflict ids, times), the same tracks and pedestrians in
 //     every frame, P(crossing) within 2e-6.
+//   * core::Hypot (IEEE-exact sqrt(a² + b²)) instead of std::hypot, whose glibc version uses FMA
+//     where the CPU has it and so differs between x86-64 and aarch64: every file changed in the
+//     last digits only — the same 162 events and 300 frames, key for key; the largest change
+//     5.7e-14 (a body_deg), 3.6e-15 in events.jsonl, 4.4e-16 in features.csv. The previous
+//     hashes were reproduced first with std::hypot put back (the conflict store changes nothing).
 //
 //   build/p2cws run --input /usr/share/doc/opencv-doc/examples/data/vtest.avi \
 //     --site sites/vtest.yaml --vehicle-reports sites/vtest-obu.jsonl --max-frames 300 \
@@ -33,11 +38,11 @@
 namespace {
 
 constexpr const char* kFramesSha =
-    "73066e0847802ad55c451e73a1cc9fd14a8643664b45a38a6d4b0e3e28be42d5";
+    "90e8d734d554aac3f065cc308258a14e929efcc1d0f7121476e4aca951c1aaec";
 constexpr const char* kEventsSha =
-    "c6201fb6877d3fb84f56a7ddb903337850537a5900811044a7ff0323723f56b3";
+    "75d0c6b0faaf5e36ba323fc67b95f95e02f51ba19ad8d3488dc49f8838008993";
 constexpr const char* kFeaturesSha =
-    "3618e80180c21d90cc66bc018c100239a92b3d827c685cb7a20c24f743f25887";
+    "1e6b2ba3fc19bedaddea274a0543eb7014d35732b2983f1385978d37f95c8f40";
 
 std::string Sha256(const std::string& path) {
   const std::string cmd = "sha256sum '" + path + "' 2>/dev/null";
