@@ -81,7 +81,7 @@ fi
 register_qemu
 libs="libopencv-dev libspdlog-dev libyaml-cpp-dev libgtest-dev libgmock-dev libtorch-dev
       libopenblas0-pthread libxnnpack-dev libpthreadpool-dev libmosquitto-dev
-      libcpp-httplib-dev libsystemd-dev"
+      libcpp-httplib-dev libsystemd-dev libsqlite3-dev"
 in_root "
 dpkg --add-architecture arm64
 if [ ! -f /etc/p2cws-cross-chroot ]; then
@@ -92,6 +92,14 @@ if [ ! -f /etc/p2cws-cross-chroot ]; then
     $(for l in $libs; do printf '%s:arm64 ' "$l"; done) > /var/log/p2cws-provision.log 2>&1 ||
     { tail -40 /var/log/p2cws-provision.log; exit 1; }
   echo 'P2CWS arm64 cross chroot (scripts/cross_arm64.sh)' > /etc/p2cws-cross-chroot
+fi
+# A library added to the project since the chroot was provisioned.
+missing=\$(for l in $(echo $libs); do dpkg-query -W -f='\${Status}' \$l:arm64 2> /dev/null | grep -q 'install ok installed' || printf '%s:arm64 ' \$l; done)
+if [ -n \"\$missing\" ]; then
+  echo \"installing \$missing\"
+  apt-get update -q > /dev/null
+  apt-get install -y -q --no-install-recommends \$missing > /var/log/p2cws-provision.log 2>&1 ||
+    { tail -40 /var/log/p2cws-provision.log; exit 1; }
 fi
 echo provisioned: \$(dpkg -l | grep -c ':arm64') arm64 packages
 "

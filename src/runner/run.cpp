@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "core/paths.h"
 #include "io/vehicle_report.h"
+#include "runner/conflict_sink.h"
 #include "runner/sinks.h"
 
 namespace p2cws::runner {
@@ -47,7 +48,11 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   V2xOutOptions vo;
   vo.pcap = a.pcap;
   V2xSink v2x(vo);
-  std::vector<Sink*> sinks = {&frames, &features, &events};
+  ConflictSinkOptions co;
+  co.store.path = a.out + "/conflicts.sqlite";
+  co.store.truncate = true;  // like the other files of --out: this run's record only
+  ConflictSink conflicts(co);
+  std::vector<Sink*> sinks = {&frames, &features, &events, &conflicts};
   if (!a.no_video) sinks.push_back(&video);
   if (!a.pcap.empty()) sinks.push_back(&v2x);
 

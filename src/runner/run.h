@@ -5,6 +5,8 @@
 //   frames.jsonl    one JSON object per frame (docs/OUTPUTS.md)
 //   features.csv    with a site: PCNC's columns plus t_us, one row per pedestrian track and frame
 //   events.jsonl    with a ground plane: one line per warning event (new, update, cancel)
+//   conflicts.sqlite the conflict record (docs/ANALYTICS.md): conflicts, 100 ms samples, counts
+//                   per 15 minutes; started empty
 //   summary.json    frames, wall time, FPS, per-stage timings and failures, counters
 // Deterministic for files: nothing is dropped.
 #pragma once

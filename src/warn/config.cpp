@@ -189,6 +189,7 @@ void ValidateEngineConfig(const EngineConfig& config, const std::string& where) 
     throw core::Error(where + ".sep_clear_m: must be >= sep_m (" + Num(c.sep_m) + ")");
   }
   if (c.step_s > c.horizon_s) throw core::Error(where + ".step_s: must be <= horizon_s");
+  if (c.first_conflict_id == 0) throw core::Error(where + ": first conflict id must be >= 1");
 }
 
 EngineConfig LoadEngineConfig(const YAML::Node& node, const std::string& where) {

@@ -97,6 +97,9 @@ struct EngineConfig {
   double lost_after_s = 1.0;         // an object not observed for this long is dropped
 
   FilterConfig filter;
+  // Not a file key: the id of the first conflict (then +1 each). `p2cws serve` starts after the
+  // largest id its conflict store holds, so ids stay unique across restarts (docs/ANALYTICS.md).
+  uint64_t first_conflict_id = 1;
 };
 
 // Throws core::Error naming the parameter when a value is out of its range.

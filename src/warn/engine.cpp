@@ -133,7 +133,7 @@ void ValidateSiteGeometry(const SiteGeometry& site, const std::string& where) {
 }
 
 WarningEngine::WarningEngine(SiteGeometry site, EngineConfig config)
-    : site_(std::move(site)), config_(config) {
+    : site_(std::move(site)), config_(config), next_conflict_id_(config.first_conflict_id) {
   ValidateSiteGeometry(site_, "site");
   ValidateEngineConfig(config_, "warnings");
   // Crossing direction of each crosswalk: across the nearest lane (the traffic it crosses),
