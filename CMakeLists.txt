@@ -24,6 +24,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
+find_package(SQLite3 REQUIRED)  # the conflict record (src/analytics, src/report)
 
 # Where the converted models and the shared evaluation data live; baked in as defaults,
 # overridable at run time with P2CWS_MODEL_DIR / P2CWS_DATA_DIR.

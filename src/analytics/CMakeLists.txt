@@ -1,7 +1,6 @@
 # The conflict record (docs/ANALYTICS.md): conflicts, their 100 ms samples and the 15-minute
 # volumes made from the warning engine's events and the frames (ConflictRecorder, no I/O), and
 # the SQLite store that keeps them (ConflictStore, its own writer thread). Depends on core only.
-find_package(SQLite3 REQUIRED)
 add_library(p2cws_analytics
   conflict_record.cpp
   conflict_recorder.cpp

@@ -146,6 +146,20 @@ void MqttLink::Buffer(Pending p) {
   waiting_.emplace(id, std::move(p));
 }
 
+void MqttLink::PublishConflict(const nlohmann::json& record) {
+  std::string payload = record.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++stats_.records_in;
+    while (records_.size() >= std::max<size_t>(1, config_.max_buffered_records)) {
+      records_.pop_front();
+      ++stats_.records_dropped_full;
+    }
+    records_.push_back(std::move(payload));
+  }
+  cv_.notify_all();
+}
+
 void MqttLink::PublishObjects(const ObjectList& objects) {
   std::lock_guard<std::mutex> lock(mu_);
   if (objects_) ++stats_.objects_skipped;
@@ -264,6 +278,12 @@ void MqttLink::DropConnection(const char* why) {
     Buffer(std::move(p));
   }
   in_flight_.clear();
+  // Unacknowledged conflict records go first again, in their order.
+  for (auto it = records_in_flight_.rbegin(); it != records_in_flight_.rend(); ++it) {
+    ++stats_.records_resent;
+    records_.push_front(std::move(it->second));
+  }
+  records_in_flight_.clear();
 }
 
 void MqttLink::OnConnect(mosquitto* m, void* self_v, int rc, int, const mqtt5__property*) {
@@ -294,6 +314,10 @@ void MqttLink::OnDisconnect(mosquitto*, void*, int, const mqtt5__property*) {
 void MqttLink::OnPublish(mosquitto*, void* self_v, int mid, int, const mqtt5__property*) {
   auto* self = static_cast<MqttLink*>(self_v);
   std::lock_guard<std::mutex> lock(self->mu_);
+  if (self->records_in_flight_.erase(mid) > 0) {
+    ++self->stats_.records_acked;
+    return;
+  }
   auto it = self->in_flight_.find(mid);
   if (it == self->in_flight_.end()) return;  // QoS 0 / status
   ++self->stats_.warnings_acked;
@@ -408,6 +432,30 @@ void MqttLink::Service() {
     waiting_order_.clear();
   }
   for (Pending& p : due) SendWarning(std::move(p));
+  // Conflict records: all waiting, in order. The PUBACK is handled on this thread (in
+  // mosquitto_loop), so a record is in flight before its OnPublish can run.
+  std::deque<std::string> records;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    records.swap(records_);
+  }
+  const std::string records_topic = Topic("conflicts");
+  while (!records.empty()) {
+    int mid = 0;
+    const std::string& payload = records.front();
+    const int rc = mosquitto_publish_v5(mosq_, &mid, records_topic.c_str(),
+                                        static_cast<int>(payload.size()), payload.data(),
+                                        kQosWarning, false, nullptr);
+    if (rc != MOSQ_ERR_SUCCESS) break;  // the connection is failing: the rest is kept
+    std::lock_guard<std::mutex> lock(mu_);
+    ++stats_.records_sent;
+    records_in_flight_.emplace(mid, std::move(records.front()));
+    records.pop_front();
+  }
+  if (!records.empty()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (auto it = records.rbegin(); it != records.rend(); ++it) records_.push_front(std::move(*it));
+  }
   // Objects: newest only, at most objects_rate_hz.
   std::optional<ObjectList> objects;
   {
@@ -508,7 +556,8 @@ void MqttLink::Run() {
       bool idle;
       {
         std::lock_guard<std::mutex> lock(mu_);
-        idle = waiting_.empty() && in_flight_.empty() && !status_dirty_;
+        idle = waiting_.empty() && in_flight_.empty() && records_.empty() &&
+               records_in_flight_.empty() && !status_dirty_;
       }
       if (idle && offline_sent) break;
     }

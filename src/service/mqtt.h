@@ -81,6 +81,7 @@ struct MqttConfig {
   double reconnect_max_s = 30;
   double reconnect_jitter = 0.3;
   size_t max_buffered_conflicts = 256;  // conflicts held while the broker is down
+  size_t max_buffered_records = 1024;   // conflict records held while the broker is down
   bool subscribe_vehicle_reports = true;
   std::string vehicle_reports_topic;  // default "<prefix>/vehicle_reports"
 };
@@ -96,6 +97,8 @@ struct MqttStats {
   int64_t warnings_coalesced = 0;     // superseded by a newer message of the same conflict
   int64_t warnings_dropped_full = 0;  // buffer full (max_buffered_conflicts)
   int64_t warnings_resent = 0;        // in flight at a disconnect, sent again
+  int64_t records_in = 0, records_sent = 0, records_acked = 0;  // <prefix>/conflicts
+  int64_t records_dropped_full = 0, records_resent = 0;
   int64_t objects_sent = 0;
   int64_t objects_skipped = 0;  // over the rate or while disconnected (QoS 0: not buffered)
   int64_t status_sent = 0;
@@ -119,6 +122,11 @@ class MqttLink {
 
   // Non-blocking, thread-safe. Fills seq, issued_unix_ms and expires_unix_ms.
   void PublishWarning(WarningMessage w);
+  // The final record of a conflict (docs/ANALYTICS.md) on `<prefix>/conflicts`, QoS 1, no
+  // expiry (history, not a warning): kept while the broker is down (at most
+  // max_buffered_records, the oldest dropped first), re-sent when a connection drops before the
+  // PUBACK.
+  void PublishConflict(const nlohmann::json& record);
   // Newest wins; sent at most objects_rate_hz, dropped while disconnected.
   void PublishObjects(const ObjectList& objects);
   // The status document (retained). The link adds "state" ("online"), "broker" and "unix_ms";
@@ -173,6 +181,8 @@ class MqttLink {
   std::map<std::string, Pending> waiting_;  // conflict id -> newest unsent message
   std::deque<std::string> waiting_order_;   // conflict ids in arrival order (fairness)
   std::map<int, Pending> in_flight_;        // message id -> sent, no PUBACK yet
+  std::deque<std::string> records_;         // conflict records to send (payloads)
+  std::map<int, std::string> records_in_flight_;
   std::map<std::string, Conflict> conflicts_;
   std::optional<ObjectList> objects_;
   nlohmann::json status_ = nlohmann::json::object();

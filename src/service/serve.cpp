@@ -16,6 +16,7 @@
 #include "core/system.h"
 #include "pipeline/pipeline.h"
 #include "runner/runner.h"
+#include "runner/conflict_sink.h"
 #include "runner/sinks.h"
 #include "service/cam_input.h"
 #include "service/instance_lock.h"
@@ -233,7 +234,7 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
   lo.jpeg_rate_hz = c.http.jpeg_rate_hz;
   lo.run_tag = std::to_string(core::UnixMillis());
   lo.producer = std::move(producer);
-  const runner::RunnerConfig rc = RunnerConfigOf(c);
+  runner::RunnerConfig rc = RunnerConfigOf(c);
 
   std::vector<runner::Sink*> sinks;
   // V2X out (DENM per conflict, CPM of the camera's objects) and CAMs in.
@@ -290,6 +291,24 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
   if (v2x) sinks.push_back(&*v2x);
   std::optional<RecordSinks> record;
   if (!c.record_dir.empty()) record.emplace(c).Add(c, &sinks);
+  // The conflict record: opened before the runner so that the engine's conflict ids continue
+  // the store's (unique per unit across restarts).
+  std::optional<runner::ConflictSink> conflicts;
+  if (c.analytics_enabled) {
+    runner::ConflictSinkOptions co;
+    co.store.path = c.analytics_db;
+    co.store.retention_days = c.analytics_retention_days;
+    co.store.max_megabytes = c.analytics_max_megabytes;
+    co.rsu_id = c.rsu_id;
+    co.camera = c.camera_id;
+    if (link) co.on_conflict = [l = link.get()](const analytics::ConflictRecord& r) {
+      l->PublishConflict(analytics::ToJson(r));
+    };
+    conflicts.emplace(std::move(co));
+    conflicts->OpenStore();
+    rc.pipeline.warn.engine.first_conflict_id = conflicts->MaxStoredConflictId() + 1;
+    sinks.push_back(&*conflicts);
+  }
 
   spdlog::info("serve: opening source {}", c.source.uri);
   std::unique_ptr<runner::Runner> runner = runner::Runner::Start(rc, &reports, sinks);

@@ -65,6 +65,14 @@ struct ServeConfig {
   // events.jsonl, summary.json; annotated.mp4 with video: true), written by the same sinks.
   std::string record_dir;  // "": none
   bool record_video = false;
+  // `analytics:` the conflict record (docs/ANALYTICS.md): SQLite at `db` (default
+  // <state_dir>/conflicts.sqlite), kept across restarts; each conflict that ends also goes to
+  // MQTT `<prefix>/conflicts` (QoS 1).
+  bool analytics_enabled = true;
+  std::string analytics_db;  // "": <state_dir>/conflicts.sqlite
+  int analytics_retention_days = 90;
+  double analytics_max_megabytes = 1024;
+  std::string camera_id = "main";  // names the camera in the record
   // Files the unit keeps across restarts (the dashboard token): /var/lib/p2cws when writable,
   // else ./var.
   std::string state_dir;

@@ -262,6 +262,27 @@ void LoadRuntime(const Section& top, const std::string& path, ServeConfig* cp) {
     rt.Fail("pipeline_threads", "must be 1 or 2");
 }
 
+void LoadAnalytics(const Section& top, const std::string& path, ServeConfig* cp) {
+  const Section an = top.Sub("analytics");
+  an.CheckKeys({"enabled", "db", "retention_days", "max_megabytes", "camera"});
+  an.Get("enabled", &cp->analytics_enabled);
+  an.Get("db", &cp->analytics_db);
+  cp->analytics_db = Resolve(path, cp->analytics_db);
+  if (cp->analytics_db.empty()) cp->analytics_db = cp->state_dir + "/conflicts.sqlite";
+  an.Get("retention_days", &cp->analytics_retention_days);
+  if (cp->analytics_retention_days < 0) an.Fail("retention_days", "must be >= 0 (0: keep all)");
+  an.Get("max_megabytes", &cp->analytics_max_megabytes);
+  if (!(cp->analytics_max_megabytes >= 0) || !std::isfinite(cp->analytics_max_megabytes)) {
+    an.Fail("max_megabytes", "must be >= 0 (0: no cap)");
+  }
+  an.Get("camera", &cp->camera_id);
+  if (cp->camera_id.empty() || cp->camera_id.size() > 64 ||
+      cp->camera_id.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                      "0123456789_-") != std::string::npos) {
+    an.Fail("camera", "must be 1-64 of [A-Za-z0-9_-]");
+  }
+}
+
 void LoadRecord(const Section& top, const std::string& path, ServeConfig* cp) {
   const Section rec = top.Sub("record");
   rec.CheckKeys({"dir", "video"});
@@ -281,7 +302,8 @@ ServeConfig LoadServeConfig(const std::string& path) {
   const Section top{path, "", root};
   top.CheckKeys({"rsu_id", "source", "site", "pipeline", "mqtt", "http", "vehicle_reports",
                  "runtime", "scripted_warnings", "vehicle_reports_file", "watchdog_progress_s",
-                 "status_period_s", "run_for_s", "description", "v2x", "record", "state_dir"});
+                 "status_period_s", "run_for_s", "description", "v2x", "record", "state_dir",
+                 "analytics"});
   top.Get("rsu_id", &c.rsu_id);
   if (c.rsu_id.empty() || c.rsu_id.find_first_of("/+# ") != std::string::npos) {
     top.Fail("rsu_id", "must be non-empty without '/', '+', '#' or spaces (it names MQTT topics)");
@@ -308,6 +330,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
   LoadV2x(top, path, &c);
   LoadRuntime(top, path, &c);
   LoadRecord(top, path, &c);
+  LoadAnalytics(top, path, &c);
   return c;
 }
 

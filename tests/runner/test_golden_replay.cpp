@@ -26,10 +26,15 @@
 // AVX-512 on the CPU these were recorded on, AMD EPYC with AVX2 + FMA) may give other last
 // digits: the hashes are of that machine class, the CI's.
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "common/run_cli.h"
 #include "common/test_paths.h"
@@ -60,6 +65,103 @@ void ExpectGolden(const std::string& dir) {
   EXPECT_EQ(Sha256(dir + "/features.csv"), kFeaturesSha) << dir << "/features.csv";
 }
 
+// The rows of one query, columns joined by '|', NULL as "NULL".
+std::vector<std::string> Query(const std::string& db_path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  std::vector<std::string> rows;
+  if (sqlite3_open_v2(db_path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    ADD_FAILURE() << db_path << ": " << sqlite3_errmsg(db);
+    sqlite3_close(db);
+    return rows;
+  }
+  sqlite3_stmt* s = nullptr;
+  if (sqlite3_prepare_v2(db, sql.c_str(), -1, &s, nullptr) != SQLITE_OK) {
+    ADD_FAILURE() << sql << ": " << sqlite3_errmsg(db);
+  }
+  while (s != nullptr && sqlite3_step(s) == SQLITE_ROW) {
+    std::string row;
+    for (int i = 0; i < sqlite3_column_count(s); ++i) {
+      const auto* t = reinterpret_cast<const char*>(sqlite3_column_text(s, i));
+      row += std::string(i ? "|" : "") + (t != nullptr ? t : "NULL");
+    }
+    rows.push_back(row);
+  }
+  sqlite3_finalize(s);
+  sqlite3_close(db);
+  return rows;
+}
+
+// The conflict record against the events it was made from (docs/ANALYTICS.md): one row per
+// conflict id of events.jsonl, from its `new` to its `cancel` (UNIX ms: the first frame's time,
+// which `run` sets to 2026-01-01T00:00:00Z and `serve` takes from the clock, + video time), with
+// the highest level; and the 15-minute count of pedestrians equal to the distinct pedestrian
+// tracks of frames.jsonl.
+void ExpectConflictsMatchEvents(const std::string& dir, const std::string& db,
+                                const std::string& rsu, int64_t unix0_ms = -1) {
+  const auto first = Query(db, "SELECT updated_unix_ms FROM cameras");
+  ASSERT_EQ(first.size(), 1u) << db;
+  if (unix0_ms >= 0) EXPECT_EQ(first[0], std::to_string(unix0_ms));
+  const int64_t kUnix0Ms = std::stoll(first[0]);
+  const std::vector<std::string> level_names = {"none", "advisory", "warning", "imminent"};
+  struct Seen {
+    int64_t start = -1, end = -1;
+    int level = 0;
+    int64_t ped = -1, veh = -1;
+  };
+  std::map<uint64_t, Seen> want;
+  std::ifstream ev(dir + "/events.jsonl");
+  for (std::string line; std::getline(ev, line);) {
+    const auto e = nlohmann::json::parse(line);
+    Seen& s = want[e["conflict_id"].get<uint64_t>()];
+    const int64_t ms = kUnix0Ms + e["t_us"].get<int64_t>() / 1000;
+    if (e["kind"] == "new") s.start = ms;
+    if (e["kind"] == "cancel") s.end = ms;
+    for (int l = 0; l < 4; ++l) {
+      if (e["level"] == level_names[l]) s.level = std::max(s.level, l);
+    }
+    s.ped = e["pedestrian"]["id"];
+    s.veh = e["vehicle"]["id"];
+  }
+  ASSERT_FALSE(want.empty());
+  std::vector<std::string> expected;
+  for (const auto& [id, s] : want) {
+    expected.push_back(rsu + "|" + std::to_string(id) + "|" + std::to_string(s.ped) + "|" +
+                       std::to_string(s.veh) + "|" + std::to_string(s.start) + "|" +
+                       std::to_string(s.end) + "|" + level_names[s.level]);
+  }
+  EXPECT_EQ(Query(db,
+                  "SELECT rsu_id, conflict_id, pedestrian_id, vehicle_id, start_unix_ms, "
+                  "end_unix_ms, max_level FROM conflicts ORDER BY conflict_id"),
+            expected)
+      << db;
+  // Samples every 100 ms of each conflict's life, the first at its start.
+  for (const auto& [id, s] : want) {
+    const auto n = Query(db, "SELECT count(*), min(t_unix_ms) FROM conflict_samples WHERE "
+                             "conflict_id = " + std::to_string(id));
+    ASSERT_EQ(n.size(), 1u);
+    const int64_t count = std::stoll(n[0].substr(0, n[0].find('|')));
+    EXPECT_NEAR(count, (s.end - s.start) / 100.0, 2) << "conflict " << id;
+    EXPECT_EQ(n[0].substr(n[0].find('|') + 1), std::to_string(s.start)) << "conflict " << id;
+  }
+  std::set<int64_t> pedestrians;
+  std::ifstream fr(dir + "/frames.jsonl");
+  for (std::string line; std::getline(fr, line);) {
+    const auto frame = nlohmann::json::parse(line);
+    for (const auto& p : frame["pedestrians"]) pedestrians.insert(p["track_id"].get<int64_t>());
+  }
+  const auto counts =
+      Query(db, "SELECT bucket_unix_ms, pedestrians FROM counts_15min WHERE crosswalk_id = ''");
+  const int64_t bucket = kUnix0Ms / 900000 * 900000;
+  if (counts.size() == 1) {  // (a clock-stamped serve run may straddle a 15-minute boundary)
+    EXPECT_EQ(counts[0], std::to_string(bucket) + "|" + std::to_string(pedestrians.size()));
+  } else {
+    EXPECT_EQ(counts.size(), 2u);
+  }
+  EXPECT_EQ(Query(db, "SELECT camera, width_px, height_px, image_jpeg IS NOT NULL, px_to_m IS NOT "
+                      "NULL FROM cameras"),
+            std::vector<std::string>{"main|768|576|1|1"});
+}
+
 std::string Src(const std::string& rel) { return std::string(P2CWS_SOURCE_DIR) + "/" + rel; }
 
 TEST(GoldenReplay, RunIsByteIdentical) {
@@ -74,6 +176,7 @@ TEST(GoldenReplay, RunIsByteIdentical) {
                                           /*with_stderr=*/true);
   ASSERT_EQ(r.status, 0) << r.out;
   ExpectGolden(out);
+  ExpectConflictsMatchEvents(out, out + "/conflicts.sqlite", "offline", 1767225600000);
 }
 
 // `serve` on the same file, offline (every frame, in order), with its `record:` files: the
@@ -92,10 +195,12 @@ TEST(GoldenReplay, ServeOfflineEqualsRun) {
                      << "vehicle_reports_file: " << Src("sites/vtest-obu.jsonl") << "\n"
                      << "http: {enabled: false}\n"
                      << "runtime: {live: false, max_frames: 300}\n"
-                     << "record: {dir: " << dir << "/out}\n";
+                     << "record: {dir: " << dir << "/out}\n"
+                     << "analytics: {db: " << dir << "/conflicts.sqlite}\n";
   const auto r = p2cws::testing::RunP2cws("serve --config " + cfg, /*with_stderr=*/true);
   ASSERT_EQ(r.status, 0) << r.out;
   ExpectGolden(dir + "/out");
+  ExpectConflictsMatchEvents(dir + "/out", dir + "/conflicts.sqlite", "golden");
 }
 
 }  // namespace
