@@ -146,7 +146,7 @@ ScenarioResult RunScenario(const Scenario& sc, const EngineConfig& config,
       o.id = p.id;
       o.t_us = tick.t_us;
       o.position_m = *pos;
-      if (sc.noise_m > 0) o.position_m += sc.noise_m * cv::Point2d(noise.Next(), noise.Next());
+      if (sc.noise_m > 0) o.position_m += sc.noise_m * noise.NextPoint();
       o.sigma_m = sc.noise_m;
       if (const auto pc = PCrossAt(p, t)) o.p_cross = {{config.p_cross_horizon_s, *pc}};
       tick.pedestrians.push_back(o);
@@ -158,7 +158,7 @@ ScenarioResult RunScenario(const Scenario& sc, const EngineConfig& config,
       o.id = v.id;
       o.t_us = tick.t_us;
       o.position_m = *pos;
-      if (sc.noise_m > 0) o.position_m += sc.noise_m * cv::Point2d(noise.Next(), noise.Next());
+      if (sc.noise_m > 0) o.position_m += sc.noise_m * noise.NextPoint();
       o.sigma_m = sc.noise_m;
       o.length_m = v.length_m;
       o.width_m = v.width_m;

@@ -50,6 +50,15 @@ class GaussianNoise {
  public:
   explicit GaussianNoise(uint64_t seed) : rng_(seed) {}
   double Next();
+  // Two deviates as a 2-D offset. y is drawn first: that is the order in which GCC on x86-64
+  // evaluated the arguments of the `cv::Point2d(Next(), Next())` this replaces (C++ leaves the
+  // order unspecified; GCC on aarch64 goes left to right, which gave arm64 other noise), kept so
+  // that the recorded scenario results stand.
+  cv::Point2d NextPoint() {
+    const double y = Next();
+    const double x = Next();
+    return {x, y};
+  }
 
  private:
   double Uniform();  // in [0, 1)

@@ -50,7 +50,7 @@ std::vector<WarningEvent> RunCpna(WarningEngine& engine, const Cpna& s, double t
       p.t_us = tick.t_us;
       p.position_m = {0, -2.2 + vp * (t - 8)};
       p.sigma_m = s.noise_m;
-      if (s.noise_m > 0) p.position_m += s.noise_m * cv::Point2d(noise.Next(), noise.Next());
+      if (s.noise_m > 0) p.position_m += s.noise_m * noise.NextPoint();
       if (s.ped_hook) s.ped_hook(t, &p);
       if (p.id >= 0) tick.pedestrians.push_back(p);
     }
@@ -60,7 +60,7 @@ std::vector<WarningEvent> RunCpna(WarningEngine& engine, const Cpna& s, double t
       v.t_us = tick.t_us;
       v.position_m = {-2.25 - kV50 * (8 - t), -1.75};
       v.sigma_m = s.noise_m;
-      if (s.noise_m > 0) v.position_m += s.noise_m * cv::Point2d(noise.Next(), noise.Next());
+      if (s.noise_m > 0) v.position_m += s.noise_m * noise.NextPoint();
       tick.vehicles.push_back(v);
     }
     for (const auto& e : engine.Process(tick)) all.push_back(e);
@@ -219,7 +219,7 @@ TEST(WarningEngine, NoisyStandingPedestrianNeverWarns) {
     PedestrianObservation p;
     p.id = 1;
     p.t_us = tick.t_us;
-    p.position_m = cv::Point2d(0, -4.0) + 0.3 * cv::Point2d(noise.Next(), noise.Next());
+    p.position_m = cv::Point2d(0, -4.0) + 0.3 * noise.NextPoint();
     p.sigma_m = 0.3;
     tick.pedestrians.push_back(p);
     const int car = static_cast<int>(t / 6);
@@ -227,7 +227,7 @@ TEST(WarningEngine, NoisyStandingPedestrianNeverWarns) {
     v.id = 100 + car;
     v.t_us = tick.t_us;
     v.position_m = cv::Point2d(-60 + kV50 * (t - 6 * car), -1.75) +
-                   0.3 * cv::Point2d(noise.Next(), noise.Next());
+                   0.3 * noise.NextPoint();
     v.sigma_m = 0.3;
     tick.vehicles.push_back(v);
     events += static_cast<int>(engine.Process(tick).size());
