@@ -43,6 +43,7 @@ APT_PACKAGES=(
   python3 python3-numpy python3-onnx  # model converter (tools/)
   mosquitto libmosquitto-dev          # MQTT broker (integration tests) and client (p2cws serve)
   libcpp-httplib-dev libsystemd-dev   # dashboard / metrics HTTP server; sd_notify watchdog
+  libsqlite3-dev                      # conflict database (docs/ANALYTICS.md; p2cws report)
   ffmpeg                              # video tools (inspecting camera streams)
   python3-gi gir1.2-gst-rtsp-server-1.0 gstreamer1.0-plugins-base gstreamer1.0-plugins-good
                                       # tools/rtsp_test_server.py: a local RTSP camera for tests
