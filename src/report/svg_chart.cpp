@@ -257,10 +257,13 @@ std::string HistogramSvg(const HistogramChart& chart) {
     svg.Line(x_of(t), f.y1, x_of(t), f.y1 + 4, kAxisColour, 1);
     svg.Text(x_of(t), f.y1 + 16, TickLabel(t), 11, "middle");
   }
-  for (const auto& m : chart.markers) {
+  for (size_t i = 0; i < chart.markers.size(); ++i) {
+    const Marker& m = chart.markers[i];
     const double x = x_of(m.x);
     svg.Line(x, f.y0 - 4, x, f.y1, m.colour, 1.5, " stroke-dasharray=\"5,3\"");
-    svg.Text(x + 3, f.y0 + 8, m.label, 11, "start", " fill=\"" + m.colour + "\"");
+    // One label line per marker, so that close thresholds do not overprint.
+    svg.Text(x + 3, f.y0 + 8 + 13.0 * static_cast<double>(i), m.label, 11, "start",
+             " fill=\"" + m.colour + "\"");
   }
   return svg.Finish();
 }
