@@ -104,7 +104,7 @@ struct TestConflict {
 
 class TestDb {
  public:
-  // A fresh database at `path` with schema `version` (create_tables false: schema_version only).
+  // A fresh database at `path`: every table of version 1, schema_version holding `version`.
   explicit TestDb(const std::string& path, int version = 1) : path_(path) {
     std::filesystem::remove(path);
     EXPECT_EQ(sqlite3_open(path.c_str(), &db_), SQLITE_OK);
