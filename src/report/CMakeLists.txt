@@ -2,7 +2,6 @@
 # (SQLite today; the loader is an interface so that PostgreSQL can be added), makes the figures
 # (our own SVG chart writer; heatmaps with OpenCV) and writes report.html beside them.
 # Depends on core only.
-find_package(SQLite3 REQUIRED)
 add_library(p2cws_report
   time_range.cpp
   load.cpp

@@ -2,7 +2,6 @@
 # the figures' numbers, the ground-plane mappings of the heatmaps, the page, and the
 # `p2cws report` command (env P2CWS_BIN; the p2cws target is built first). The tests build their
 # databases with the schema of docs/ANALYTICS.md (report_test_db.h).
-find_package(SQLite3 REQUIRED)  # the tests write their databases
 p2cws_add_test(test_report
   SOURCES test_time_range.cpp test_load.cpp test_figures.cpp test_heatmap.cpp test_report.cpp
           test_report_cli.cpp
