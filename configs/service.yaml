@@ -53,6 +53,13 @@ http:
 # state_dir: /var/lib/p2cws       # kept across restarts (the dashboard token); default
                                   # /var/lib/p2cws when writable, else ./var
 
+analytics:                        # the conflict record (docs/ANALYTICS.md); also MQTT <prefix>/conflicts
+  enabled: true
+  # db: /var/lib/p2cws/conflicts.sqlite   # default <state_dir>/conflicts.sqlite
+  retention_days: 90              # older conflicts and counts are deleted (0: keep all)
+  max_megabytes: 1024             # the oldest conflicts go first beyond this (0: no cap)
+  camera: main                    # names this camera in the record
+
 v2x:                              # ETSI DENM/CPM out, CAM in (docs/V2X.md); needs site.reference_position
   enabled: false                  # the section alone turns it on; false keeps it off
   forward_host: 127.0.0.1         # the RSU's GeoNetworking/BTP forwarder (UDP) ...
