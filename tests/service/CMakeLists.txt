@@ -23,3 +23,8 @@ p2cws_add_test(test_http SOURCES test_http.cpp LIBS p2cws_service p2cws_site)
 p2cws_add_test(test_serve_http SOURCES test_serve_http.cpp LIBS p2cws_core p2cws_v2x
   nlohmann_json::nlohmann_json)
 add_dependencies(test_serve_http p2cws)
+# The conflict record of `p2cws serve` (docs/ANALYTICS.md): MQTT <prefix>/conflicts against the
+# store, conflict ids continuing across restarts (the p2cws binary, the demo's models).
+p2cws_add_test(test_serve_record SOURCES test_serve_record.cpp LIBS p2cws_core PkgConfig::MOSQUITTO_TEST
+  SQLite::SQLite3 nlohmann_json::nlohmann_json)
+add_dependencies(test_serve_record p2cws)
