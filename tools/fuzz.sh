@@ -39,7 +39,8 @@ SAN="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-fram
 CXXFLAGS="-std=c++17 -O1 -g $SAN -I$ROOT/src -I$ROOT/tests/v2x $OPENCV_CFLAGS"
 
 mkdir -p "$BUILD/obj"
-SOURCES=("$ROOT"/src/v2x/*.cpp "$ROOT/src/core/geo.cpp" "$ROOT/tests/v2x/fuzz/fuzz_entries.cpp")
+SOURCES=("$ROOT"/src/v2x/*.cpp "$ROOT/src/core/geo.cpp" "$ROOT/src/core/geometry2d.cpp"
+         "$ROOT/tests/v2x/fuzz/fuzz_entries.cpp")
 # Any header change rebuilds everything (few files; simpler than dependency tracking).
 newest_header=$(ls -t "$ROOT"/src/v2x/*.h "$ROOT"/src/core/*.h "$ROOT"/tests/v2x/fuzz/*.h | head -1)
 stale=()
