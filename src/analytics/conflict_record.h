@@ -29,10 +29,10 @@ struct ConflictRecord {
   std::string rsu_id, camera;
   uint64_t conflict_id = 0;
   std::optional<std::string> crosswalk_id, lane_id;
-  std::string maneuver = "unknown";        // straight | left | right | unknown
+  std::string maneuver = "unknown";  // straight | left | right | unknown
   int64_t pedestrian_id = -1, vehicle_id = -1;
-  std::string vehicle_source = "camera";   // camera | obu | fused | cam
-  std::string vehicle_class = "unknown";   // car | bus | truck | cyclist | unknown
+  std::string vehicle_source = "camera";  // camera | obu | fused | cam
+  std::string vehicle_class = "unknown";  // car | bus | truck | cyclist | unknown
   int64_t start_unix_ms = 0, end_unix_ms = 0;
   core::Level max_level = core::Level::kAdvisory;
   std::optional<double> min_ttc_s, pet_s, min_distance_m;
@@ -58,7 +58,7 @@ struct CameraRow {
   std::string rsu_id, camera;
   int64_t updated_unix_ms = 0;
   int width_px = 0, height_px = 0;
-  std::vector<uint8_t> image_jpeg;      // empty: none
+  std::vector<uint8_t> image_jpeg;        // empty: none
   std::optional<nlohmann::json> px_to_m;  // 3x3 row-major
   nlohmann::json site_json = nlohmann::json::object();
 };

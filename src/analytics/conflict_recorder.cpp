@@ -109,8 +109,8 @@ void ConflictRecorder::OnEvent(const core::WarningEvent& e, int64_t unix_ms,
   const bool first_warning = !o.warned && e.level >= core::Level::kWarning;
   if (first_warning || !c.point_x_m) {
     c.vehicle_speed_mps = Finite(e.vehicle_speed_mps);
-    c.pedestrian_speed_mps = Finite(core::Hypot(e.pedestrian_velocity_mps.x,
-                                               e.pedestrian_velocity_mps.y));
+    c.pedestrian_speed_mps =
+        Finite(core::Hypot(e.pedestrian_velocity_mps.x, e.pedestrian_velocity_mps.y));
     c.point_x_m = Finite(e.conflict_point_m.x);
     c.point_y_m = Finite(e.conflict_point_m.y);
     if (!c.point_x_m || !c.point_y_m) c.point_x_m = c.point_y_m = std::nullopt;
@@ -175,14 +175,14 @@ void ConflictRecorder::Finalise(Open& o, int64_t end_unix_ms, RecorderOutput* ou
   }
   c.maneuver = "unknown";
   if (first != nullptr && last != first) {
-    const double cross = first->vehicle_vx_mps * last->vehicle_vy_mps -
-                         first->vehicle_vy_mps * last->vehicle_vx_mps;
-    const double dot = first->vehicle_vx_mps * last->vehicle_vx_mps +
-                       first->vehicle_vy_mps * last->vehicle_vy_mps;
+    const double cross =
+        first->vehicle_vx_mps * last->vehicle_vy_mps - first->vehicle_vy_mps * last->vehicle_vx_mps;
+    const double dot =
+        first->vehicle_vx_mps * last->vehicle_vx_mps + first->vehicle_vy_mps * last->vehicle_vy_mps;
     const double turn_deg = std::atan2(cross, dot) * kRadToDeg;  // > 0: counter-clockwise
     c.maneuver = std::fabs(turn_deg) < config_.maneuver_turn_deg ? "straight"
-                 : turn_deg > 0                                   ? "left"
-                                                                  : "right";
+                 : turn_deg > 0                                  ? "left"
+                                                                 : "right";
   }
 
   // PET: observed when both passed the conflict point, else the engine's prediction.
@@ -243,7 +243,8 @@ void ConflictRecorder::Count(const core::FrameResult& r, int64_t unix_ms, Record
     bucket_.vehicles.insert(v.id);
     if (v.fused_track_id >= 0) fused.insert(v.fused_track_id);
     for (size_t i = 0; i < cws.size(); ++i) {
-      if (core::PointInPolygon(cws[i].polygon_m, v.position_m)) ++bucket_.veh_inside[{i, v.id}].first;
+      if (core::PointInPolygon(cws[i].polygon_m, v.position_m))
+        ++bucket_.veh_inside[{i, v.id}].first;
     }
   }
   // Without a ground plane the warning stage sees no vehicles: the confirmed vehicle tracks.

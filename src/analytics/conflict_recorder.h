@@ -35,7 +35,7 @@ struct RecorderConfig {
   std::string camera = "main";
   std::vector<RecorderCrosswalk> crosswalks;
   int64_t sample_period_ms = 100;
-  size_t max_samples = 6000;        // per conflict (10 min at 100 ms); later ones are dropped
+  size_t max_samples = 6000;         // per conflict (10 min at 100 ms); later ones are dropped
   size_t max_open_conflicts = 1024;  // a new one beyond this is not recorded (counted)
   double pet_radius_m = 2;           // observed PET: both within this of the conflict point
   double maneuver_speed_mps = 2;     // the vehicle's heading counts only at this speed

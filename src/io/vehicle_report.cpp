@@ -317,7 +317,8 @@ ReportOutcome VehicleReportValidator::CheckAndStore(const VehicleReport& r_in, d
   }
   // Distance the vehicle can have covered: the faster of the two speeds for dt, plus what the
   // acceleration bound adds, plus GNSS noise.
-  const double moved = core::Hypot(r.position_m.x - p.position_m.x, r.position_m.y - p.position_m.y);
+  const double moved =
+      core::Hypot(r.position_m.x - p.position_m.x, r.position_m.y - p.position_m.y);
   const double reach = std::max(r.speed_mps, p.speed_mps) * dt +
                        0.5 * config_.max_accel_mps2 * dt * dt + config_.jump_tolerance_m;
   if (moved > reach) {

@@ -1,7 +1,8 @@
 #include "orientation/orientation.h"
-#include "core/geometry2d.h"
 
 #include <cmath>
+
+#include "core/geometry2d.h"
 
 namespace p2cws::orientation {
 namespace {

@@ -1,9 +1,10 @@
 #include "pipeline/fusion.h"
-#include "core/geometry2d.h"
 
 #include <algorithm>
 #include <cmath>
 #include <tuple>
+
+#include "core/geometry2d.h"
 
 namespace p2cws::pipeline {
 

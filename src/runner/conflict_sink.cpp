@@ -112,16 +112,12 @@ void ConflictSink::Close(const RunEnd& end) {
 void ConflictSink::Summarise(nlohmann::json* summary) const {
   const auto& s = final_stats_;
   (*summary)["outputs"]["conflicts"] = options_.store.path;
-  (*summary)["analytics"] = {{"path", options_.store.path},
-                             {"conflicts", s.conflicts_written},
-                             {"samples", s.samples_written},
-                             {"count_rows", s.count_rows_written},
-                             {"open_at_end", open_at_end_},
-                             {"dropped", s.dropped_queue_full},
-                             {"write_errors", s.write_errors},
-                             {"not_recorded", recorder_stats_.conflicts_not_recorded},
-                             {"texts_cut", s.texts_cut},
-                             {"non_finite_to_null", s.non_finite_to_null}};
+  (*summary)["analytics"] = {
+      {"path", options_.store.path},    {"conflicts", s.conflicts_written},
+      {"samples", s.samples_written},   {"count_rows", s.count_rows_written},
+      {"open_at_end", open_at_end_},    {"dropped", s.dropped_queue_full},
+      {"write_errors", s.write_errors}, {"not_recorded", recorder_stats_.conflicts_not_recorded},
+      {"texts_cut", s.texts_cut},       {"non_finite_to_null", s.non_finite_to_null}};
 }
 
 }  // namespace p2cws::runner

@@ -103,8 +103,7 @@ std::string MetricsText(const runner::RuntimeStats& rt, const io::VideoSourceSta
       << "p2cws_mqtt_conflict_records_total{outcome=\"acked\"} " << mqtt->records_acked << "\n"
       << "p2cws_mqtt_conflict_records_total{outcome=\"dropped_full\"} "
       << mqtt->records_dropped_full << "\n"
-      << "p2cws_mqtt_conflict_records_total{outcome=\"resent\"} " << mqtt->records_resent
-      << "\n";
+      << "p2cws_mqtt_conflict_records_total{outcome=\"resent\"} " << mqtt->records_resent << "\n";
     metric("p2cws_mqtt_objects_total", "counter", "Object lists");
     o << "p2cws_mqtt_objects_total{outcome=\"sent\"} " << mqtt->objects_sent << "\n"
       << "p2cws_mqtt_objects_total{outcome=\"skipped\"} " << mqtt->objects_skipped << "\n";

@@ -443,9 +443,9 @@ void MqttLink::Service() {
   while (!records.empty()) {
     int mid = 0;
     const std::string& payload = records.front();
-    const int rc = mosquitto_publish_v5(mosq_, &mid, records_topic.c_str(),
-                                        static_cast<int>(payload.size()), payload.data(),
-                                        kQosWarning, false, nullptr);
+    const int rc =
+        mosquitto_publish_v5(mosq_, &mid, records_topic.c_str(), static_cast<int>(payload.size()),
+                             payload.data(), kQosWarning, false, nullptr);
     if (rc != MOSQ_ERR_SUCCESS) break;  // the connection is failing: the rest is kept
     std::lock_guard<std::mutex> lock(mu_);
     ++stats_.records_sent;
@@ -454,7 +454,8 @@ void MqttLink::Service() {
   }
   if (!records.empty()) {
     std::lock_guard<std::mutex> lock(mu_);
-    for (auto it = records.rbegin(); it != records.rend(); ++it) records_.push_front(std::move(*it));
+    for (auto it = records.rbegin(); it != records.rend(); ++it)
+      records_.push_front(std::move(*it));
   }
   // Objects: newest only, at most objects_rate_hz.
   std::optional<ObjectList> objects;

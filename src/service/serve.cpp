@@ -15,8 +15,8 @@
 #include "core/log_throttle.h"
 #include "core/system.h"
 #include "pipeline/pipeline.h"
-#include "runner/runner.h"
 #include "runner/conflict_sink.h"
+#include "runner/runner.h"
 #include "runner/sinks.h"
 #include "service/cam_input.h"
 #include "service/instance_lock.h"
@@ -301,9 +301,10 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
     co.store.max_megabytes = c.analytics_max_megabytes;
     co.rsu_id = c.rsu_id;
     co.camera = c.camera_id;
-    if (link) co.on_conflict = [l = link.get()](const analytics::ConflictRecord& r) {
-      l->PublishConflict(analytics::ToJson(r));
-    };
+    if (link)
+      co.on_conflict = [l = link.get()](const analytics::ConflictRecord& r) {
+        l->PublishConflict(analytics::ToJson(r));
+      };
     conflicts.emplace(std::move(co));
     conflicts->OpenStore();
     rc.pipeline.warn.engine.first_conflict_id = conflicts->MaxStoredConflictId() + 1;

@@ -1,10 +1,11 @@
 #include "warn/conflict.h"
-#include "core/geometry2d.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <vector>
+
+#include "core/geometry2d.h"
 
 namespace p2cws::warn {
 namespace {

@@ -90,7 +90,8 @@ TEST(ConflictRecorder, OneConflictEveryColumnByHand) {
       core::WarningEvent e =
           Event(k == 0 ? core::EventKind::kNew : core::EventKind::kUpdate, t, level);
       // TTC falls to 0.05 s at t = 2.6, then the conflict time is passed (negative: not a TTC).
-      Decide(&e, t, 2.65 - t, std::max(0.0, 2.0 - t), k < 30 ? std::optional(0.2 + t / 10) : std::nullopt);
+      Decide(&e, t, 2.65 - t, std::max(0.0, 2.0 - t),
+             k < 30 ? std::optional(0.2 + t / 10) : std::nullopt);
       if (level >= core::Level::kWarning) {
         e.crosswalk_id = "cw-1";
         e.lane_id = "east";
@@ -167,9 +168,9 @@ TEST(ConflictRecorder, PredictedPetWithoutPassageStraightAndOpenAtTheEnd) {
     core::FrameResult r;
     r.t_us = static_cast<int64_t>(std::llround(t * 1e6));
     r.unix_us = kUnix0Us + r.t_us;
-    core::WarningEvent e = Event(k == 0 ? core::EventKind::kNew : core::EventKind::kUpdate, t,
-                                 core::Level::kWarning);
-    e.conflict_point_m = {50, 50};  // nobody gets near it
+    core::WarningEvent e =
+        Event(k == 0 ? core::EventKind::kNew : core::EventKind::kUpdate, t, core::Level::kWarning);
+    e.conflict_point_m = {50, 50};      // nobody gets near it
     e.vehicle_velocity_mps = {8, 0.5};  // 3.6 degrees left of east: straight
     e.vehicle_speed_mps = 8;
     e.pet_s = 1.4 - k * 0.05;
@@ -228,8 +229,8 @@ TEST(ConflictRecorder, CountsPerFifteenMinutesAcrossTheBoundary) {
     const double t = (r.unix_us - boundary_us) * 1e-6;  // -2 .. 3 s
     // Pedestrian 1 walks across the crosswalk at 1 m/s (inside from t = -2 to 2); pedestrian 2
     // stands inside it; pedestrian 3 is outside; all seen the whole time.
-    for (const auto& [id, pos] : {std::pair{1, cv::Point2d(0, t)}, {2, cv::Point2d(1, 1)},
-                                  {3, cv::Point2d(10, 10)}}) {
+    for (const auto& [id, pos] :
+         {std::pair{1, cv::Point2d(0, t)}, {2, cv::Point2d(1, 1)}, {3, cv::Point2d(10, 10)}}) {
       core::PedestrianResult p;
       p.track_id = id;
       p.ground_m = pos;

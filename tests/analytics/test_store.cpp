@@ -130,7 +130,7 @@ TEST(ConflictStore, HostileValuesAreBoundNeverSpliced) {
   auto store = ConflictStore::Open(o);
   FinishedConflict f = Conflict(2, 1767225600000);
   f.record.rsu_id = "r'); DROP TABLE conflicts; --";
-  f.record.crosswalk_id = std::string(1 << 20, 'x');  // 1 MB
+  f.record.crosswalk_id = std::string(1 << 20, 'x');      // 1 MB
   f.record.lane_id = std::string(255, 'a') + "\xc3\xa9";  // a 2-byte character across the cut
   f.record.min_ttc_s = std::nan("");
   f.record.pet_s = std::numeric_limits<double>::infinity();
@@ -142,8 +142,9 @@ TEST(ConflictStore, HostileValuesAreBoundNeverSpliced) {
   EXPECT_EQ(s.write_errors, 0);
   EXPECT_EQ(s.texts_cut, 2);
   EXPECT_EQ(s.non_finite_to_null, 3);
-  EXPECT_EQ(Query(path, "SELECT rsu_id, length(crosswalk_id), length(CAST(lane_id AS BLOB)), "
-                        "min_ttc_s, pet_s FROM conflicts"),
+  EXPECT_EQ(Query(path,
+                  "SELECT rsu_id, length(crosswalk_id), length(CAST(lane_id AS BLOB)), "
+                  "min_ttc_s, pet_s FROM conflicts"),
             std::vector<std::string>{"r'); DROP TABLE conflicts; --|256|255|NULL|NULL"});
   EXPECT_EQ(Query(path, "SELECT ttc_s FROM conflict_samples ORDER BY t_unix_ms LIMIT 1"),
             std::vector<std::string>{"NULL"});
@@ -196,14 +197,16 @@ TEST(ConflictStore, RetentionByAgeKeepsTheRecentAndTheirSamples) {
   auto store = ConflictStore::Open(o);
   for (int day = 0; day < 100; day += 10) {  // days 0, 10, ..., 90
     store->Put(Conflict(1 + day, 1767225600000 + day * 86400000LL));
-    store->Put(std::vector<CountRow>{{"rsu-1", "main", 1767225600000 + day * 86400000LL, "", 1, 1, 0}});
+    store->Put(
+        std::vector<CountRow>{{"rsu-1", "main", 1767225600000 + day * 86400000LL, "", 1, 1, 0}});
   }
   store->Flush();
   EXPECT_EQ(Query(path, "SELECT count(*) FROM conflicts"), std::vector<std::string>{"10"});
   store->Maintain();
   // Kept: ended after day 70 (days 70, 80, 90); their samples too, the others' cascade away.
-  EXPECT_EQ(Query(path, "SELECT group_concat(conflict_id) FROM (SELECT conflict_id FROM "
-                        "conflicts ORDER BY 1)"),
+  EXPECT_EQ(Query(path,
+                  "SELECT group_concat(conflict_id) FROM (SELECT conflict_id FROM "
+                  "conflicts ORDER BY 1)"),
             std::vector<std::string>{"71,81,91"});
   EXPECT_EQ(Query(path, "SELECT count(*) FROM conflict_samples"), std::vector<std::string>{"6"});
   EXPECT_EQ(Query(path, "SELECT count(*) FROM counts_15min"), std::vector<std::string>{"3"});
@@ -227,7 +230,8 @@ TEST(ConflictStore, RetentionBySizeDropsTheOldestFirst) {
   const auto bytes = fs::file_size(path);
   EXPECT_LE(bytes, 1u << 20) << bytes;
   // What is left is the newest.
-  const auto left = Query(path, "SELECT min(conflict_id), max(conflict_id), count(*) FROM conflicts");
+  const auto left =
+      Query(path, "SELECT min(conflict_id), max(conflict_id), count(*) FROM conflicts");
   ASSERT_EQ(left.size(), 1u);
   EXPECT_EQ(left[0].substr(left[0].find('|') + 1, 3), "400") << left[0];
 }
@@ -278,8 +282,9 @@ TEST(ConflictStore, AKillMidRunKeepsWhatWasWritten) {
   EXPECT_EQ(Query(path, "PRAGMA integrity_check"), std::vector<std::string>{"ok"});
   const auto n = Query(path, "SELECT count(*) FROM conflicts WHERE conflict_id <= 50");
   EXPECT_EQ(n, std::vector<std::string>{"50"});
-  EXPECT_EQ(Query(path, "SELECT count(*) FROM conflicts c WHERE (SELECT count(*) FROM "
-                        "conflict_samples s WHERE s.conflict_id = c.conflict_id) != 2"),
+  EXPECT_EQ(Query(path,
+                  "SELECT count(*) FROM conflicts c WHERE (SELECT count(*) FROM "
+                  "conflict_samples s WHERE s.conflict_id = c.conflict_id) != 2"),
             std::vector<std::string>{"0"});
 }
 

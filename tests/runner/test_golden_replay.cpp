@@ -136,8 +136,10 @@ void ExpectConflictsMatchEvents(const std::string& dir, const std::string& db,
       << db;
   // Samples every 100 ms of each conflict's life, the first at its start.
   for (const auto& [id, s] : want) {
-    const auto n = Query(db, "SELECT count(*), min(t_unix_ms) FROM conflict_samples WHERE "
-                             "conflict_id = " + std::to_string(id));
+    const auto n = Query(db,
+                         "SELECT count(*), min(t_unix_ms) FROM conflict_samples WHERE "
+                         "conflict_id = " +
+                             std::to_string(id));
     ASSERT_EQ(n.size(), 1u);
     const int64_t count = std::stoll(n[0].substr(0, n[0].find('|')));
     EXPECT_NEAR(count, (s.end - s.start) / 100.0, 2) << "conflict " << id;
@@ -157,8 +159,9 @@ void ExpectConflictsMatchEvents(const std::string& dir, const std::string& db,
   } else {
     EXPECT_EQ(counts.size(), 2u);
   }
-  EXPECT_EQ(Query(db, "SELECT camera, width_px, height_px, image_jpeg IS NOT NULL, px_to_m IS NOT "
-                      "NULL FROM cameras"),
+  EXPECT_EQ(Query(db,
+                  "SELECT camera, width_px, height_px, image_jpeg IS NOT NULL, px_to_m IS NOT "
+                  "NULL FROM cameras"),
             std::vector<std::string>{"main|768|576|1|1"});
 }
 

@@ -226,8 +226,7 @@ TEST(WarningEngine, NoisyStandingPedestrianNeverWarns) {
     VehicleObservation v;
     v.id = 100 + car;
     v.t_us = tick.t_us;
-    v.position_m = cv::Point2d(-60 + kV50 * (t - 6 * car), -1.75) +
-                   0.3 * noise.NextPoint();
+    v.position_m = cv::Point2d(-60 + kV50 * (t - 6 * car), -1.75) + 0.3 * noise.NextPoint();
     v.sigma_m = 0.3;
     tick.vehicles.push_back(v);
     events += static_cast<int>(engine.Process(tick).size());

@@ -190,8 +190,8 @@ TEST(ExactLog, WithinTwoUlpOfLibmAndExactWhereTheAnswerIs) {
 TEST(GaussianNoise, PolarMethodIsBitExactAndStandardNormal) {
   GaussianNoise a(7), b(7);
   // The first pair by hand from the 64-bit outputs of mt19937_64(7) (the generator's output
-  // sequence is fixed by the C++ standard): the first point inside the unit disc (seed 7's first four
-  // points, the first at s = 1.066, are rejected).
+  // sequence is fixed by the C++ standard): the first point inside the unit disc (seed 7's first
+  // four points, the first at s = 1.066, are rejected).
   std::mt19937_64 rng(7);
   double u = 0, v = 0, s = 2;
   int rejected = -1;
@@ -208,7 +208,7 @@ TEST(GaussianNoise, PolarMethodIsBitExactAndStandardNormal) {
   // The same deviates, bit for bit, on every machine: these were printed (%a) on x86-64 and are
   // asserted unchanged under qemu-aarch64 by scripts/cross_arm64.sh.
   GaussianNoise c(7);
-  const double expected[6] = {-0x1.f1f3c2f1a30bfp-1, 0x1.bed1e6a2baf15p-1, 0x1.74868e51a143dp+0,
+  const double expected[6] = {-0x1.f1f3c2f1a30bfp-1, 0x1.bed1e6a2baf15p-1,  0x1.74868e51a143dp+0,
                               0x1.183903ee6628ep-1,  -0x1.b9789b7066c65p-1, -0x1.9c1e13533bf62p+0};
   for (int i = 0; i < 1000; ++i) {
     const double x = c.Next();
@@ -228,7 +228,7 @@ TEST(GaussianNoise, PolarMethodIsBitExactAndStandardNormal) {
     sum2 += x * x;
     sum4 += x * x * x * x;
   }
-  EXPECT_NEAR(sum / n, 0, 0.01);  // standard error 1/sqrt(n) = 0.0022
+  EXPECT_NEAR(sum / n, 0, 0.01);   // standard error 1/sqrt(n) = 0.0022
   EXPECT_NEAR(sum2 / n, 1, 0.01);  // standard error sqrt(2/n) = 0.0032
   EXPECT_NEAR(sum4 / n, 3, 0.06);  // the normal's kurtosis; standard error sqrt(96/n) = 0.022
 }
