@@ -25,6 +25,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 find_package(SQLite3 REQUIRED)  # the conflict record (src/analytics, src/report)
+find_package(PostgreSQL REQUIRED)  # the city database (src/collect, src/report; libpq-dev)
 
 # Where the converted models and the shared evaluation data live; baked in as defaults,
 # overridable at run time with P2CWS_MODEL_DIR / P2CWS_DATA_DIR.

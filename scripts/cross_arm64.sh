@@ -81,7 +81,7 @@ fi
 register_qemu
 libs="libopencv-dev libspdlog-dev libyaml-cpp-dev libgtest-dev libgmock-dev libtorch-dev
       libopenblas0-pthread libxnnpack-dev libpthreadpool-dev libmosquitto-dev
-      libcpp-httplib-dev libsystemd-dev libsqlite3-dev"
+      libcpp-httplib-dev libsystemd-dev libsqlite3-dev libpq-dev"
 in_root "
 dpkg --add-architecture arm64
 if [ ! -f /etc/p2cws-cross-chroot ]; then

@@ -44,6 +44,8 @@ APT_PACKAGES=(
   mosquitto libmosquitto-dev          # MQTT broker (integration tests) and client (p2cws serve)
   libcpp-httplib-dev libsystemd-dev   # dashboard / metrics HTTP server; sd_notify watchdog
   libsqlite3-dev                      # conflict database (docs/ANALYTICS.md; p2cws report)
+  libpq-dev                           # city database client (p2cws collect, report --postgres)
+  postgresql                          # PostgreSQL server for the tests only (tests/collect)
   ffmpeg                              # video tools (inspecting camera streams)
   python3-gi gir1.2-gst-rtsp-server-1.0 gstreamer1.0-plugins-base gstreamer1.0-plugins-good
                                       # tools/rtsp_test_server.py: a local RTSP camera for tests

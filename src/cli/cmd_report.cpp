@@ -1,6 +1,7 @@
 // `p2cws report --db FILE.sqlite [--db FILE2.sqlite ...] --out DIR [--from T --to T]`: writes
 // DIR/report.html and its figures from one or more conflict databases (docs/ANALYTICS.md,
-// "The report"). `--postgres URI` is accepted but not built yet (exit 2).
+// "The report"). `--postgres URI` reads the city database of `p2cws collect` (merged with any
+// --db files).
 //
 // Exit status: 0 written, 2 a bad database, option or time (the message names it).
 #include <cstdio>
@@ -24,7 +25,8 @@ CommandRegistrar reg("report", [](CLI::App& app) {
       "report", "Write an HTML report (figures, most severe conflicts) of conflict databases");
   auto a = std::make_shared<ReportArgs>();
   cmd->add_option("--db", a->db, "Conflict database (SQLite; repeat to merge several RSUs)");
-  cmd->add_option("--postgres", a->postgres, "PostgreSQL conflict store URI (not built yet)");
+  cmd->add_option("--postgres", a->postgres,
+                  "City conflict database (PostgreSQL URI, `p2cws collect`)");
   cmd->add_option("--out", a->out, "Output folder (report.html and its figures)")->required();
   cmd->add_option("--from", a->from,
                   "Start, included (ISO 8601 UTC: 2026-01-01, 2026-01-01T08:00[:00][Z])");

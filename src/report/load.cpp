@@ -190,11 +190,6 @@ ConflictData LoadSqlite(const std::string& path, const TimeRange& range) {
   return data;
 }
 
-ConflictData LoadPostgres(const std::string& uri, const TimeRange& /*range*/) {
-  throw core::Error("--postgres " + uri +
-                    ": the PostgreSQL loader is not built yet (read SQLite files with --db)");
-}
-
 void Merge(ConflictData& into, ConflictData from) {
   using ConflictKey = std::tuple<std::string, int64_t>;
   using CountKey = std::tuple<int64_t, std::string, std::string, std::string>;

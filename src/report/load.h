@@ -1,14 +1,14 @@
 // Reading conflict databases (docs/ANALYTICS.md, schema version 1) into plain rows.
 //
-//   Input:  a database (SQLite file today) and a TimeRange [from, to).
+//   Input:  a database (an SQLite file, or a PostgreSQL URI) and a TimeRange [from, to).
 //   Output: ConflictData: the conflicts whose start_unix_ms is in the range, the counts_15min
 //           rows whose bucket_unix_ms is in it, and every cameras row (what the heatmaps draw on).
-//   Errors: core::Error naming the file: not an SQLite file, no schema_version, a version other
-//           than 1, a missing table or column.
+//   Errors: core::Error naming the file (or the URI, password hidden): not an SQLite file / no
+//           server, no schema_version, a version other than 1, a missing table or column.
 //
 // A loader is a function (location, range) -> ConflictData; every loader runs the queries below
-// (kConflictsQuery ...) so that a PostgreSQL one (LoadPostgres, not built yet) gives the same
-// rows. Several databases (two RSUs) are merged with Merge().
+// (kConflictsQuery ...) so that the PostgreSQL one (LoadPostgres) gives the same rows. Several
+// databases (two RSUs) are merged with Merge().
 #pragma once
 
 #include <cstdint>
@@ -95,8 +95,14 @@ constexpr int kSchemaVersion = 1;
 // Opens `path` read-only (never creates or migrates it).
 ConflictData LoadSqlite(const std::string& path, const TimeRange& range);
 
-// PostgreSQL: not built yet; always throws a core::Error saying so.
+// The city database of `p2cws collect` (libpq URI or conninfo): the same four queries with
+// PostgreSQL's placeholders ($1, $2 for ?1, ?2; PostgreSQLQuery()), in one read-only
+// transaction (one snapshot), the rows re-sorted by bytes as SQLite orders them (PostgreSQL sorts
+// text by the database's collation). ConflictRow::source is the URI with its password hidden.
 ConflictData LoadPostgres(const std::string& uri, const TimeRange& range);
+
+// `sql` with SQLite's numbered parameters ?N written as PostgreSQL's $N.
+std::string PostgreSQLQuery(const std::string& sql);
 
 // Appends `from` to `into`: a conflict already there (same rsu_id, conflict_id), a count row
 // with the same key, or a camera with the same (rsu_id, camera) is dropped and counted (the same

@@ -75,11 +75,11 @@ std::string RangeText(const TimeRange& range, const ConflictData& data) {
 }  // namespace
 
 ReportSummary WriteReport(const ReportOptions& options) {
-  if (!options.postgres_uri.empty()) LoadPostgres(options.postgres_uri, options.range);
-  if (options.sqlite_paths.empty()) {
-    throw core::Error("no database: give --db FILE.sqlite (one or more)");
+  if (options.sqlite_paths.empty() && options.postgres_uri.empty()) {
+    throw core::Error("no database: give --db FILE.sqlite (one or more) or --postgres URI");
   }
   ConflictData data;
+  if (!options.postgres_uri.empty()) Merge(data, LoadPostgres(options.postgres_uri, options.range));
   for (const auto& path : options.sqlite_paths) Merge(data, LoadSqlite(path, options.range));
   return WriteReportFor(data, options);
 }

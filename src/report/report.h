@@ -1,12 +1,13 @@
 // `p2cws report`: the traffic engineer's page of a conflict database (docs/ANALYTICS.md,
 // "The report").
 //
-//   Input:  ReportOptions: one or more SQLite files (several RSUs are merged), the output
+//   Input:  ReportOptions: SQLite files and / or the city's PostgreSQL database (all merged), the
+//   output
 //           folder, the time range [from, to) on start_unix_ms / bucket_unix_ms.
 //   Output: out_dir/report.html and its figures beside it (SVG charts, PNG heatmaps); the
 //           page is self-contained apart from those files. An empty range still gives every
 //           chart (empty axes) and says "no conflicts in this range".
-//   Errors: core::Error naming the file or option (a bad database, --postgres: not built yet,
+//   Errors: core::Error naming the file or option (a bad database, --postgres unreachable,
 //           an output folder that cannot be written).
 #pragma once
 
@@ -22,7 +23,7 @@ namespace p2cws::report {
 
 struct ReportOptions {
   std::vector<std::string> sqlite_paths;  // --db, in order
-  std::string postgres_uri;               // --postgres (not built yet: an error)
+  std::string postgres_uri;               // --postgres (read first, then the --db files)
   std::string out_dir;                    // --out
   TimeRange range;                        // --from / --to
   size_t most_severe_rows = 20;           // the table's length

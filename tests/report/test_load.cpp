@@ -183,16 +183,21 @@ TEST(ReportLoad, MissingTableIsNamed) {
   EXPECT_NE(e2.find("no table schema_version"), std::string::npos) << e2;
 }
 
-TEST(ReportLoad, PostgresIsNotBuiltYet) {
+// The PostgreSQL loader itself is tested against a real server in tests/collect; here: a server
+// that is not there is an error naming the option, the password hidden.
+TEST(ReportLoad, AnUnreachablePostgresIsAnErrorNamingIt) {
   ReportOptions o;
-  o.postgres_uri = "postgresql://rsu@db/conflicts";
+  o.postgres_uri = "postgresql://rsu:secret@127.0.0.1:1/conflicts";
   o.out_dir = TestDir("pg");
   try {
     WriteReport(o);
     FAIL() << "no error";
   } catch (const core::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("--postgres"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("not built yet"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--postgres postgresql://rsu:***@127.0.0.1:1/conflicts"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot connect"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("secret"), std::string::npos) << e.what();
   }
 }
 

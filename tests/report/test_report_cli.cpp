@@ -56,9 +56,13 @@ TEST(ReportCli, BadInputExitsTwoNamingIt) {
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("--from: \"2026/01/01\""), std::string::npos) << r.out;
 
-  r = RunP2cws("report --postgres postgresql://db/conflicts --out " + dir + "/out", true);
+  // Nothing listens on port 1: the error names the option and hides the password.
+  r = RunP2cws("report --postgres postgresql://u:pw@127.0.0.1:1/conflicts --out " + dir + "/out",
+               true);
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("not built yet"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--postgres postgresql://u:***@127.0.0.1:1/conflicts: cannot connect"),
+            std::string::npos)
+      << r.out;
 
   r = RunP2cws("report --out " + dir + "/out", true);
   EXPECT_EQ(r.status, 2);
