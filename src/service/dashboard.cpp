@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/log_throttle.h"
 #include "core/system.h"
+#include "service/dashboard_send.h"
 #include "service/http_policy.h"
 #include "service/http_router.h"
 #include "service/site_edit.h"
@@ -20,11 +21,8 @@ namespace {
 
 using nlohmann::json;
 
-void SendJson(httplib::Response& res, const json& j, int status = 200) {
-  res.status = status;
-  res.set_content(j.dump(-1, ' ', false, json::error_handler_t::replace), "application/json");
-  res.set_header("Cache-Control", "no-store");
-}
+using detail::SendJson;
+using detail::SendPage;
 
 std::string EncodeJpeg(const cv::Mat& img, int quality) {
   if (img.empty()) return {};
@@ -64,15 +62,6 @@ const char* RejectName(Dashboard::Reject r) {
 core::LogThrottle& Throttle() {
   static core::LogThrottle t(3, 60);
   return t;
-}
-
-// The pages themselves: scripts inline, nothing from elsewhere, never inside a frame (a page on
-// another origin could otherwise overlay the editor and steer clicks).
-void SendPage(httplib::Response& res, const char* html) {
-  res.set_header("Content-Security-Policy",
-                 "default-src 'self'; script-src 'self' 'unsafe-inline'; style-src 'self' "
-                 "'unsafe-inline'; img-src 'self' data:; frame-ancestors 'none'");
-  res.set_content(html, "text/html; charset=utf-8");
 }
 
 }  // namespace
@@ -130,6 +119,7 @@ std::unique_ptr<Dashboard> Dashboard::Start(const DashboardConfig& config, Healt
   d->AddPageRoutes();
   d->AddApiRoutes();
   d->AddSiteRoutes();
+  d->AddHistoryRoutes();
   srv.set_exception_handler(
       [](const httplib::Request& req, httplib::Response& res, const std::exception_ptr& ep) {
         try {

@@ -15,6 +15,18 @@
 //                       Origin when one is sent, and (unless dry_run) the bearer token
 //   GET  /metrics       Prometheus text format
 //   GET  /healthz       200 {"status":"ok"} or 503 {"status":"degraded","reasons":[...]}
+//   GET  /history       conflict history page: filters (time, level, crosswalk), the conflicts,
+//                       a row's full record and its clip in a <video>
+//   GET  /api/conflicts JSON {"conflicts": [...newest first], "total": n} from the conflict store
+//                       (read-only); ?from=ISO&to=ISO&min_level=LEVEL&crosswalk=ID&limit=N
+//                       (from included, to excluded, limit 200 by default, at most 1000); a bad
+//                       or unknown parameter: 400 naming it; no store: 503
+//   GET  /clips/NAME    a clip from <folder of the store>/clips/ (NAME: [A-Za-z0-9_-]{1,128}
+//                       .mp4 or .webm, a regular file, no symlink; else 404), with byte ranges
+//                       (206 + Content-Range; unsatisfiable or several ranges: 416)
+//   GET  /report        the report (report::WriteReport) of the store, regenerated into
+//                       <state_dir>/report/ at most once per report_min_interval_s
+//   GET  /report/NAME   its figures (NAME: [A-Za-z0-9_-]{1,128}.svg or .png; else 404)
 //
 // Every request: a Host that is not in the allow-list (service/http_policy.h) gets 421.
 //
@@ -70,6 +82,13 @@ struct DashboardConfig {
   // A check of an edited site, once valid, against the running unit (e.g. the camera's image
   // size): "" to accept it, else the reason it is refused. Empty: no check.
   std::function<std::string(const site::Site&)> validate_site;
+  // The conflict store (docs/ANALYTICS.md) that /history, /api/conflicts, /clips/ and /report
+  // read; "" : none (those routes answer 503, /clips/ 404).
+  std::string analytics_db;
+  std::string state_dir;                 // /report writes into <state_dir>/report/
+  double report_min_interval_s = 60;     // /report regenerates at most this often
+  size_t max_conflicts_limit = 1000;     // /api/conflicts' `limit` at most
+  size_t default_conflicts_limit = 200;  // ... and without one
 };
 
 class Dashboard {
@@ -100,6 +119,9 @@ class Dashboard {
   void AddPageRoutes();
   void AddApiRoutes();
   void AddSiteRoutes();
+  void AddHistoryRoutes();  // dashboard_history.cpp
+  void HandleConflicts(const httplib::Request& req, httplib::Response& res) const;
+  void HandleReport(httplib::Response& res);
   void HandleSitePost(const httplib::Request& req, httplib::Response& res);
   // Counts and logs (throttled) a refused request; returns `why`.
   std::string Refuse(Reject reason, const std::string& client, const std::string& why);
@@ -124,10 +146,18 @@ class Dashboard {
   std::mutex site_mu_;                              // one save at a time
   std::atomic<int> mjpeg_clients_{0};
   std::atomic<bool> stopping_{false};
+  std::mutex report_mu_;           // one report written at a time
+  int64_t report_steady_us_ = -1;  // when the report was last written (-1: never)
 };
 
-// The HTML/JS of the two pages (dashboard_pages.cpp).
+// The HTML/JS of the pages (dashboard_pages.cpp).
 const char* DashboardPageHtml();
 const char* EditorPageHtml();
+const char* HistoryPageHtml();
+
+// A clip's file name as /clips/ serves it: [A-Za-z0-9_-]{1,128} then .mp4 or .webm.
+bool IsClipName(const std::string& name);
+// A report figure's file name as /report/ serves it: [A-Za-z0-9_-]{1,128} then .svg or .png.
+bool IsFigureName(const std::string& name);
 
 }  // namespace p2cws::service

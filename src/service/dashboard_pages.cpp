@@ -1,4 +1,4 @@
-// The dashboard's two pages, served from memory (nothing is fetched from outside: no CDN, no
+// The dashboard's pages, served from memory (nothing is fetched from outside: no CDN, no
 // fonts). Plain HTML + JavaScript, no framework.
 #include "service/dashboard.h"
 
@@ -19,7 +19,8 @@ td,th{border-bottom:1px solid #333;padding:3px 6px;text-align:left}
 #health span{margin-right:12px}
 </style></head><body>
 <header><b>P2CWS</b><span id="rsu"></span><span id="status" class="bad">connecting…</span>
-<a href="/editor">site editor</a><a href="/metrics">metrics</a></header>
+<a href="/editor">site editor</a><a href="/history">history</a><a href="/report">report</a>
+<a href="/metrics">metrics</a></header>
 <main>
 <div><img id="view" alt="annotated camera view"><div id="health"></div></div>
 <section><h3>Active warnings</h3>
@@ -248,6 +249,105 @@ async function load() {
   draw();
 }
 $('reload').onclick = load;
+load();
+</script></body></html>
+)HTML";
+}
+
+// The conflict history: the filters become /api/conflicts' parameters (datetime-local values,
+// "2026-01-01T08:00", are the ISO form it takes, read as UTC); a click on a row shows every
+// column of the record and its clip.
+const char* HistoryPageHtml() {
+  return R"HTML(<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>P2CWS conflict history</title>
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<style>
+body{font-family:system-ui,sans-serif;margin:0;background:#111;color:#eee}
+header{padding:8px 16px;background:#222;display:flex;gap:16px;align-items:center}
+a{color:#8cf} form{padding:8px 16px;display:flex;flex-wrap:wrap;gap:12px;align-items:end}
+label{display:flex;flex-direction:column;font-size:13px} input,select{background:#222;color:#eee;border:1px solid #444}
+main{display:flex;flex-wrap:wrap;gap:16px;padding:0 16px 16px}
+#list{flex:2;min-width:560px} #detail{flex:1;min-width:360px}
+table{border-collapse:collapse;width:100%;font-size:14px}
+td,th{border-bottom:1px solid #333;padding:3px 6px;text-align:left}
+#conflicts tbody tr{cursor:pointer} #conflicts tbody tr:hover,#conflicts tr.sel{background:#233}
+.advisory{color:#fd6}.warning{color:#f93}.imminent{color:#f44;font-weight:bold}.err{color:#f66}
+video{width:100%;max-width:640px;background:#000}
+</style></head><body>
+<header><b>P2CWS conflict history</b><a href="/">dashboard</a><a href="/report">report</a>
+<span id="status"></span></header>
+<form id="filters">
+<label>from (UTC)<input type="datetime-local" id="from"></label>
+<label>to (UTC)<input type="datetime-local" id="to"></label>
+<label>level at least<select id="min_level"><option value="">any</option>
+<option>advisory</option><option>warning</option><option>imminent</option></select></label>
+<label>crosswalk<input id="crosswalk" size="10" placeholder="any"></label>
+<label>rows<input id="limit" type="number" min="1" max="1000" value="200" size="5"></label>
+<button id="apply" type="submit">show</button></form>
+<main>
+<section id="list"><div id="count"></div>
+<table id="conflicts"><thead><tr><th>start (UTC)</th><th>level</th><th>crosswalk</th>
+<th>maneuver</th><th>min TTC s</th><th>PET s</th><th>vehicle m/s</th><th>pedestrian m/s</th>
+<th>clip</th></tr></thead><tbody></tbody></table></section>
+<section id="detail"><p>Click a conflict to see its record.</p></section>
+</main>
+<script>
+const f = (v, d = 2) => (v === null || v === undefined) ? '–' : Number(v).toFixed(d);
+const iso = ms => new Date(ms).toISOString().replace('T', ' ').replace('.000Z', '').replace('Z', '');
+function cell(tr, text, cls) {
+  const td = document.createElement('td'); td.textContent = text; if (cls) td.className = cls;
+  tr.appendChild(td);
+}
+function show(c, tr) {
+  for (const r of document.querySelectorAll('#conflicts tr.sel')) r.classList.remove('sel');
+  tr.classList.add('sel');
+  const d = document.getElementById('detail'); d.innerHTML = '';
+  const h = document.createElement('h3');
+  h.textContent = `conflict ${c.rsu_id} #${c.conflict_id}`; d.appendChild(h);
+  if (c.clip_url) {
+    const v = document.createElement('video');
+    v.id = 'clip'; v.controls = true; v.preload = 'auto'; v.muted = true; v.src = c.clip_url;
+    d.appendChild(v);
+  } else {
+    const p = document.createElement('p'); p.textContent = 'no clip'; d.appendChild(p);
+  }
+  const t = document.createElement('table'); t.id = 'record';
+  for (const [k, v] of Object.entries(c)) {
+    const r = document.createElement('tr');
+    cell(r, k);
+    cell(r, v === null ? 'NULL' : (k.endsWith('_unix_ms') ? `${v} (${iso(v)})` : String(v)));
+    t.appendChild(r);
+  }
+  d.appendChild(t);
+}
+async function load(ev) {
+  if (ev) ev.preventDefault();
+  const q = new URLSearchParams();
+  for (const k of ['from', 'to', 'min_level', 'crosswalk', 'limit']) {
+    const v = document.getElementById(k).value.trim(); if (v) q.set(k, v);
+  }
+  const st = document.getElementById('status');
+  try {
+    const r = await fetch('/api/conflicts?' + q, {cache: 'no-store'});
+    const j = await r.json();
+    if (!r.ok) { st.textContent = j.error; st.className = 'err'; return; }
+    st.textContent = ''; st.className = '';
+    document.getElementById('count').textContent =
+      `${j.total} conflict(s)` + (j.total > j.conflicts.length ? `, the newest ${j.conflicts.length} shown` : '');
+    const tb = document.querySelector('#conflicts tbody'); tb.innerHTML = '';
+    for (const c of j.conflicts) {
+      const tr = document.createElement('tr');
+      tr.dataset.id = `${c.rsu_id}/${c.conflict_id}`;
+      cell(tr, iso(c.start_unix_ms)); cell(tr, c.max_level, c.max_level);
+      cell(tr, c.crosswalk_id || '–'); cell(tr, c.maneuver); cell(tr, f(c.min_ttc_s));
+      cell(tr, f(c.pet_s)); cell(tr, f(c.vehicle_speed_mps, 1)); cell(tr, f(c.pedestrian_speed_mps, 1));
+      cell(tr, c.clip_url ? 'yes' : '–');
+      tr.addEventListener('click', () => show(c, tr));
+      tb.appendChild(tr);
+    }
+  } catch (e) { st.textContent = 'no connection'; st.className = 'err'; }
+}
+document.getElementById('filters').addEventListener('submit', load);
 load();
 </script></body></html>
 )HTML";
