@@ -9,7 +9,8 @@
 #      /usr/share/p2cws with no set-up step): 50 frame lines and a summary;
 #   3. the unit as p2cws.service starts it, without systemd: user p2cws, working directory
 #      /var/lib/p2cws, `p2cws serve --config /etc/p2cws/service.yaml --run-for 10`: exit 0, frames
-#      processed, the dashboard token made 0600 in the state folder;
+#      processed, the dashboard token made 0600 and the conflict record (conflicts.sqlite) in the
+#      state folder;
 #   4. apt-get purge: nothing left but what policy keeps (the system user).
 # ROOT: a debootstrapped folder to reuse (default: a new one, ~3 min). Needs root (chroot) and
 # Debian's mirror. Exit 0 when every step passed.
@@ -65,6 +66,9 @@ test \"\${n:-0}\" -ge 20 || { echo \"serve processed \${n:-no} frames in 10 s\";
 pass \"serve --run-for 10 as p2cws: exit 0, \$n frames processed (the demo paced at 10 fps, after model loading)\"
 test \"\$(stat -c '%a %U' /var/lib/p2cws/dashboard.token)\" = '600 p2cws' &&
   pass 'dashboard token /var/lib/p2cws/dashboard.token: 0600, owned by p2cws'
+test \"\$(stat -c '%U' /var/lib/p2cws/conflicts.sqlite)\" = p2cws &&
+  test \"\$(head -c 15 /var/lib/p2cws/conflicts.sqlite)\" = 'SQLite format 3' &&
+  pass \"conflict record /var/lib/p2cws/conflicts.sqlite: an SQLite file owned by p2cws (\$(stat -c %s /var/lib/p2cws/conflicts.sqlite) bytes)\"
 echo '== 4. purge'
 apt-get purge -y -q p2cws > /tmp/purge.log 2>&1 || { tail -20 /tmp/purge.log; exit 1; }
 left=\$(ls -d /etc/p2cws /var/lib/p2cws /usr/share/p2cws /usr/share/doc/p2cws /usr/bin/p2cws \
