@@ -59,6 +59,11 @@ analytics:                        # the conflict record (docs/ANALYTICS.md); als
   retention_days: 90              # older conflicts and counts are deleted (0: keep all)
   max_megabytes: 1024             # the oldest conflicts go first beyond this (0: no cap)
   camera: main                    # names this camera in the record
+  clips: true                     # <dir of db>/clips/<rsu_id>-<id>.mp4 per warning-level conflict
+  max_clip_megabytes: 2048        # all clips together; the oldest go first (0: no cap)
+
+privacy:                          # every image out of the unit (clips, live view, annotated video)
+  faces: blur                     # blur | off; replaces the pipeline config's privacy: section
 
 v2x:                              # ETSI DENM/CPM out, CAM in (docs/V2X.md); needs site.reference_position
   enabled: false                  # the section alone turns it on; false keeps it off

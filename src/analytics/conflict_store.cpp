@@ -1,7 +1,7 @@
 #include "analytics/conflict_store.h"
 
-#include <sqlite3.h>
 #include <spdlog/spdlog.h>
+#include <sqlite3.h>
 
 #include <chrono>
 #include <cmath>
@@ -184,7 +184,8 @@ class Binder {
 };
 
 int ReadVersion(sqlite3* db) {
-  Stmt has(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'schema_version'");
+  Stmt has(db,
+           "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'schema_version'");
   if (sqlite3_step(has.get()) != SQLITE_ROW) throw core::Error(Msg(db));
   if (sqlite3_column_int(has.get(), 0) == 0) return 0;
   Stmt v(db, "SELECT coalesce(max(version), 0) FROM schema_version");
@@ -320,6 +321,9 @@ bool ConflictStore::Enqueue(Item item, bool force) {
 bool ConflictStore::Put(FinishedConflict conflict) { return Enqueue(std::move(conflict), false); }
 bool ConflictStore::Put(std::vector<CountRow> rows) { return Enqueue(std::move(rows), false); }
 bool ConflictStore::Put(CameraRow camera) { return Enqueue(std::move(camera), false); }
+bool ConflictStore::ClearClip(const std::string& rsu_id, uint64_t conflict_id) {
+  return Enqueue(ClearClipRequest{rsu_id, conflict_id}, false);
+}
 
 void ConflictStore::Flush() {
   std::unique_lock<std::mutex> lock(mu_);
@@ -402,6 +406,8 @@ void ConflictStore::WriteBatch(std::deque<Item>& batch) {
         WriteCounts(*rows);
       } else if (const auto* cam = std::get_if<CameraRow>(&item)) {
         WriteCamera(*cam);
+      } else if (const auto* cc = std::get_if<ClearClipRequest>(&item)) {
+        WriteClearClip(*cc);
       } else {
         maintain = true;
       }
@@ -420,6 +426,18 @@ void ConflictStore::WriteBatch(std::deque<Item>& batch) {
     LogError(e.what());
   }
   if (maintain) ApplyRetention();
+}
+
+void ConflictStore::WriteClearClip(const ClearClipRequest& c) {
+  StoreStats local;
+  Stmt up(db_,
+          "UPDATE conflicts SET clip = NULL WHERE rsu_id = ? AND conflict_id = ? AND clip IS NOT "
+          "NULL");
+  Binder(up.get(), options_, &local).Text(c.rsu_id).Int(static_cast<int64_t>(c.conflict_id));
+  up.Run();
+  const int changed = sqlite3_changes(db_);
+  std::lock_guard<std::mutex> lock(mu_);
+  stats_.clips_cleared += changed;
 }
 
 void ConflictStore::WriteConflict(const FinishedConflict& fc) {

@@ -39,10 +39,10 @@ constexpr int kSchemaVersion = 1;
 
 struct StoreOptions {
   std::string path;
-  bool truncate = false;          // start from an empty file (`p2cws run` into its --out)
-  int retention_days = 0;         // 0: keep everything
-  double max_megabytes = 0;       // 0: no cap
-  size_t queue_capacity = 4096;   // queued items (a conflict with its samples is one)
+  bool truncate = false;         // start from an empty file (`p2cws run` into its --out)
+  int retention_days = 0;        // 0: keep everything
+  double max_megabytes = 0;      // 0: no cap
+  size_t queue_capacity = 4096;  // queued items (a conflict with its samples is one)
   size_t max_text_bytes = 256;
   double maintenance_period_s = 600;
   std::function<int64_t()> now_unix_ms;  // default: the wall clock
@@ -55,6 +55,7 @@ struct StoreStats {
   int64_t write_errors = 0;
   int64_t deleted_by_age = 0, deleted_by_size = 0;  // conflicts
   int64_t texts_cut = 0, non_finite_to_null = 0;
+  int64_t clips_cleared = 0;  // rows whose clip was set to NULL (ClearClip)
 };
 
 class ConflictStore {
@@ -67,6 +68,10 @@ class ConflictStore {
   bool Put(FinishedConflict conflict);
   bool Put(std::vector<CountRow> rows);
   bool Put(CameraRow camera);
+  // Sets the conflict's `clip` to NULL (its file was deleted: the clips' size cap, a clip
+  // dropped after its row was written). Queued behind what was put before, so it applies to a
+  // row put earlier from any thread; a row not (yet) there is left alone.
+  bool ClearClip(const std::string& rsu_id, uint64_t conflict_id);
   // Waits until everything queued so far is written (and committed).
   void Flush();
   // Runs retention now on the writer thread and waits for it.
@@ -83,7 +88,12 @@ class ConflictStore {
 
  private:
   struct MaintainRequest {};
-  using Item = std::variant<FinishedConflict, std::vector<CountRow>, CameraRow, MaintainRequest>;
+  struct ClearClipRequest {
+    std::string rsu_id;
+    uint64_t conflict_id = 0;
+  };
+  using Item = std::variant<FinishedConflict, std::vector<CountRow>, CameraRow, MaintainRequest,
+                            ClearClipRequest>;
   explicit ConflictStore(StoreOptions options) : options_(std::move(options)) {}
   bool Enqueue(Item item, bool force);
   void Loop();
@@ -91,6 +101,7 @@ class ConflictStore {
   void WriteConflict(const FinishedConflict& c);
   void WriteCounts(const std::vector<CountRow>& rows);
   void WriteCamera(const CameraRow& c);
+  void WriteClearClip(const ClearClipRequest& c);
   void ApplyRetention();
   int64_t Now() const;
   void LogError(const std::string& what);

@@ -12,8 +12,11 @@
 namespace p2cws::io {
 
 AnnotatedVideoWriter::AnnotatedVideoWriter(const std::string& dir, double fps, cv::Size size,
-                                           Annotator annotator, size_t max_queued)
-    : annotator_(std::move(annotator)), max_queued_(std::max<size_t>(max_queued, 1)) {
+                                           Annotator annotator, PrivacyConfig privacy,
+                                           size_t max_queued)
+    : annotator_(std::move(annotator)),
+      privacy_(privacy),
+      max_queued_(std::max<size_t>(max_queued, 1)) {
   path_ = dir + "/annotated.mp4";
   writer_.open(path_, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
   if (!writer_.isOpened()) {
@@ -69,6 +72,7 @@ void AnnotatedVideoWriter::Loop() {
     }
     std::string error;
     try {
+      BlurFaces(item.image, item.result, privacy_);
       annotator_.Draw(item.result, item.status, &item.image);
       writer_.write(item.image);
     } catch (const std::exception& e) {

@@ -1,7 +1,8 @@
-// AnnotatedVideoWriter — draws each frame's results (io::Annotator) and encodes the annotated
-// video on a thread of its own. Drawing and encoding cost about 8 ms a frame at 768x576 on the
-// development machine (a fifth of `p2cws run`'s CPU per frame); on the caller's thread they
-// would hold up the pipeline, beside it they fill the cores' idle moments (docs/PERFORMANCE.md).
+// AnnotatedVideoWriter — blurs the faces (io/privacy.h), draws each frame's results
+// (io::Annotator) and encodes the annotated video on a thread of its own. Drawing and encoding cost
+// about 8 ms a frame at 768x576 on the development machine (a fifth of `p2cws run`'s CPU per
+// frame); on the caller's thread they would hold up the pipeline, beside it they fill the cores'
+// idle moments (docs/PERFORMANCE.md).
 //
 // Order:  frames are drawn and written in Submit() order (the Annotator keeps per-track trails,
 //         so it must see them in order); the output equals drawing and writing on the caller's
@@ -26,13 +27,14 @@
 
 #include "core/types.h"
 #include "io/annotate.h"
+#include "io/privacy.h"
 
 namespace p2cws::io {
 
 class AnnotatedVideoWriter {
  public:
   AnnotatedVideoWriter(const std::string& dir, double fps, cv::Size size, Annotator annotator,
-                       size_t max_queued = 4);
+                       PrivacyConfig privacy, size_t max_queued = 4);
   ~AnnotatedVideoWriter();
   AnnotatedVideoWriter(const AnnotatedVideoWriter&) = delete;
   AnnotatedVideoWriter& operator=(const AnnotatedVideoWriter&) = delete;
@@ -55,6 +57,7 @@ class AnnotatedVideoWriter {
   std::string path_;
   cv::VideoWriter writer_;
   Annotator annotator_;  // the worker's only
+  const PrivacyConfig privacy_;
   const size_t max_queued_;
   mutable std::mutex mu_;
   std::condition_variable changed_;

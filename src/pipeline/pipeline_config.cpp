@@ -165,6 +165,28 @@ void LoadWarn(const YAML::Node& node, const std::string& where, WarnStageConfig*
   c->engine = warn::LoadEngineConfig(engine, where);
 }
 
+void LoadPrivacy(const YAML::Node& node, const std::string& where, io::PrivacyConfig* c) {
+  if (!node || node.IsNull()) return;
+  if (!node.IsMap()) throw core::Error(where + ": expected a map ({faces: blur | off})");
+  for (const auto& kv : node) {
+    const std::string key = core::KeyText(kv.first, where);
+    if (key != "faces") throw core::Error(where + "." + key + ": unknown key");
+    std::string v;
+    try {
+      v = kv.second.as<std::string>();
+    } catch (const YAML::Exception&) {
+      v.clear();
+    }
+    if (v == "blur") {
+      c->faces = io::FacePrivacy::kBlur;
+    } else if (v == "off") {
+      c->faces = io::FacePrivacy::kOff;
+    } else {
+      throw core::Error(where + ".faces: must be blur or off");
+    }
+  }
+}
+
 YAML::Node ReadYaml(const std::string& path, const char* what) {
   return core::LoadYamlFile(path, what);
 }
@@ -209,6 +231,8 @@ void ApplySections(const YAML::Node& root, const std::string& path, PipelineConf
       } catch (const YAML::Exception&) {
         throw core::Error(where + ": expected true or false");
       }
+    } else if (key == "privacy") {
+      LoadPrivacy(kv.second, where, &c->privacy);
     } else if (kSiteKeys.count(key)) {
       continue;  // the site's own keys (site::ParseSite) and other stages' sections
     } else {

@@ -20,6 +20,7 @@
 #include "detect/detector.h"
 #include "features/metric_features.h"
 #include "features/pose_features.h"
+#include "io/privacy.h"
 #include "orientation/track_orientation.h"
 #include "pose/pose_estimator.h"
 #include "site/site.h"
@@ -105,6 +106,9 @@ struct PipelineConfig {
   // times onto the source clock (by the frame's unix_us - t_us). false: they are on the source
   // clock (a recorded file replayed in video time).
   bool reports_unix_time = false;
+  // `privacy: {faces: blur | off}`: what the image outputs (annotated video, clips, the live
+  // view) do to faces (io/privacy.h). Not used by the stages; the runner hands it to the sinks.
+  io::PrivacyConfig privacy;
 };
 
 // Reads a run config or a site file (a site file holds these sections beside its own keys);

@@ -51,6 +51,14 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   ConflictSinkOptions co;
   co.store.path = a.out + "/conflicts.sqlite";
   co.store.truncate = true;  // like the other files of --out: this run's record only
+  // OUT/clips/<conflict_id>.mp4 for the warning-level conflicts, unless --no-video; a file run
+  // waits for the clip writer (nothing dropped, like annotated.mp4), no size cap.
+  co.clips.enabled = !a.no_video;
+  co.clips.block_when_full = true;
+  if (co.clips.enabled) {
+    std::error_code rm;
+    fs::remove_all(a.out + "/clips", rm);  // this run's clips only, like the database
+  }
   ConflictSink conflicts(co);
   std::vector<Sink*> sinks = {&frames, &features, &events, &conflicts};
   if (!a.no_video) sinks.push_back(&video);

@@ -7,6 +7,8 @@
 //   events.jsonl    with a ground plane: one line per warning event (new, update, cancel)
 //   conflicts.sqlite the conflict record (docs/ANALYTICS.md): conflicts, 100 ms samples, counts
 //                   per 15 minutes; started empty
+//   clips/<id>.mp4  an annotated clip of each conflict that reached `warning` (not with
+//                   --no-video; docs/ANALYTICS.md, "Clips and privacy"); started empty
 //   summary.json    frames, wall time, FPS, per-stage timings and failures, counters
 // Deterministic for files: nothing is dropped.
 #pragma once

@@ -141,6 +141,7 @@ void Runner::Begin(std::unique_ptr<io::VideoSource> source) {
   info_.site = pc.site;
   info_.pipeline = pipeline_.get();
   info_.live = config_.runtime.live;
+  info_.privacy = pc.privacy;
   for (Sink* s : sinks_) s->Open(info_);
 
   wall_origin_us_ = core::UnixMicros();

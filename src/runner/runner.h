@@ -44,6 +44,7 @@
 #include <utility>
 #include <vector>
 
+#include "io/privacy.h"
 #include "io/vehicle_report.h"
 #include "io/video_source.h"
 #include "pipeline/pipeline.h"
@@ -83,6 +84,8 @@ struct RunInfo {
   std::shared_ptr<const site::Site> site;
   const pipeline::Pipeline* pipeline = nullptr;  // null when the pipeline is disabled
   bool live = false;
+  // What every image output does to faces (io/privacy.h): the pipeline config's `privacy:`.
+  io::PrivacyConfig privacy;
 };
 
 // The end of a run, for Close(): the last frame's times (0 when there was none) and now.

@@ -100,7 +100,7 @@ void AnnotatedVideoSink::Open(const RunInfo& info) {
     annotator.SetGroundToImage([g](const cv::Point2d& m) { return g.ToPx(m); });
   }
   video_ = std::make_unique<io::AnnotatedVideoWriter>(
-      dir_, info.fps, cv::Size(info.width_px, info.height_px), std::move(annotator));
+      dir_, info.fps, cv::Size(info.width_px, info.height_px), std::move(annotator), info.privacy);
 }
 
 void AnnotatedVideoSink::Write(const ProcessedFrame& p) {

@@ -4,6 +4,7 @@
 
 #include "core/geometry2d.h"
 #include "core/system.h"
+#include "io/privacy.h"
 #include "service/fusion.h"
 
 namespace p2cws::service {
@@ -91,6 +92,7 @@ LiveSink::LiveSink(Options options, MqttLink* link, Dashboard* dashboard,
 
 void LiveSink::Open(const runner::RunInfo& info) {
   if (site_) site::CheckImageSize(*site_, info.width_px, info.height_px, info.input);
+  privacy_ = info.privacy;
 }
 
 // Stamps the frame's glass time and the validity, then hands the message to MQTT and the
@@ -154,9 +156,15 @@ void LiveSink::Write(const runner::ProcessedFrame& p) {
   if (dash_ &&
       p.done_steady_us - last_dash_us_ >= static_cast<int64_t>(1e6 / options_.jpeg_rate_hz)) {
     last_dash_us_ = p.done_steady_us;
-    cv::Mat canvas = p.frame.image_bgr.clone();
+    // Both views leave the unit (the raw one for calibration): faces blurred in both.
+    cv::Mat raw = p.frame.image_bgr;
+    if (privacy_.faces != io::FacePrivacy::kOff) {
+      raw = raw.clone();
+      io::BlurFaces(raw, p.result, privacy_);
+    }
+    cv::Mat canvas = raw.clone();
     annotator_.Draw(p.result, "frame " + std::to_string(p.frame.index), &canvas);
-    dash_->UpdateFrame(p.frame.image_bgr, canvas, std::move(peds), p.frame.index);
+    dash_->UpdateFrame(raw, canvas, std::move(peds), p.frame.index);
   }
 }
 

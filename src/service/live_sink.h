@@ -1,8 +1,8 @@
 // The service's sink of the runner (runner/runner.h): each processed frame's warnings to MQTT
 // and the dashboard (with the glass time and validity stamped: docs/MQTT.md), the object list
 // (pedestrians, vehicles as the warning stage fused them) to MQTT, and the annotated live view
-// to the dashboard at http.jpeg_rate_hz. Scripted warnings (a demo / test file) are issued by
-// source time beside the engine's.
+// to the dashboard at http.jpeg_rate_hz (faces blurred, io/privacy.h, in it and in the raw view).
+// Scripted warnings (a demo / test file) are issued by source time beside the engine's.
 #pragma once
 
 #include <atomic>
@@ -67,6 +67,7 @@ class LiveSink : public runner::Sink {
   io::VehicleReportValidator* reports_;
   std::optional<site::Site> site_;
   io::Annotator annotator_;
+  io::PrivacyConfig privacy_;  // from RunInfo (the pipeline config's `privacy:`)
   size_t next_scripted_ = 0;
   int64_t last_dash_us_ = 0;
   std::atomic<int64_t> emitted_{0};

@@ -1,5 +1,6 @@
 #include "service/serve.h"
 
+#include <cctype>
 #include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
@@ -122,6 +123,15 @@ std::string ControlLoop(const ServeConfig& c, const runner::Runner& runner, Mqtt
 }
 
 // The runner's configuration from the service's.
+// "<rsu_id>-" with what a file name should not hold replaced by '_'.
+std::string ClipPrefix(const std::string& rsu_id) {
+  std::string p = rsu_id;
+  for (char& ch : p)
+    if (!std::isalnum(static_cast<unsigned char>(ch)) && ch != '-' && ch != '_' && ch != '.')
+      ch = '_';
+  return p + "-";
+}
+
 runner::RunnerConfig RunnerConfigOf(const ServeConfig& c) {
   runner::RunnerConfig rc;
   rc.source = c.source;
@@ -131,6 +141,7 @@ runner::RunnerConfig RunnerConfigOf(const ServeConfig& c) {
     if (!c.pose_variant.empty()) rc.pipeline.pose.variant = c.pose_variant;
     if (c.threads > 0) rc.pipeline.detector.num_threads = rc.pipeline.pose.num_threads = c.threads;
   }
+  if (c.privacy_faces) rc.pipeline.privacy.faces = *c.privacy_faces;
   rc.runtime = c.runtime;
   rc.pipeline_threads = c.pipeline_threads;
   rc.vehicle_reports_file = c.vehicle_reports_file;
@@ -301,6 +312,10 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
     co.store.max_megabytes = c.analytics_max_megabytes;
     co.rsu_id = c.rsu_id;
     co.camera = c.camera_id;
+    co.clips.enabled = c.analytics_clips;
+    co.clips.name_prefix = ClipPrefix(c.rsu_id);
+    co.clips.max_total_megabytes = c.analytics_max_clip_megabytes;
+    co.clips.block_when_full = !c.runtime.live;  // a file replayed: nothing dropped
     if (link) co.on_conflict = [l = link.get()](const analytics::ConflictRecord& r) {
       l->PublishConflict(analytics::ToJson(r));
     };

@@ -16,9 +16,11 @@
 
 #include <atomic>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "io/privacy.h"
 #include "io/vehicle_report.h"
 #include "io/video_source.h"
 #include "runner/runtime.h"
@@ -72,6 +74,13 @@ struct ServeConfig {
   std::string analytics_db;  // "": <state_dir>/conflicts.sqlite
   int analytics_retention_days = 90;
   double analytics_max_megabytes = 1024;
+  // Clips of the conflicts that reached `warning` (docs/ANALYTICS.md, "Clips and privacy"):
+  // <dir of db>/clips/<rsu_id>-<conflict_id>.mp4, oldest deleted beyond max_clip_megabytes.
+  bool analytics_clips = true;
+  double analytics_max_clip_megabytes = 2048;  // 0: no cap
+  // `privacy: {faces: blur | off}` (io/privacy.h): replaces the pipeline config's `privacy:`;
+  // unset: that one's (blur unless it says off).
+  std::optional<io::FacePrivacy> privacy_faces;
   std::string camera_id = "main";  // names the camera in the record
   // Files the unit keeps across restarts (the dashboard token): /var/lib/p2cws when writable,
   // else ./var.

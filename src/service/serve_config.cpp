@@ -264,7 +264,12 @@ void LoadRuntime(const Section& top, const std::string& path, ServeConfig* cp) {
 
 void LoadAnalytics(const Section& top, const std::string& path, ServeConfig* cp) {
   const Section an = top.Sub("analytics");
-  an.CheckKeys({"enabled", "db", "retention_days", "max_megabytes", "camera"});
+  an.CheckKeys(
+      {"enabled", "db", "retention_days", "max_megabytes", "camera", "clips", "max_clip_megabytes"});
+  an.Get("clips", &cp->analytics_clips);
+  an.Get("max_clip_megabytes", &cp->analytics_max_clip_megabytes);
+  if (!(cp->analytics_max_clip_megabytes >= 0) || !std::isfinite(cp->analytics_max_clip_megabytes))
+    an.Fail("max_clip_megabytes", "must be >= 0 (0: no cap)");
   an.Get("enabled", &cp->analytics_enabled);
   an.Get("db", &cp->analytics_db);
   cp->analytics_db = Resolve(path, cp->analytics_db);
@@ -280,6 +285,21 @@ void LoadAnalytics(const Section& top, const std::string& path, ServeConfig* cp)
       cp->camera_id.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
                                       "0123456789_-") != std::string::npos) {
     an.Fail("camera", "must be 1-64 of [A-Za-z0-9_-]");
+  }
+}
+
+void LoadPrivacy(const Section& top, ServeConfig* cp) {
+  const Section pr = top.Sub("privacy");
+  if (pr.Absent()) return;
+  pr.CheckKeys({"faces"});
+  std::string faces;
+  pr.Get("faces", &faces);
+  if (faces == "blur") {
+    cp->privacy_faces = io::FacePrivacy::kBlur;
+  } else if (faces == "off") {
+    cp->privacy_faces = io::FacePrivacy::kOff;
+  } else if (!faces.empty()) {
+    pr.Fail("faces", "must be blur or off");
   }
 }
 
@@ -303,7 +323,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
   top.CheckKeys({"rsu_id", "source", "site", "pipeline", "mqtt", "http", "vehicle_reports",
                  "runtime", "scripted_warnings", "vehicle_reports_file", "watchdog_progress_s",
                  "status_period_s", "run_for_s", "description", "v2x", "record", "state_dir",
-                 "analytics"});
+                 "analytics", "privacy"});
   top.Get("rsu_id", &c.rsu_id);
   if (c.rsu_id.empty() || c.rsu_id.find_first_of("/+# ") != std::string::npos) {
     top.Fail("rsu_id", "must be non-empty without '/', '+', '#' or spaces (it names MQTT topics)");
@@ -331,6 +351,7 @@ ServeConfig LoadServeConfig(const std::string& path) {
   LoadRuntime(top, path, &c);
   LoadRecord(top, path, &c);
   LoadAnalytics(top, path, &c);
+  LoadPrivacy(top, &c);
   return c;
 }
 

@@ -63,7 +63,8 @@ TEST(AnnotatedVideoWriter, SameVideoAsDrawingOnTheCallersThreadInOrder) {
   {
     // A queue of three: Submit() outruns the writer, so frames wait together (and a writer
     // that took the newest first would reorder them) and Submit() blocks when the queue is full.
-    AnnotatedVideoWriter w(async_dir, 10.0, {160, 120}, Annotator(), /*max_queued=*/3);
+    AnnotatedVideoWriter w(async_dir, 10.0, {160, 120}, Annotator(), PrivacyConfig(),
+                           /*max_queued=*/3);
     path = w.Path();
     for (int i = 0; i < kFrames; ++i) w.Submit(Image(i), Result(i), "frame " + std::to_string(i));
     w.Close();
@@ -71,7 +72,7 @@ TEST(AnnotatedVideoWriter, SameVideoAsDrawingOnTheCallersThreadInOrder) {
     EXPECT_EQ(w.Failures(), 0);
     EXPECT_THROW(w.Submit(Image(0), Result(0), ""), core::Error);
   }
-  // The reference: the same Annotator and codec, on this thread.
+  // The reference: the same face blur, Annotator and codec, on this thread.
   const bool mp4 = fs::path(path).extension() == ".mp4";
   const std::string ref_path = sync_dir + (mp4 ? "/annotated.mp4" : "/annotated.avi");
   {
@@ -83,6 +84,7 @@ TEST(AnnotatedVideoWriter, SameVideoAsDrawingOnTheCallersThreadInOrder) {
     Annotator a;
     for (int i = 0; i < kFrames; ++i) {
       cv::Mat img = Image(i);
+      BlurFaces(img, Result(i), PrivacyConfig());
       a.Draw(Result(i), "frame " + std::to_string(i), &img);
       ref.write(img);
     }
@@ -101,7 +103,7 @@ TEST(AnnotatedVideoWriter, SameVideoAsDrawingOnTheCallersThreadInOrder) {
 TEST(AnnotatedVideoWriter, AFrameThatCannotBeDrawnIsCountedAndTheRestGoOut) {
   // A float image: the encoder refuses it (OpenCV asserts 8-bit depth), the writer counts it.
   const std::string dir = TempDir("bad");
-  AnnotatedVideoWriter w(dir, 10.0, {160, 120}, Annotator());
+  AnnotatedVideoWriter w(dir, 10.0, {160, 120}, Annotator(), PrivacyConfig());
   w.Submit(Image(0), Result(0), "ok");
   w.Submit(cv::Mat(120, 160, CV_32FC2), Result(1), "not a BGR image");  // not 8-bit: refused
   w.Submit(Image(2), Result(2), "ok");
@@ -114,7 +116,8 @@ TEST(AnnotatedVideoWriter, AFrameThatCannotBeDrawnIsCountedAndTheRestGoOut) {
 
 TEST(AnnotatedVideoWriter, NoWriterInAMissingFolderNamesIt) {
   try {
-    AnnotatedVideoWriter w("/nonexistent/p2cws/out", 10.0, {160, 120}, Annotator());
+    AnnotatedVideoWriter w("/nonexistent/p2cws/out", 10.0, {160, 120}, Annotator(),
+                           PrivacyConfig());
     FAIL() << "expected core::Error";
   } catch (const core::Error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/p2cws/out"), std::string::npos) << e.what();

@@ -5,3 +5,7 @@ p2cws_add_test(test_runtime SOURCES test_runtime.cpp test_runner_time.cpp LIBS p
 p2cws_add_test(test_runner SOURCES test_extract.cpp test_v2x_out.cpp test_golden_replay.cpp
   LIBS p2cws_runner p2cws_features p2cws_site nlohmann_json::nlohmann_json SQLite::SQLite3)
 add_dependencies(test_runner p2cws)
+# Conflict clips through the conflict sink (synthetic frames) and `p2cws run` on the demo.
+p2cws_add_test(test_clips SOURCES test_clips.cpp
+  LIBS p2cws_runner nlohmann_json::nlohmann_json SQLite::SQLite3 opencv_videoio)
+add_dependencies(test_clips p2cws)
