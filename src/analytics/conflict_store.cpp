@@ -1,7 +1,7 @@
 #include "analytics/conflict_store.h"
 
-#include <spdlog/spdlog.h>
 #include <sqlite3.h>
+#include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <cmath>
@@ -184,8 +184,7 @@ class Binder {
 };
 
 int ReadVersion(sqlite3* db) {
-  Stmt has(db,
-           "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'schema_version'");
+  Stmt has(db, "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = 'schema_version'");
   if (sqlite3_step(has.get()) != SQLITE_ROW) throw core::Error(Msg(db));
   if (sqlite3_column_int(has.get(), 0) == 0) return 0;
   Stmt v(db, "SELECT coalesce(max(version), 0) FROM schema_version");

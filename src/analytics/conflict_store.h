@@ -39,10 +39,10 @@ constexpr int kSchemaVersion = 1;
 
 struct StoreOptions {
   std::string path;
-  bool truncate = false;         // start from an empty file (`p2cws run` into its --out)
-  int retention_days = 0;        // 0: keep everything
-  double max_megabytes = 0;      // 0: no cap
-  size_t queue_capacity = 4096;  // queued items (a conflict with its samples is one)
+  bool truncate = false;          // start from an empty file (`p2cws run` into its --out)
+  int retention_days = 0;         // 0: keep everything
+  double max_megabytes = 0;       // 0: no cap
+  size_t queue_capacity = 4096;   // queued items (a conflict with its samples is one)
   size_t max_text_bytes = 256;
   double maintenance_period_s = 600;
   std::function<int64_t()> now_unix_ms;  // default: the wall clock

@@ -186,6 +186,28 @@ TEST(ConflictStore, BadFilesAreNamed) {
   EXPECT_THROW(ConflictStore::Open(o), core::Error);
 }
 
+// The clips' size cap deleted a file: its row (that unit, that id) keeps everything but `clip`.
+TEST(ConflictStore, ClearClipNullsOnlyThatRowsClip) {
+  const std::string path = TempPath("clear_clip.sqlite");
+  StoreOptions o;
+  o.path = path;
+  auto store = ConflictStore::Open(o);
+  for (uint64_t id : {1, 2}) {
+    FinishedConflict c = Conflict(id, 1767225600000 + 10000 * static_cast<int64_t>(id));
+    c.record.clip = "clips/rsu-1-" + std::to_string(id) + ".mp4";
+    store->Put(c);
+  }
+  EXPECT_TRUE(store->ClearClip("rsu-1", 1));  // queued behind the rows, from any thread
+  EXPECT_TRUE(store->ClearClip("rsu-2", 2));  // another unit's id 2: not this row
+  EXPECT_TRUE(store->ClearClip("rsu-1", 9));  // no such row
+  store->Flush();
+  EXPECT_EQ(Query(path, "SELECT conflict_id, clip, max_level FROM conflicts ORDER BY 1"),
+            (std::vector<std::string>{"1|NULL|warning", "2|clips/rsu-1-2.mp4|warning"}));
+  EXPECT_EQ(Query(path, "SELECT count(*) FROM conflict_samples WHERE conflict_id = 1"),
+            std::vector<std::string>{"2"});
+  EXPECT_EQ(store->Stats().clips_cleared, 1);
+}
+
 TEST(ConflictStore, RetentionByAgeKeepsTheRecentAndTheirSamples) {
   const std::string path = TempPath("age.sqlite");
   int64_t now = 1767225600000 + 100LL * 86400000;  // day 100
