@@ -89,8 +89,7 @@ CommandRegistrar reg("run", [](CLI::App& app) {
   cmd->add_option("--pose-variant", a->pose_variant, "BlazePose lite | full | heavy");
   cmd->add_option("--threads", a->threads,
                   "Inference threads, set once for the run (0: OpenCV's default)");
-  cmd->add_flag("--no-video", a->no_video,
-                 "Do not write the annotated video nor the conflict clips (OUT/clips)");
+  cmd->add_flag("--no-video", a->no_video, "Do not write the annotated video nor the clips");
   cmd->add_flag("--no-pose", a->no_pose, "Skip 3D pose estimation");
   cmd->add_flag("--no-track", a->no_track, "Skip tracking (poses then follow raw detections)");
   cmd->callback([a] { RunMain(*a); });
