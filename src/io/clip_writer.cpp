@@ -279,6 +279,12 @@ void ClipWriter::WriteFrame(uint64_t key, Job& job, const ClipFrame& f) {
       const std::string& c = config_.fourcc;
       job.writer->open(PartPath(job.spec.name), cv::VideoWriter::fourcc(c[0], c[1], c[2], c[3]),
                        config_.fps, config_.size);
+      // An OpenCV without an H.264 encoder: MPEG-4 Part 2, which players other than browsers
+      // read (the clip is still the record).
+      if (!job.writer->isOpened() && c != "mp4v") {
+        job.writer->open(PartPath(job.spec.name), cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
+                         config_.fps, config_.size);
+      }
       if (!job.writer->isOpened()) throw core::Error("cannot open a video writer");
     }
     cv::Mat img = f.image.clone();

@@ -16,9 +16,9 @@ add_test(NAME dashboard_ui
 set_tests_properties(dashboard_ui PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77)
 
 # The conflict history in headless Chromium (tests/dashboard/history_test.mjs): `p2cws serve`
-# records the demo's conflicts, a clip written by write_test_clip (OpenCV's VideoWriter, H.264
-# `avc1` in MP4: the pair Debian's Chromium plays, docs/ANALYTICS.md "Dashboard history") is
-# attached to one, and a second `serve` shows them on /history and /report.
+# records the demo's conflicts with their clips (H.264 `avc1` in MP4: the pair Debian's Chromium
+# plays, docs/ANALYTICS.md "Dashboard history"), and a second `serve` shows them on /history
+# (a clip plays) and /report. write_test_clip writes the clips of codec_probe.mjs.
 add_executable(write_test_clip write_test_clip.cpp)
 target_link_libraries(write_test_clip PRIVATE opencv_core opencv_imgproc opencv_videoio
   SQLite::SQLite3)

@@ -2,17 +2,16 @@
 //   1. `p2cws serve` runs the demo offline (vtest.avi, its site and pipeline config, the
 //      recorded OBU car, the first 170 frames: 3 conflicts) into a fresh conflict store, and
 //      exits at the end of the source;
-//   2. a clip is written with OpenCV's VideoWriter the way that plays in Chromium (H.264, fourcc
-//      avc1, MP4: docs/ANALYTICS.md "Dashboard history") into <store folder>/clips/ and the
-//      earliest conflict's `clip` column names it (the recorder writes no clips yet);
+//   2. that run's own clips: every one of its conflicts reached warning, so each has its clip
+//      (H.264 in MP4 under <store folder>/clips/, docs/ANALYTICS.md "Clips and privacy"), and
+//      the earliest conflict's is the one played below;
 //   3. a second `serve` (pipeline off, the demo looped in real time, the same store) serves the
 //      dashboard: /history lists the demo's conflicts, a click on the one with the clip shows
 //      its record and its <video> reaches readyState >= 2 with a duration > 0 (and plays); the
 //      filters narrow the list;
 //   4. /report renders: every <img>/<object> figure loaded (naturalWidth > 0);
 //   5. SIGTERM stops the service (exit 0).
-// Usage: P2CWS_BIN=build/p2cws P2CWS_CLIP_WRITER=build/tests/dashboard/write_test_clip
-//        P2CWS_SOURCE_DIR=. NODE_PATH=... node tests/dashboard/history_test.mjs [screenshot-dir]
+// Usage: P2CWS_BIN=build/p2cws P2CWS_SOURCE_DIR=. NODE_PATH=... node tests/dashboard/history_test.mjs [screenshot-dir]
 import {spawn, spawnSync} from 'node:child_process';
 import fs from 'node:fs';
 import net from 'node:net';
@@ -20,9 +19,9 @@ import os from 'node:os';
 import path from 'node:path';
 import {createRequire} from 'node:module';
 
-const bin = process.env.P2CWS_BIN, writer = process.env.P2CWS_CLIP_WRITER;
+const bin = process.env.P2CWS_BIN;
 const src = process.env.P2CWS_SOURCE_DIR;
-if (!bin || !writer || !src) { console.error('P2CWS_BIN, P2CWS_CLIP_WRITER, P2CWS_SOURCE_DIR must be set'); process.exit(2); }
+if (!bin || !src) { console.error('P2CWS_BIN, P2CWS_SOURCE_DIR must be set'); process.exit(2); }
 // The one skip/fail policy of the C++ tests (tests/common/test_paths.h).
 for (const [what, p] of [['demo video', process.env.P2CWS_DEMO_VIDEO_PATH], ['model', process.env.P2CWS_MODEL_PATH]]) {
   if (p && !fs.existsSync(p)) {
@@ -56,13 +55,6 @@ const rec = spawnSync(bin, ['serve', '--config', path.join(dir, 'record.yaml')],
                       {encoding: 'utf8', timeout: 240000});
 check(rec.status === 0, `the recording serve exited 0 (${rec.status}) ${rec.status === 0 ? '' : rec.stderr.slice(-2000)}`);
 
-// 2. A clip that Chromium plays, attached to the earliest conflict.
-fs.mkdirSync(path.join(dir, 'clips'));
-const clipName = 'hist-clip-1.mp4';
-const w = spawnSync(writer, [path.join(dir, 'clips', clipName), 'avc1', '2', db], {encoding: 'utf8'});
-check(w.status === 0, `write_test_clip (avc1) exited 0: ${w.stdout.trim()} ${w.stderr.trim()}`);
-const m = /conflict (\S+) (\d+)/.exec(w.stdout || '');
-const clipRow = m ? `${m[1]}/${m[2]}` : '';
 
 // 3. The dashboard on that store.
 const port = await freePort();
@@ -77,6 +69,13 @@ const base = `http://127.0.0.1:${port}`;
 for (let i = 0; i < 100; i++) { try { await fetch(base + '/healthz'); break; } catch { await sleep(100); } }
 const api = await (await fetch(base + '/api/conflicts')).json();
 check(api.total === 3 && api.conflicts.length === 3, `/api/conflicts holds the demo's 3 conflicts (${api.total})`);
+// 2. The run's own clips: one per conflict (all reached warning), files in <store>/clips/.
+const withClip = (api.conflicts || []).filter(c => c.clip);
+check(withClip.length === 3 && withClip.every(c => fs.existsSync(path.join(dir, c.clip))),
+      `every conflict of the run has its clip file: ${JSON.stringify(withClip.map(c => c.clip))}`);
+const earliest = withClip.reduce((a, c) => (a && a.start_unix_ms <= c.start_unix_ms ? a : c), null) || {};
+const clipName = path.basename(earliest.clip || 'none.mp4');
+const clipRow = `${earliest.rsu_id}/${earliest.conflict_id}`;
 
 const browser = await chromium.launch({executablePath: '/usr/bin/chromium', headless: true,
   args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
@@ -107,7 +106,7 @@ try {
     if (v.error) return {error: v.error.code + ' ' + v.error.message};
     return v.readyState >= 2 ? {readyState: v.readyState, duration: v.duration, width: v.videoWidth, src: v.currentSrc} : null;
   }, null, {timeout: 15000}).then(h => h.jsonValue()).catch(e => ({error: String(e)}));
-  check(!media.error && media.readyState >= 2 && media.duration > 0 && media.width === 320,
+  check(!media.error && media.readyState >= 2 && media.duration > 1 && media.width === 768,
         `the clip's <video> loaded its data: ${JSON.stringify(media)}`);
   const played = await page.evaluate(async () => {
     const v = document.getElementById('clip');
@@ -141,7 +140,8 @@ try {
         `/report renders all its ${figs.length} figures: ${JSON.stringify(figs.filter(f => !(f.w > 0)))}`);
   check(figs.some(f => /heatmap_hist_main_.*\.png/.test(f.src)), 'the heatmaps are among them');
   const clipLink = await page.locator('a', {hasText: 'clip'}).first().getAttribute('href').catch(() => null);
-  check(clipLink === '/clips/' + clipName, `the report links the clip to /clips/ (${clipLink})`);
+  check(withClip.some(c => clipLink === '/clips/' + path.basename(c.clip)),
+        `the report links a conflict's clip to /clips/ (${clipLink})`);
   if (shots) await page.screenshot({path: path.join(shots, 'report.png'), fullPage: true});
   check(errors.length === 0, 'no request failed: ' + JSON.stringify(errors));
 } finally {
