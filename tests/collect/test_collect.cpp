@@ -1,7 +1,8 @@
 // `p2cws collect` end to end against real servers: a PostgreSQL cluster made here, an "RSU"
 // mosquitto that bridges p2cws/<rsu>/conflicts to a "city" mosquitto as
 // city/rsu/<rsu>/conflicts (deploy/mosquitto-bridge.conf, local and without TLS), and the
-// records of two RSUs' conflict databases (SQLite, the schema of docs/ANALYTICS.md).
+// records of two RSUs' conflict databases (SQLite, the schema of docs/ANALYTICS.md), made by
+// hand or by two `p2cws serve` runs of the demo.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -18,6 +19,7 @@
 #include "common/mqtt_test_util.h"
 #include "common/run_cli.h"
 #include "common/test_paths.h"
+#include "core/paths.h"
 #include "pg_test_cluster.h"
 #include "report/load.h"
 #include "report/report.h"
@@ -280,6 +282,47 @@ TEST_F(CollectCity, EveryConflictOnceAcrossACityBrokerRestartAndTheReportAgrees)
     xs << x.rdbuf();
     ys << y.rdbuf();
     EXPECT_TRUE(xs.str() == ys.str()) << f << " differs";
+  }
+}
+
+// Two RSUs as deployed: `p2cws serve` on the demo (offline, its first 170 frames: 3 conflicts
+// each), each publishing to the RSU broker, which bridges to the city broker: every conflict of
+// both units' stores is in PostgreSQL exactly once, column for column.
+TEST_F(CollectCity, TwoRsusDemoRunsEachConflictOnceInPostgres) {
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(Model("centernet.onnx"));
+  P2CWS_REQUIRE_BINARY();
+  InProcessCollector collector(Options());
+  WaitSubscribed(2);
+  const std::string src = P2CWS_SOURCE_DIR;
+  report::ConflictData want;
+  for (const std::string rsu : {"rsu-a", "rsu-b"}) {
+    const std::string cfg = dir_ + "/" + rsu + ".yaml";
+    std::ofstream(cfg) << "rsu_id: " << rsu << "\n"
+                       << "source: {uri: " << core::DemoVideo() << "}\n"
+                       << "site: " << src << "/sites/vtest.yaml\n"
+                       << "pipeline: {config: " << src << "/sites/vtest.yaml}\n"
+                       << "vehicle_reports_file: " << src << "/sites/vtest-obu.jsonl\n"
+                       << "http: {enabled: false}\n"
+                       << "mqtt: {host: 127.0.0.1, port: " << rsu_->port() << "}\n"
+                       << "runtime: {live: false, max_frames: 170}\n"
+                       << "state_dir: " << dir_ << "/" << rsu << "-state\n"
+                       << "analytics: {db: " << dir_ << "/" << rsu << ".sqlite, clips: false}\n";
+    const auto r = RunP2cws("serve --config " + cfg, /*with_stderr=*/true);
+    ASSERT_EQ(r.status, 0) << r.out;
+    report::Merge(want, report::LoadSqlite(dir_ + "/" + rsu + ".sqlite", {}));
+  }
+  ASSERT_EQ(want.conflicts.size(), 6u);
+  ASSERT_TRUE(WaitFor([&] { return pg_->Count() == 6; }, 30)) << pg_->Count();
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // a late duplicate would land
+  const collect::CollectSummary s = collector.Stop();
+  EXPECT_EQ(s.stored, 6);
+  EXPECT_EQ(s.received, s.stored + s.duplicates);
+  EXPECT_TRUE(s.rejected.empty());
+  const report::ConflictData got = report::LoadPostgres(pg_->uri(), {});
+  ASSERT_EQ(got.conflicts.size(), want.conflicts.size());
+  for (size_t i = 0; i < got.conflicts.size(); ++i) {
+    EXPECT_EQ(RecordJson(got.conflicts[i]), RecordJson(want.conflicts[i])) << "row " << i;
   }
 }
 
