@@ -57,7 +57,7 @@ std::optional<std::string> OptText(const json& o, const char* key, const RecordC
 std::string Enum(const json& o, const char* key, std::initializer_list<const char*> values) {
   const json& v = Need(o, key);
   if (!v.is_string()) throw Reject{"wrong_type", Where(key) + "not a string"};
-  const std::string s = v.get<std::string>();
+  std::string s = v.get<std::string>();
   for (const char* e : values) {
     if (s == e) return s;
   }

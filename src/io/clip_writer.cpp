@@ -350,7 +350,7 @@ void ClipWriter::Complete(uint64_t key, Job& job) {
     stats_.encode_s += s;
     ++stats_.finished;
     stats_.bytes_written += bytes;
-    kept_.push_back({job.spec.name, bytes});
+    kept_.emplace_back(job.spec.name, bytes);
     kept_bytes_ += bytes;
     jobs_.erase(key);  // `job` is gone from here on
     deleted = ApplyCap();

@@ -146,6 +146,7 @@ std::optional<double> Median(const std::vector<ConflictRow>& conflicts,
 
 std::vector<const ConflictRow*> MostSevere(const std::vector<ConflictRow>& conflicts, size_t n) {
   std::vector<const ConflictRow*> rows;
+  rows.reserve(conflicts.size());
   for (const auto& c : conflicts) rows.push_back(&c);
   constexpr double kUnknown = std::numeric_limits<double>::infinity();
   const auto key = [&](const ConflictRow* c) {
@@ -209,8 +210,8 @@ std::string VolumesSvg(const Volumes& v) {
   LineSeries ped{"pedestrians", "#1f77b4", {}}, veh{"vehicles", "#555555", {}};
   for (size_t i = 0; i < v.bucket_unix_ms.size(); ++i) {
     const double t = static_cast<double>(v.bucket_unix_ms[i]);
-    ped.points.push_back({t, static_cast<double>(v.pedestrians[i])});
-    veh.points.push_back({t, static_cast<double>(v.vehicles[i])});
+    ped.points.emplace_back(t, static_cast<double>(v.pedestrians[i]));
+    veh.points.emplace_back(t, static_cast<double>(v.vehicles[i]));
   }
   c.series = {ped, veh};
   if (v.bucket_unix_ms.empty()) {
@@ -233,8 +234,8 @@ std::string VolumesSvg(const Volumes& v) {
     const std::string full = FormatUtc(t);  // "2026-01-01 08:00 UTC"
     const bool new_day = t == (t0 + step - 1) / step * step || HourOfDayUtc(t) < step / kHourMs ||
                          HourOfDayUtc(t) == 0;
-    c.x_ticks.push_back(
-        {static_cast<double>(t), new_day ? full.substr(5, 11) : full.substr(11, 5)});
+    c.x_ticks.emplace_back(static_cast<double>(t),
+                           new_day ? full.substr(5, 11) : full.substr(11, 5));
   }
   return LineSvg(c);
 }

@@ -26,7 +26,7 @@ std::vector<cv::Point2d> Points(const nlohmann::json& j, const std::string& what
     if (!p.is_array() || p.size() < 2 || !p[0].is_number() || !p[1].is_number()) {
       throw core::Error(what + ": a point is not [x, y] in metres");
     }
-    pts.push_back({p[0].get<double>(), p[1].get<double>()});
+    pts.emplace_back(p[0].get<double>(), p[1].get<double>());
   }
   return pts;
 }
@@ -237,7 +237,7 @@ CameraHeatmaps WriteCameraHeatmaps(const CameraRow* camera, const std::vector<He
   cv::Mat image;
   double image_scale = 1;  // decoded image pixels per px_to_m pixel (a downscaled frame)
   if (camera == nullptr) {
-    out.notes.push_back("no cameras row: the conflict points alone, on a plain bird's-eye view");
+    out.notes.emplace_back("no cameras row: the conflict points alone, on a plain bird's-eye view");
   } else {
     try {
       site = ParseSiteJson(camera->site_json, what);
@@ -246,9 +246,9 @@ CameraHeatmaps WriteCameraHeatmaps(const CameraRow* camera, const std::vector<He
     }
     if (!camera->image_jpeg.empty()) {
       image = cv::imdecode(camera->image_jpeg, cv::IMREAD_COLOR);
-      if (image.empty()) out.notes.push_back("the camera image could not be decoded");
+      if (image.empty()) out.notes.emplace_back("the camera image could not be decoded");
     } else {
-      out.notes.push_back("no camera image");
+      out.notes.emplace_back("no camera image");
     }
     if (!image.empty() && camera->width_px > 0) {
       image_scale = static_cast<double>(image.cols) / camera->width_px;
@@ -258,10 +258,10 @@ CameraHeatmaps WriteCameraHeatmaps(const CameraRow* camera, const std::vector<He
         plane = MakeGroundPlane(ParsePxToM(*camera->px_to_m, what),
                                 cv::Size(camera->width_px, camera->height_px));
       } catch (const core::Error& e) {
-        out.notes.push_back(e.what());
+        out.notes.emplace_back(e.what());
       }
     } else {
-      out.notes.push_back("no ground plane (px_to_m)");
+      out.notes.emplace_back("no ground plane (px_to_m)");
     }
   }
 
@@ -276,7 +276,7 @@ CameraHeatmaps WriteCameraHeatmaps(const CameraRow* camera, const std::vector<He
       const cv::Point2d s = *q * image_scale;
       if (s.x < 0 || s.y < 0 || s.x >= canvas.cols || s.y >= canvas.rows) continue;
       px.push_back(s);
-      dots.push_back({s, p.level});
+      dots.emplace_back(s, p.level);
     }
     out.points_on_image = static_cast<int>(px.size());
     BlendHeat(canvas, SplatHeat(canvas.size(), px, config.image_sigma_px * image_scale),
@@ -295,11 +295,12 @@ CameraHeatmaps WriteCameraHeatmaps(const CameraRow* camera, const std::vector<He
     out.image_png = stem + "_image.png";
     WritePng(dir + "/" + out.image_png, canvas);
   } else if (!image.empty()) {
-    out.notes.push_back("the points cannot be placed on the camera image without px_to_m");
+    out.notes.emplace_back("the points cannot be placed on the camera image without px_to_m");
   }
 
   // --- bird's-eye view ---
   std::vector<cv::Point2d> extent;
+  extent.reserve(points.size());
   for (const auto& p : points) extent.push_back(p.m);
   for (const auto& s : site.crosswalks)
     extent.insert(extent.end(), s.points_m.begin(), s.points_m.end());
@@ -314,7 +315,7 @@ CameraHeatmaps WriteCameraHeatmaps(const CameraRow* camera, const std::vector<He
     bev = WarpToBev(full, *plane, grid);
   } else {
     bev = cv::Mat(grid.height_px, grid.width_px, CV_8UC3, kPlainBackgroundBgr);
-    out.notes.push_back(
+    out.notes.emplace_back(
         "bird's-eye view drawn from the site geometry only (no camera image "
         "warped)");
   }
@@ -331,6 +332,7 @@ CameraHeatmaps WriteCameraHeatmaps(const CameraRow* camera, const std::vector<He
     cv::line(bev, {0, r}, {bev.cols - 1, r}, kGridBgr, 1);
   }
   std::vector<cv::Point2d> bev_px;
+  bev_px.reserve(points.size());
   for (const auto& p : points) bev_px.push_back(grid.ToBev(p.m));
   out.points_on_bev = static_cast<int>(bev_px.size());
   BlendHeat(bev, SplatHeat(bev.size(), bev_px, config.sigma_m * ppm), config.max_alpha);

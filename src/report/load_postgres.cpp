@@ -43,6 +43,7 @@ class Reader {
   Result Query(const char* sql, const std::vector<std::string>& params) {
     const std::string pg = PostgreSQLQuery(sql);
     std::vector<const char*> values;
+    values.reserve(params.size());
     for (const auto& p : params) values.push_back(p.c_str());
     Result r(PQexecParams(c_, pg.c_str(), static_cast<int>(values.size()), nullptr, values.data(),
                           nullptr, nullptr, /*text=*/0));

@@ -150,7 +150,8 @@ ReportSummary WriteReportFor(const ConflictData& data, const ReportOptions& opti
   for (const auto& [key, pts] : points) cameras.emplace(key, nullptr);
   std::set<std::string> stems;
   std::vector<std::string> page_notes;
-  if (cameras.empty()) page_notes.push_back("No cameras rows and no conflict points: no heatmap.");
+  if (cameras.empty())
+    page_notes.emplace_back("No cameras rows and no conflict points: no heatmap.");
   for (const auto& [key, cam] : cameras) {
     std::string stem = "heatmap_" + Safe(key.first) + "_" + Safe(key.second);
     for (int i = 2; !stems.insert(stem).second; ++i) stem += "_" + std::to_string(i);

@@ -125,7 +125,7 @@ class Svg {
 std::vector<std::pair<std::string, std::string>> Legend(const std::vector<Series>& series) {
   std::vector<std::pair<std::string, std::string>> l;
   if (series.size() > 1) {
-    for (const auto& s : series) l.push_back({s.name, s.colour});
+    for (const auto& s : series) l.emplace_back(s.name, s.colour);
   }
   return l;
 }
@@ -273,7 +273,7 @@ std::string LineSvg(const LineChart& chart) {
   std::vector<std::pair<std::string, std::string>> legend;
   double y_max = 0;
   for (const auto& s : chart.series) {
-    legend.push_back({s.name, s.colour});
+    legend.emplace_back(s.name, s.colour);
     for (const auto& p : s.points) y_max = std::max(y_max, p.second);
   }
   svg.Header(chart.title, legend, "");
@@ -292,7 +292,7 @@ std::string LineSvg(const LineChart& chart) {
         svg.Polyline(run, s.colour);
         run.clear();
       }
-      run.push_back({x_of(s.points[i].first), Svg::Y(f, s.points[i].second)});
+      run.emplace_back(x_of(s.points[i].first), Svg::Y(f, s.points[i].second));
     }
     if (!run.empty()) svg.Polyline(run, s.colour);
   }

@@ -2,12 +2,12 @@
 // versions, values that must not hurt (NaN, a 1 MB string, SQL metacharacters), retention by age
 // and by size, a full queue, and a kill mid-run (WAL: what was committed survives).
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 std::string TempPath(const std::string& name) {
   const std::string dir = ::testing::TempDir() + "/analytics-" + std::to_string(getpid());
   fs::create_directories(dir);
-  const std::string p = dir + "/" + name;
+  std::string p = dir + "/" + name;
   for (const char* s : {"", "-wal", "-shm"}) fs::remove(p + s);
   return p;
 }

@@ -101,6 +101,7 @@ class PgCluster {
       return rows;
     }
     std::vector<const char*> values;
+    values.reserve(params.size());
     for (const auto& p : params) values.push_back(p.c_str());
     PGresult* r = PQexecParams(c, sql.c_str(), static_cast<int>(values.size()), nullptr,
                                values.data(), nullptr, nullptr, 0);

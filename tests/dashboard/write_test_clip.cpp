@@ -13,6 +13,7 @@
 // database could not be updated.
 #include <sqlite3.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <opencv2/imgproc.hpp>
@@ -35,7 +36,7 @@ int main(int argc, char** argv) {
                  out.c_str(), cc.c_str());
     return 3;
   }
-  const int frames = static_cast<int>(seconds * fps + 0.5);
+  const int frames = static_cast<int>(std::lround(seconds * fps));
   for (int i = 0; i < frames; ++i) {
     cv::Mat img(size, CV_8UC3, cv::Scalar(90, 90, 90));
     cv::rectangle(img, cv::Rect(20 + i * 10 % 260, 100, 40, 40), cv::Scalar(0, 0, 255), cv::FILLED);

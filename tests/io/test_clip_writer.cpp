@@ -212,7 +212,7 @@ TEST(ClipWriter, SizeCapDeletesTheOldestClipsFirst) {
   const auto size = [&](int k) { return fs::file_size(dir + "/c" + std::to_string(k) + ".mp4"); };
   ASSERT_TRUE(fs::exists(dir + "/c1.mp4") && fs::exists(dir + "/c2.mp4") &&
               fs::exists(dir + "/c3.mp4"));
-  c.max_total_megabytes = (size(2) + size(3) + size(3) / 2) / mib;
+  c.max_total_megabytes = (static_cast<double>(size(2) + size(3)) + size(3) / 2.0) / mib;
   std::vector<std::string> gone;
   ClipWriter w(c, Annotator(), [&](const std::string& n) { gone.push_back(n); });
   EXPECT_EQ(gone, std::vector<std::string>{"c1.mp4"});

@@ -23,12 +23,12 @@ namespace fs = std::filesystem;
 // Debian: opencv-data installs the cascades; opencv-doc (the demo video's package) ships the
 // same file gzipped.
 std::string FaceCascade() {
-  const std::string plain = "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml";
+  std::string plain = "/usr/share/opencv4/haarcascades/haarcascade_frontalface_default.xml";
   if (fs::exists(plain)) return plain;
   const std::string gz =
       "/usr/share/doc/opencv-doc/opencv4/html/haarcascade_frontalface_default.xml.gz";
   if (!fs::exists(gz)) return "";
-  const std::string out = ::testing::TempDir() + "/haarcascade_frontalface_default.xml";
+  std::string out = ::testing::TempDir() + "/haarcascade_frontalface_default.xml";
   if (std::system(("gzip -dc '" + gz + "' > '" + out + "'").c_str()) != 0) return "";
   return out;
 }

@@ -124,6 +124,7 @@ void ExpectConflictsMatchEvents(const std::string& dir, const std::string& db,
   }
   ASSERT_FALSE(want.empty());
   std::vector<std::string> expected;
+  expected.reserve(want.size());
   for (const auto& [id, s] : want) {
     expected.push_back(rsu + "|" + std::to_string(id) + "|" + std::to_string(s.ped) + "|" +
                        std::to_string(s.veh) + "|" + std::to_string(s.start) + "|" +

@@ -75,7 +75,7 @@ struct History {
       tdb->AddConflict(t);
     }
     std::ofstream(dir + "/clips/rsu-a-3.mp4", std::ios::binary) << Pattern(kClipBytes);
-    Start(c);
+    Start(std::move(c));
   }
   void Start(DashboardConfig c) {
     c.port = 0;
