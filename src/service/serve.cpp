@@ -1,10 +1,10 @@
 #include "service/serve.h"
 
-#include <cctype>
 #include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -319,9 +319,10 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
     co.clips.name_prefix = ClipPrefix(c.rsu_id);
     co.clips.max_total_megabytes = c.analytics_max_clip_megabytes;
     co.clips.block_when_full = !c.runtime.live;  // a file replayed: nothing dropped
-    if (link) co.on_conflict = [l = link.get()](const analytics::ConflictRecord& r) {
-      l->PublishConflict(analytics::ToJson(r));
-    };
+    if (link)
+      co.on_conflict = [l = link.get()](const analytics::ConflictRecord& r) {
+        l->PublishConflict(analytics::ToJson(r));
+      };
     conflicts.emplace(std::move(co));
     conflicts->OpenStore();
     rc.pipeline.warn.engine.first_conflict_id = conflicts->MaxStoredConflictId() + 1;

@@ -264,8 +264,8 @@ void LoadRuntime(const Section& top, const std::string& path, ServeConfig* cp) {
 
 void LoadAnalytics(const Section& top, const std::string& path, ServeConfig* cp) {
   const Section an = top.Sub("analytics");
-  an.CheckKeys(
-      {"enabled", "db", "retention_days", "max_megabytes", "camera", "clips", "max_clip_megabytes"});
+  an.CheckKeys({"enabled", "db", "retention_days", "max_megabytes", "camera", "clips",
+                "max_clip_megabytes"});
   an.Get("clips", &cp->analytics_clips);
   an.Get("max_clip_megabytes", &cp->analytics_max_clip_megabytes);
   if (!(cp->analytics_max_clip_megabytes >= 0) || !std::isfinite(cp->analytics_max_clip_megabytes))
