@@ -139,6 +139,25 @@ double SegmentEntryParam(const cv::Point2d& a, const cv::Point2d& b, const Polyg
   return best;
 }
 
+Polygon2d ClipPolygonHalfPlane(const Polygon2d& poly, const cv::Vec3d& h) {
+  Polygon2d out;
+  const size_t n = poly.size();
+  if (n == 0) return out;
+  auto side = [&](const cv::Point2d& p) { return h[0] * p.x + h[1] * p.y + h[2]; };
+  for (size_t i = 0; i < n; ++i) {
+    const cv::Point2d& a = poly[i];
+    const cv::Point2d& b = poly[(i + 1) % n];
+    const double sa = side(a), sb = side(b);
+    if (sa >= 0) out.push_back(a);
+    if ((sa >= 0) != (sb >= 0)) {
+      const double t = sa / (sa - sb);  // sa != sb here
+      out.push_back(a + t * (b - a));
+    }
+  }
+  if (out.size() < 3) out.clear();
+  return out;
+}
+
 double PolylineLength(const Polyline2d& line) {
   double len = 0;
   for (size_t i = 1; i < line.size(); ++i) len += Norm(line[i] - line[i - 1]);

@@ -7,6 +7,7 @@
 // (except where they return a vector) and thread-safe.
 #pragma once
 
+#include <opencv2/core/matx.hpp>
 #include <opencv2/core/types.hpp>
 #include <string>
 #include <vector>
@@ -51,6 +52,11 @@ cv::Point2d VertexMean(const Polygon2d& poly);
 double SegmentEntryParam(const cv::Point2d& a, const cv::Point2d& b, const Polygon2d& poly);
 
 double PolylineLength(const Polyline2d& line);
+
+// The part of `poly` where a x + b y + c >= 0 (h = {a, b, c}), by Sutherland-Hodgman: exact for a
+// convex polygon; a concave one may come back with degenerate (zero-width) edges along the line.
+// Empty when no part is on that side.
+Polygon2d ClipPolygonHalfPlane(const Polygon2d& poly, const cv::Vec3d& h);
 
 // Nearest point of a polyline to p: arc length s from the first vertex, signed lateral offset
 // (> 0 to the left of the driving direction in a y-up frame), the point, the unit tangent there,

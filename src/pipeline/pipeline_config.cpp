@@ -204,6 +204,7 @@ void ApplySections(const YAML::Node& root, const std::string& path, PipelineConf
                                                   "regions",
                                                   "roads",
                                                   "lanes",
+                                                  "cameras",
                                                   "site",
                                                   "description"};
   for (const auto& kv : root) {
@@ -253,6 +254,15 @@ PipelineConfig LoadRunConfig(const std::string& site_path, const std::string& co
     if (root.IsNull()) continue;
     if (!root.IsMap()) throw core::Error("config '" + *path + "': top level must be a map");
     ApplySections(root, *path, &c);
+    if (root["cameras"] && path == &site_path) {
+      // Parsed (so that its errors come first), then refused: the runner takes one camera.
+      site::ParseSite(root, *path);
+      throw core::Error(*path +
+                        ": cameras: a multi-camera site; p2cws run and serve take one camera per "
+                        "process in this version (give each camera a single-camera site file); "
+                        "`p2cws site check --site " +
+                        *path + "` checks it and draws each camera's view");
+    }
     if (root["image_size_px"] && (path == &site_path || site_path.empty())) {
       c.site = std::make_shared<site::Site>(site::ParseSite(root, *path));
     }

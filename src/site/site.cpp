@@ -2,7 +2,10 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <map>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <set>
@@ -132,6 +135,24 @@ void ParseEntrances(const Site& s, const std::string& path, const YAML::Node& n,
     CheckInImage(s, path, e, k, pts);
     if (pts[0] == pts[1]) Fail(path, e, k, "the two entrance points are the same");
     cw->entrances.push_back({pts[0], pts[1]});
+  };
+  if (many) {
+    for (size_t i = 0; i < n.size(); ++i) one(n[i], key + "[" + std::to_string(i) + "]");
+  } else {
+    one(n, key);
+  }
+}
+
+// One entrance [[x1, y1], [x2, y2]] or a list of them, metres (ParseEntrances' shape).
+void ParseEntrancesM(const std::string& path, const YAML::Node& n, const std::string& key,
+                     Crosswalk* cw) {
+  if (!n.IsSequence() || n.size() == 0) Fail(path, n, key, "expected [[x1, y1], [x2, y2]]");
+  const bool many = n[0].IsSequence() && n[0].size() > 0 && n[0][0].IsSequence();
+  auto one = [&](const YAML::Node& e, const std::string& k) {
+    const std::vector<cv::Point2d> pts = Points(path, e, k, 2);
+    if (pts.size() != 2) Fail(path, e, k, "an entrance is exactly two points [[x1, y1], [x2, y2]]");
+    if (pts[0] == pts[1]) Fail(path, e, k, "the two entrance points are the same");
+    cw->entrances_m.push_back({pts[0], pts[1]});
   };
   if (many) {
     for (size_t i = 0; i < n.size(); ++i) one(n[i], key + "[" + std::to_string(i) + "]");
@@ -306,14 +327,16 @@ namespace {
 
 // The sections of a site file (docs/SITE.md), in the order ParseSite reads them.
 
-void ParseImageSize(const std::string& path, const YAML::Node& root, Site* s) {
-  const YAML::Node size = Required(path, root, "", "image_size_px");
-  if (!size.IsSequence() || size.size() != 2)
-    Fail(path, size, "image_size_px", "expected [width, height]");
-  s->width_px = Integer(path, size[0], "image_size_px[0]");
-  s->height_px = Integer(path, size[1], "image_size_px[1]");
+// `where`: the map's key path ("" at the top, "cameras[1]" in a camera), for messages.
+void ParseImageSize(const std::string& path, const YAML::Node& map, const std::string& where,
+                    Site* s) {
+  const std::string k = where.empty() ? "image_size_px" : where + ".image_size_px";
+  const YAML::Node size = Required(path, map, where, "image_size_px");
+  if (!size.IsSequence() || size.size() != 2) Fail(path, size, k, "expected [width, height]");
+  s->width_px = Integer(path, size[0], k + "[0]");
+  s->height_px = Integer(path, size[1], k + "[1]");
   if (s->width_px < 16 || s->height_px < 16 || s->width_px > 16384 || s->height_px > 16384)
-    Fail(path, size, "image_size_px", "width and height must be in [16, 16384]");
+    Fail(path, size, k, "width and height must be in [16, 16384]");
 }
 
 core::GeoPosition ParseReferencePosition(const std::string& path, const YAML::Node& n) {
@@ -356,12 +379,14 @@ void ParseNormalisers(const std::string& path, const YAML::Node& n, Normalisers*
   f("group_diameter_m", &norm->group_diameter_m);
 }
 
-// `s`: the image size (the pixel points must lie inside).
-GroundPlane ParseGroundPlane(const Site& s, const std::string& path, const YAML::Node& n) {
-  CheckKeys(path, n, "ground_plane", {"points"});
-  const YAML::Node pts = Required(path, n, "ground_plane", "points");
+// `s`: the image size (the pixel points must lie inside); `key`: "ground_plane" or
+// "cameras[i].ground_plane".
+GroundPlane ParseGroundPlane(const Site& s, const std::string& path, const YAML::Node& n,
+                             const std::string& key) {
+  CheckKeys(path, n, key, {"points"});
+  const YAML::Node pts = Required(path, n, key, "points");
   std::vector<GroundPlane::Pair> pairs;
-  ForEachItem(path, pts, "ground_plane.points", [&](const YAML::Node& p, const std::string& k) {
+  ForEachItem(path, pts, key + ".points", [&](const YAML::Node& p, const std::string& k) {
     CheckKeys(path, p, k, {"px", "m"});
     GroundPlane::Pair pair;
     pair.px = Point(path, Required(path, p, k, "px"), k + ".px");
@@ -369,7 +394,7 @@ GroundPlane ParseGroundPlane(const Site& s, const std::string& path, const YAML:
     CheckInImage(s, path, p, k + ".px", {pair.px});
     pairs.push_back(pair);
   });
-  return FitGroundPlane(pairs, At(path, pts, "ground_plane.points"));
+  return FitGroundPlane(pairs, At(path, pts, key + ".points"));
 }
 
 // Crosswalk, road and lane ids share one set.
@@ -380,13 +405,27 @@ void UniqueId(const std::string& path, const YAML::Node& n, const std::string& k
 
 // The parsers of one list item below: `s` has the image size and ground plane already.
 
+// A site without an image (width_px 0: a multi-camera site) has its crosswalks in metres only:
+// `polygon_m` and `entrance_m` instead of `entrance_px` / `polygon_px`.
 Crosswalk ParseCrosswalk(const Site& s, const std::string& path, const YAML::Node& n,
                          const std::string& k, std::set<std::string>* ids) {
-  CheckKeys(path, n, k, {"id", "entrance_px", "polygon_px", "polygon_m"});
+  const bool metres_only = s.width_px == 0;
+  if (metres_only)
+    CheckKeys(path, n, k, {"id", "entrance_m", "polygon_m"});
+  else
+    CheckKeys(path, n, k, {"id", "entrance_px", "polygon_px", "polygon_m"});
   Crosswalk cw;
   cw.id = Text(path, Required(path, n, k, "id"), k + ".id");
   UniqueId(path, n["id"], k + ".id", cw.id, ids);
+  if (metres_only) {
+    ParseEntrancesM(path, Required(path, n, k, "entrance_m"), k + ".entrance_m", &cw);
+    cw.polygon_m = PolygonKey(s, path, Required(path, n, k, "polygon_m"), k + ".polygon_m", false);
+    return cw;
+  }
   ParseEntrances(s, path, Required(path, n, k, "entrance_px"), k + ".entrance_px", &cw);
+  if (s.ground)
+    for (const auto& e : cw.entrances)
+      cw.entrances_m.push_back({s.ground->ToM(e.p1_px), s.ground->ToM(e.p2_px)});
   if (n["polygon_px"])
     cw.polygon_px = PolygonKey(s, path, n["polygon_px"], k + ".polygon_px", true);
   if (n["polygon_m"]) {
@@ -411,7 +450,10 @@ Region ParseRegion(const Site& s, const std::string& path, const YAML::Node& n,
 
 Road ParseRoad(const Site& s, const std::string& path, const YAML::Node& n, const std::string& k,
                std::set<std::string>* ids) {
-  CheckKeys(path, n, k, {"id", "polygon_px", "polygon_m"});
+  if (s.width_px == 0)
+    CheckKeys(path, n, k, {"id", "polygon_m"});
+  else
+    CheckKeys(path, n, k, {"id", "polygon_px", "polygon_m"});
   Road r;
   r.id = Text(path, Required(path, n, k, "id"), k + ".id");
   UniqueId(path, n["id"], k + ".id", r.id, ids);
@@ -429,7 +471,10 @@ Road ParseRoad(const Site& s, const std::string& path, const YAML::Node& n, cons
 
 Lane ParseLane(const Site& s, const std::string& path, const YAML::Node& n, const std::string& k,
                std::set<std::string>* ids) {
-  CheckKeys(path, n, k, {"id", "centerline_px", "centerline_m", "width_m"});
+  if (s.width_px == 0)
+    CheckKeys(path, n, k, {"id", "centerline_m", "width_m"});
+  else
+    CheckKeys(path, n, k, {"id", "centerline_px", "centerline_m", "width_m"});
   Lane l;
   l.id = Text(path, Required(path, n, k, "id"), k + ".id");
   UniqueId(path, n["id"], k + ".id", l.id, ids);
@@ -452,11 +497,198 @@ Lane ParseLane(const Site& s, const std::string& path, const YAML::Node& n, cons
 
 }  // namespace
 
+namespace {
+
+// The half-planes of the ground (a x + b y + c >= 0, metres) whose intersection is what the image
+// covers. A pixel is (u, v, 1) ~ M (x, y, 1) with M = m_to_px, rows r0, r1, r2, and
+// w = r2 . (x, y, 1) has one sign in front of the camera (that of the calibration points), so
+// u >= 0, u <= W, v >= 0, v <= H and "in front" are each linear in (x, y). The last one keeps w
+// above a millionth of its value at the calibration points: ground a million times farther than
+// those is no longer "in front" in any useful sense.
+std::array<cv::Vec3d, 5> ImageHalfPlanes(const GroundPlane& g, int width_px, int height_px) {
+  const cv::Matx33d& M = g.m_to_px;
+  const cv::Vec3d r0(M(0, 0), M(0, 1), M(0, 2)), r1(M(1, 0), M(1, 1), M(1, 2)),
+      r2(M(2, 0), M(2, 1), M(2, 2));
+  const cv::Point2d m0 = g.points.empty() ? cv::Point2d() : g.points.front().m;
+  const double w0 = r2[0] * m0.x + r2[1] * m0.y + r2[2];
+  const double sign = w0 >= 0 ? 1.0 : -1.0;
+  const double w = width_px, h = height_px;
+  return {sign * r0, sign * (w * r2 - r0), sign * r1, sign * (h * r2 - r1),
+          sign * r2 - cv::Vec3d(0, 0, 1e-6 * std::abs(w0))};
+}
+
+core::Polygon2d ClipAll(core::Polygon2d poly, const std::array<cv::Vec3d, 5>& planes) {
+  for (const auto& h : planes) poly = core::ClipPolygonHalfPlane(poly, h);
+  // A polygon that only touches the image (an edge along its border) is not seen.
+  if (std::abs(core::SignedArea(poly)) < 1e-9) poly.clear();
+  return poly;
+}
+
+double Side(const cv::Vec3d& h, const cv::Point2d& p) { return h[0] * p.x + h[1] * p.y + h[2]; }
+
+// Pixel points of a metre polygon the camera sees in full (clipped already), kept on the image.
+core::Polygon2d ToPixels(const GroundPlane& g, int width_px, int height_px,
+                         const core::Polygon2d& m) {
+  core::Polygon2d px;
+  for (const auto& p : m) {
+    const cv::Point2d q = g.ToPx(p);
+    // The clip puts vertices on the image border up to rounding; keep them on it.
+    px.emplace_back(std::clamp(q.x, 0.0, static_cast<double>(width_px)),
+                    std::clamp(q.y, 0.0, static_cast<double>(height_px)));
+  }
+  return px;
+}
+
+// The first piece of a metre polyline in front of the camera, in pixels (may leave the image:
+// only drawn).
+core::Polyline2d PolylineToPixels(const GroundPlane& g, const cv::Vec3d& front,
+                                  const core::Polyline2d& m) {
+  core::Polyline2d px;
+  for (size_t i = 0; i < m.size(); ++i) {
+    const double si = Side(front, m[i]);
+    if (si >= 0) px.push_back(g.ToPx(m[i]));
+    if (i + 1 == m.size()) break;
+    const double sj = Side(front, m[i + 1]);
+    if ((si >= 0) == (sj >= 0)) continue;
+    px.push_back(g.ToPx(m[i] + si / (si - sj) * (m[i + 1] - m[i])));  // where it crosses
+    if (si >= 0) break;  // leaving the camera's half-plane: the first piece ends
+  }
+  if (px.size() < 2) px.clear();
+  return px;
+}
+
+bool ValidCameraId(const std::string& id) {
+  if (id.empty() || id.size() > 64) return false;
+  for (const char c : id)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-') return false;
+  return true;
+}
+
+// One item of `cameras:`; `site`: the metre geometry, parsed already.
+Camera ParseCamera(const Site& site, const std::string& path, const YAML::Node& n,
+                   const std::string& k, std::set<std::string>* camera_ids) {
+  CheckKeys(path, n, k,
+            {"id", "image_size_px", "ground_plane", "regions", "mask_px", "default_ade20k",
+             "entrance_px"});
+  Camera cam;
+  cam.id = Text(path, Required(path, n, k, "id"), k + ".id");
+  if (!ValidCameraId(cam.id))
+    Fail(path, n["id"], k + ".id", "'" + cam.id + "': a camera id is [A-Za-z0-9_-]+ (1-64)");
+  if (!camera_ids->insert(cam.id).second)
+    Fail(path, n["id"], k + ".id", "camera id '" + cam.id + "' is used twice");
+  auto v = std::make_shared<Site>();
+  v->path = site.path;
+  v->name = site.name.empty() ? cam.id : site.name + "/" + cam.id;
+  v->reference = site.reference;
+  v->heights = site.heights;
+  v->norm = site.norm;
+  v->default_ade20k = site.default_ade20k;
+  ParseImageSize(path, n, k, v.get());
+  if (const YAML::Node d = n["default_ade20k"]) {
+    v->default_ade20k = Integer(path, d, k + ".default_ade20k");
+    if (v->default_ade20k < 0 || v->default_ade20k > 149)
+      Fail(path, d, k + ".default_ade20k", "ADE20K class indices are 0..149");
+  }
+  v->ground = ParseGroundPlane(*v, path, Required(path, n, k, "ground_plane"), k + ".ground_plane");
+  const GroundPlane& g = *v->ground;
+  const auto planes = ImageHalfPlanes(g, v->width_px, v->height_px);
+  if (const YAML::Node list = n["regions"]) {
+    ForEachItem(path, list, k + ".regions", [&](const YAML::Node& r, const std::string& rk) {
+      v->regions.push_back(ParseRegion(*v, path, r, rk));
+    });
+  }
+  if (const YAML::Node m = n["mask_px"])
+    cam.mask_px = PolygonKey(*v, path, m, k + ".mask_px", true);
+  // Per-camera entrances in this camera's pixels: {crosswalk id: entrance(s)}.
+  std::map<std::string, std::vector<Entrance>> given;
+  if (const YAML::Node e = n["entrance_px"]) {
+    if (!e.IsMap())
+      Fail(path, e, k + ".entrance_px", "expected {crosswalk id: [[u1, v1], [u2, v2]]}");
+    for (const auto& kv : e) {
+      const std::string id = core::KeyText(kv.first, path + ": " + k + ".entrance_px");
+      const std::string ek = k + ".entrance_px." + id;
+      const bool known = std::any_of(site.crosswalks.begin(), site.crosswalks.end(),
+                                     [&](const Crosswalk& c) { return c.id == id; });
+      if (!known) Fail(path, kv.first, ek, "no crosswalk '" + id + "' in the site");
+      Crosswalk tmp;
+      ParseEntrances(*v, path, kv.second, ek, &tmp);
+      given[id] = tmp.entrances;
+    }
+  }
+  // The site's metre geometry as this camera sees it.
+  for (const Crosswalk& c : site.crosswalks) {
+    Crosswalk vc;
+    vc.id = c.id;
+    vc.polygon_m = c.polygon_m;
+    vc.entrances_m = c.entrances_m;
+    vc.polygon_px = ToPixels(g, v->width_px, v->height_px, ClipAll(c.polygon_m, planes));
+    if (auto it = given.find(c.id); it != given.end()) {
+      vc.entrances = it->second;
+    } else {
+      for (const EntranceM& e : c.entrances_m)
+        if (InFrontOfCamera(g, e.p1_m) && InFrontOfCamera(g, e.p2_m))
+          vc.entrances.push_back({g.ToPx(e.p1_m), g.ToPx(e.p2_m)});
+    }
+    if (!vc.polygon_px.empty() || !vc.entrances.empty()) v->crosswalks.push_back(std::move(vc));
+  }
+  for (const Road& r : site.roads) {
+    Road vr = r;
+    vr.polygon_px = ToPixels(g, v->width_px, v->height_px, ClipAll(r.polygon_m, planes));
+    if (!vr.polygon_px.empty()) v->roads.push_back(std::move(vr));
+  }
+  for (const Lane& l : site.lanes) {
+    Lane vl = l;
+    vl.centerline_px = PolylineToPixels(g, planes[4], l.centerline_m);
+    if (!vl.centerline_px.empty()) v->lanes.push_back(std::move(vl));
+  }
+  v->label_map = RenderLabelMap(*v);
+  cam.footprint_m = CameraFootprint(g, v->width_px, v->height_px);
+  cam.view = std::move(v);
+  return cam;
+}
+
+}  // namespace
+
+bool InFrontOfCamera(const GroundPlane& g, const cv::Point2d& m) {
+  return Side(ImageHalfPlanes(g, 1, 1)[4], m) >= 0;
+}
+
+core::Polygon2d ClipToImage(const GroundPlane& g, int width_px, int height_px,
+                            const core::Polygon2d& polygon_m) {
+  return ClipAll(polygon_m, ImageHalfPlanes(g, width_px, height_px));
+}
+
+core::Polygon2d CameraFootprint(const GroundPlane& g, int width_px, int height_px) {
+  cv::Point2d c;
+  for (const auto& p : g.points) c += p.m;
+  if (!g.points.empty()) c *= 1.0 / static_cast<double>(g.points.size());
+  const double r = kMaxCameraRangeM;
+  const core::Polygon2d box = {
+      {c.x - r, c.y - r}, {c.x + r, c.y - r}, {c.x + r, c.y + r}, {c.x - r, c.y + r}};
+  return ClipAll(box, ImageHalfPlanes(g, width_px, height_px));
+}
+
+const Camera* Site::FindCamera(const std::string& id) const {
+  for (const auto& c : cameras)
+    if (c.id == id) return &c;
+  return nullptr;
+}
+
 Site ParseSite(const YAML::Node& root, const std::string& path) {
   Site s;
   s.path = path;
   if (!root.IsMap()) throw core::Error(path + ": a site file is a YAML map");
-  ParseImageSize(path, root, &s);
+  // A site with `cameras:` has its geometry in metres and each camera its own image: the
+  // per-image keys belong under cameras[i].
+  const YAML::Node cameras = root["cameras"];
+  if (cameras) {
+    for (const char* k : {"image_size_px", "ground_plane", "regions"})
+      if (root[k])
+        Fail(path, root[k], k,
+             "a site with cameras: has this per camera (cameras[i]." + std::string(k) + ")");
+  } else {
+    ParseImageSize(path, root, "", &s);
+  }
   if (root["name"]) s.name = Text(path, root["name"], "name");
   if (const YAML::Node n = root["default_ade20k"]) {
     s.default_ade20k = Integer(path, n, "default_ade20k");
@@ -468,7 +700,8 @@ Site ParseSite(const YAML::Node& root, const std::string& path) {
   if (const YAML::Node n = root["object_heights_m"]) ParseObjectHeights(path, n, &s.heights);
   if (const YAML::Node n = root["normalisers"]) ParseNormalisers(path, n, &s.norm);
   // The homography first: the other sections map their pixel geometry through it.
-  if (const YAML::Node n = root["ground_plane"]) s.ground = ParseGroundPlane(s, path, n);
+  if (const YAML::Node n = root["ground_plane"])
+    s.ground = ParseGroundPlane(s, path, n, "ground_plane");
   std::set<std::string> ids;
   if (const YAML::Node list = root["crosswalks"]) {
     ForEachItem(path, list, "crosswalks", [&](const YAML::Node& n, const std::string& k) {
@@ -490,7 +723,15 @@ Site ParseSite(const YAML::Node& root, const std::string& path) {
       s.lanes.push_back(ParseLane(s, path, n, k, &ids));
     });
   }
-  s.label_map = RenderLabelMap(s);
+  if (cameras) {
+    std::set<std::string> camera_ids;
+    ForEachItem(path, cameras, "cameras", [&](const YAML::Node& n, const std::string& k) {
+      s.cameras.push_back(ParseCamera(s, path, n, k, &camera_ids));
+    });
+    if (s.cameras.empty()) Fail(path, cameras, "cameras", "needs at least one camera");
+  } else {
+    s.label_map = RenderLabelMap(s);
+  }
   return s;
 }
 
@@ -507,7 +748,8 @@ Site LoadSite(const std::string& path) {
                                  "crosswalks",
                                  "regions",
                                  "roads",
-                                 "lanes"};
+                                 "lanes",
+                                 "cameras"};
   for (const auto& k : OtherSectionKeys()) known.insert(k);
   CheckKeys(path, root, "", known);
   return ParseSite(root, path);

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
@@ -46,11 +47,19 @@ struct Entrance {
   cv::Point2d MidpointPx() const { return 0.5 * (p1_px + p2_px); }
 };
 
+// The same entrance on the ground, metres (a multi-camera site gives crosswalks in metres).
+struct EntranceM {
+  cv::Point2d p1_m, p2_m;
+};
+
 struct Crosswalk {
   std::string id;
-  std::vector<Entrance> entrances;  // >= 1
-  core::Polygon2d polygon_px;       // may be empty (then no crossing-state / warning area)
-  core::Polygon2d polygon_m;        // given, or mapped from polygon_px by the homography
+  // >= 1 in a site file; in a camera's view of a multi-camera site the entrances in front of
+  // that camera (possibly none: the camera sees the crosswalk but neither kerb).
+  std::vector<Entrance> entrances;
+  std::vector<EntranceM> entrances_m;  // given (multi-camera), or mapped by the homography
+  core::Polygon2d polygon_px;          // may be empty (then no crossing-state / warning area)
+  core::Polygon2d polygon_m;           // given, or mapped from polygon_px by the homography
 };
 
 // A location-semantics region (the paper's segmentation stand-in): pixels inside carry the
@@ -109,6 +118,24 @@ struct Normalisers {
   double group_diameter_m = 5;    // the paper's group boundary: a circle of 5 m diameter
 };
 
+struct Site;
+
+// One camera of a multi-camera site (docs/SITE.md, "Several cameras"): its own image, ground
+// plane, regions and mask; `view` is the intersection as this camera sees it, a single-camera
+// Site whose pixel geometry is the site's metre geometry mapped through the camera's ground
+// plane and clipped to what the camera sees, so that every per-camera stage runs unchanged on it.
+struct Camera {
+  std::string id;                    // [A-Za-z0-9_-]+, unique in the site
+  core::Polygon2d mask_px;           // area of the image to ignore (may be empty)
+  core::Polygon2d footprint_m;       // the ground the image covers (convex), within
+                                     // kMaxCameraRangeM of the calibration points
+  std::shared_ptr<const Site> view;  // never null
+};
+
+// How far from its calibration points a camera is taken to see (the footprint's bound: near the
+// horizon one pixel is metres of ground and nothing is detected there anyway).
+constexpr double kMaxCameraRangeM = 150.0;
+
 struct Site {
   std::string path;  // file it came from ("" when built in code)
   std::string name;
@@ -123,8 +150,15 @@ struct Site {
   ObjectHeights heights;
   Normalisers norm;
   cv::Mat label_map;  // CV_16S, width x height: RenderLabelMap(*this), built by ParseSite
+  // A multi-camera site: its cameras (>= 1); the site itself then has no image (width_px,
+  // height_px 0, no regions, no ground plane) and its geometry is in metres only. Empty for a
+  // single-camera site, which is its own and only view.
+  std::vector<Camera> cameras;
 
   bool HasGround() const { return ground.has_value(); }
+  bool MultiCamera() const { return !cameras.empty(); }
+  // The camera with this id; nullptr when there is none.
+  const Camera* FindCamera(const std::string& id) const;
   // ADE20K class at an image pixel (regions, later over earlier; default_ade20k elsewhere);
   // -1 outside the image. Reads label_map (or renders on the fly when it is empty).
   int SemanticAt(int u_px, int v_px) const;
@@ -148,6 +182,18 @@ void CheckImageSize(const Site& site, int width_px, int height_px, const std::st
 // Fits the homography of `points` (>= 4, no three collinear among 4, not all on one line);
 // throws core::Error(where + ...) otherwise. Fills the errors.
 GroundPlane FitGroundPlane(const std::vector<GroundPlane::Pair>& points, const std::string& where);
+
+// Ground-plane geometry of one camera (metres <-> pixels), used to build a camera's view.
+// The part of `polygon_m` that the camera's image covers (Sutherland-Hodgman against the
+// image's four edges and the camera's horizon, all straight lines on the ground); empty when the
+// camera does not see it. Concave input may give a polygon with degenerate edges, which the
+// point-in-polygon tests treat correctly.
+core::Polygon2d ClipToImage(const GroundPlane& g, int width_px, int height_px,
+                            const core::Polygon2d& polygon_m);
+// The ground the image covers, bounded to kMaxCameraRangeM around the calibration points.
+core::Polygon2d CameraFootprint(const GroundPlane& g, int width_px, int height_px);
+// True when `m` is in front of the camera (on the image side of its horizon).
+bool InFrontOfCamera(const GroundPlane& g, const cv::Point2d& m);
 
 // Renders the ADE20K label map (CV_16S, -1 never appears inside) of the site: what `e_loc`
 // samples, built once.

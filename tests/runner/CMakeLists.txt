@@ -9,3 +9,6 @@ add_dependencies(test_runner p2cws)
 p2cws_add_test(test_clips SOURCES test_clips.cpp
   LIBS p2cws_runner nlohmann_json::nlohmann_json SQLite::SQLite3 opencv_videoio)
 add_dependencies(test_clips p2cws)
+# `p2cws site check` of the two-camera vtest site (crops of the demo video's first frame).
+p2cws_add_test(test_site_check SOURCES test_site_check.cpp
+  LIBS p2cws_runner nlohmann_json::nlohmann_json opencv_videoio opencv_imgcodecs)
