@@ -147,6 +147,7 @@ std::vector<FusedObject> Associator::Update(double t_s, const std::vector<Observ
         unlinked.push_back(i);
       }
     }
+    keep.reserve(by_camera.size());
     for (const auto& kv : by_camera) keep.push_back(kv.second);
     idx = keep;
   }

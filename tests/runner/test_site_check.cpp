@@ -65,13 +65,13 @@ TEST(SiteCheck, TwoCamerasOfVtest) {
   const cv::Mat e_in = cv::imread(east_png);
   EXPECT_NE(e.at<cv::Vec3b>(300, 412), e_in.at<cv::Vec3b>(300, 412));  // cw1 is filled
   for (const cv::Point full_px : {cv::Point(700, 300), cv::Point(600, 250), cv::Point(500, 500)}) {
-    const cv::Vec3b want = f.at<cv::Vec3b>(full_px);
+    const cv::Vec3b& want = f.at<cv::Vec3b>(full_px);
     const cv::Vec3b got = e.at<cv::Vec3b>(full_px - cv::Point(288, 0));
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], want[c], 2) << full_px << " channel " << c;
   }
   for (const cv::Point full_px : {cv::Point(100, 230), cv::Point(200, 450)}) {
-    const cv::Vec3b want = f.at<cv::Vec3b>(full_px);
-    const cv::Vec3b got = n.at<cv::Vec3b>(full_px);
+    const cv::Vec3b& want = f.at<cv::Vec3b>(full_px);
+    const cv::Vec3b& got = n.at<cv::Vec3b>(full_px);
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], want[c], 2) << full_px << " channel " << c;
   }
   EXPECT_EQ(j["crosswalks"], nlohmann::json({"cw1"}));
