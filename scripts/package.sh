@@ -17,7 +17,8 @@
 # is left out unless --with-intent-model: without it `run --site` runs without intention.
 #
 # Depends: computed by dpkg-shlibdeps from the binary's libraries (all from Debian 12), plus
-# adduser and libopenblas0-pthread (LibTorch is 13x slower with the reference BLAS);
+# adduser and libopenblas0-pthread (LibTorch is 13x slower with the reference BLAS); libssl3
+# (libcrypto: signed V2X) comes from dpkg-shlibdeps and is checked below;
 # Recommends: mosquitto (the MQTT broker) and opencv-doc (the demo video).
 # arm64 is built by scripts/cross_arm64.sh in a Debian 12 chroot (docs/INSTALL.md): this script
 # builds for the host's architecture only.
@@ -241,6 +242,8 @@ fi
 depends=$(dpkg-deb -f "$out" Depends)
 case "$depends" in *libtorch*|*libopencv*|*libxnnpack*|*libyaml-cpp*) ;; *)
   echo "package: Depends lacks a library the binary links: $depends" >&2; bad=1 ;; esac
+case "$depends" in *libssl3*) ;; *)
+  echo "package: Depends lacks libssl3 (libcrypto, signed V2X): $depends" >&2; bad=1 ;; esac
 [ "$bad" = 0 ] || exit 1
 echo "package: $out ($(du -h "$out" | cut -f1), ${#want[@]} checked paths)"
 echo "Depends: $depends"

@@ -51,6 +51,8 @@ APT_PACKAGES=(
                                       # tools/rtsp_test_server.py: a local RTSP camera for tests
   chromium                            # headless dashboard test (tests/dashboard)
   tshark                              # V2X interop test: Wireshark's ETSI ITS dissectors
+  libssl-dev                          # ECDSA P-256 / SHA-256 of signed V2X (src/v2x/security)
+  python3-cryptography                # signed-V2X interop test: an independent ECDSA verifier
   clang-14 libclang-rt-14-dev         # fuzz targets (tools/fuzz.sh, tests/fuzz: libFuzzer, ASan, UBSan)
   clang-tidy clang-format             # static checks (scripts/check_static.sh, run by .ci/run)
 )

@@ -84,6 +84,9 @@ CommandRegistrar reg("run", [](CLI::App& app) {
   cmd->add_option("--pcap", a->pcap,
                   "Also write the ETSI DENMs / CPMs the RSU would send (pcap, GeoNetworking; needs "
                   "the site's reference_position)");
+  cmd->add_option("--security", a->security_dir,
+                  "Sign the --pcap messages (IEEE 1609.2): folder with at.cert, at.key, root.cert, "
+                  "aa.cert (p2cws pki init)");
   cmd->add_option("--max-frames", a->max_frames, "Stop after N frames (N >= 0)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--pose-variant", a->pose_variant, "BlazePose lite | full | heavy");

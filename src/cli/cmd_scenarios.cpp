@@ -32,9 +32,17 @@ CommandRegistrar reg("scenarios", [](CLI::App& app) {
                   "WGS84 lat lon [alt] of the scenarios' metre origin (default 48.137154 "
                   "11.576124 520)")
       ->expected(2, 3);
+  auto security = std::make_shared<std::string>();
+  cmd->add_option("--security", *security,
+                  "Sign the --pcap messages (IEEE 1609.2): folder with at.cert, at.key, root.cert, "
+                  "aa.cert (p2cws pki init); stamped from now");
   cmd->add_option("--station-id", v2x->station_id, "The RSU's ITS station id")
       ->capture_default_str();
-  cmd->callback([dir, json, v2x, origin] {
+  cmd->callback([dir, json, v2x, origin, security] {
+    if (!security->empty()) {
+      if (v2x->pcap.empty()) throw core::Error("--security signs the --pcap messages: give one");
+      v2x->security = runner::SecurityFromDir(*security);
+    }
     if (!origin->empty()) {
       v2x->origin = {(*origin)[0], (*origin)[1], origin->size() > 2 ? (*origin)[2] : 0.0};
       if (!core::ValidGeoPosition(v2x->origin)) throw core::Error("--origin: not a WGS84 position");
@@ -51,7 +59,8 @@ CommandRegistrar reg("scenarios", [](CLI::App& app) {
     if (!v2x->pcap.empty()) {
       const auto st = runner::ScenariosToV2x(*dir, *v2x);
       std::cerr << "p2cws scenarios: " << st["denm_sent"] << " DENMs and " << st["cpm_sent"]
-                << " CPMs written to " << v2x->pcap << "\n";
+                << " CPMs written to " << v2x->pcap << " (" << st["security"].get<std::string>()
+                << ")\n";
     }
     ExitCode() = report.errors > 0 ? 2 : report.failed > 0 ? 1 : 0;
   });

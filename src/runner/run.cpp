@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/paths.h"
+#include "core/system.h"
 #include "io/vehicle_report.h"
 #include "runner/conflict_sink.h"
 #include "runner/sinks.h"
@@ -47,6 +48,11 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   AnnotatedVideoSink video(a.out);
   V2xOutOptions vo;
   vo.pcap = a.pcap;
+  if (!a.security_dir.empty()) {
+    if (a.pcap.empty()) throw core::Error("run: --security signs the messages of --pcap: give one");
+    vo.security = SecurityFromDir(a.security_dir);
+    rc.offline_unix_start_us = core::UnixMicros();
+  }
   V2xSink v2x(vo);
   ConflictSinkOptions co;
   co.store.path = a.out + "/conflicts.sqlite";

@@ -35,6 +35,9 @@ struct RunOptions {
   // Write the DENMs / CPMs the RSU would have sent (runner/v2x_publisher.h) to this pcap; needs the
   // site's reference_position. Message time = 2026-01-01T00:00:00Z + video time.
   std::string pcap;
+  // Sign the messages of --pcap (`--security DIR`: at.cert, at.key, root.cert, aa.cert); the
+  // offline clock then starts at the moment of the run (inside the certificate's validity).
+  std::string security_dir;
   int64_t max_frames = -1;
   std::string pose_variant;
   int threads = 0;

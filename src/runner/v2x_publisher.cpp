@@ -6,6 +6,8 @@
 
 #include "core/error.h"
 #include "core/geometry2d.h"
+#include "core/system.h"
+#include "v2x/security/secured.h"
 #include "v2x/transmitter.h"
 #include "warn/scenario_bench.h"
 
@@ -40,11 +42,25 @@ V2xPublisher::V2xPublisher(const V2xOutOptions& o) : options_(o), unix_offset_us
   v2x::V2xConfig c;
   c.station_id = o.station_id;
   c.reference.site_origin = o.origin;
+  if (o.security.enabled()) {
+    v2x::sec::SecurityFiles f{o.security.certificate, o.security.key, o.security.trust};
+    auto cred = std::make_shared<const v2x::sec::Credentials>(
+        v2x::sec::Credentials::Load(f, core::UnixMicros()));
+    v2x::sec::SignerConfig sc;
+    sc.elevation_m = o.origin.alt_m;
+    signer_ = std::make_shared<v2x::sec::Its1609Signer>(cred, sc);
+    c.signer = signer_;
+  }
   tx_ = std::make_unique<v2x::V2xTransmitter>(c);
   out_ = std::make_unique<v2x::V2xOutput>(o.udp_host, o.udp_port, o.pcap, c.gn);
 }
 
 V2xPublisher::~V2xPublisher() = default;
+
+V2xSecurityOptions SecurityFromDir(const std::string& dir) {
+  const v2x::sec::SecurityFiles f = v2x::sec::SecurityFilesInDir(dir);
+  return {f.certificate, f.key, f.trust};
+}
 
 void V2xPublisher::Tick(int64_t t_us, const std::vector<core::WarningEvent>& events,
                         const std::vector<core::PedestrianResult>& pedestrians,
@@ -122,7 +138,11 @@ nlohmann::json V2xPublisher::Stats() const {
           {"encode_failures", s.encode_failures},
           {"udp_failures", out_->udp_failures()},
           {"terminated_at_shutdown", terminated_at_shutdown_},
-          {"pcap", options_.pcap}};
+          {"pcap", options_.pcap},
+          {"security", signer_ ? signer_->Describe() : std::string("unsigned")},
+          {"signed", signer_ ? signer_->stats().signed_messages : 0},
+          {"signed_with_certificate", signer_ ? signer_->stats().with_certificate : 0},
+          {"sign_failures", s.sign_failures}};
 }
 
 nlohmann::json ScenariosToV2x(const std::string& dir, const V2xOutOptions& options) {
@@ -133,7 +153,9 @@ nlohmann::json ScenariosToV2x(const std::string& dir, const V2xOutOptions& optio
     if (e.path().extension() == ".yaml") files.push_back(e.path().string());
   if (ec) throw core::Error("scenarios: cannot read the folder '" + dir + "': " + ec.message());
   std::sort(files.begin(), files.end());
-  V2xPublisher pub(options);
+  V2xOutOptions o = options;
+  if (o.security.enabled()) o.utc_start_us = core::UnixMicros();
+  V2xPublisher pub(o);
   int64_t offset_us = 0;
   uint64_t id_offset = 0;
   nlohmann::json played = nlohmann::json::array(), skipped = nlohmann::json::array();

@@ -24,9 +24,23 @@
 namespace p2cws::v2x {
 class V2xTransmitter;
 class V2xOutput;
+namespace sec {
+class Its1609Signer;
+}
 }  // namespace p2cws::v2x
 
 namespace p2cws::runner {
+
+// Signing (IEEE 1609.2 / TS 103 097, docs/V2X.md "Security"): the authorization ticket, its
+// private key and the trust list (root and AA certificates). All empty: unsigned.
+struct V2xSecurityOptions {
+  std::string certificate;
+  std::string key;
+  std::vector<std::string> trust;
+  bool enabled() const { return !certificate.empty() || !key.empty() || !trust.empty(); }
+};
+// `--security DIR` / `v2x.security.dir`: DIR/at.cert, DIR/at.key, trust DIR/root.cert, aa.cert.
+V2xSecurityOptions SecurityFromDir(const std::string& dir);
 
 struct V2xOutOptions {
   std::string pcap;      // write the datagrams here ("" = no pcap)
@@ -40,6 +54,10 @@ struct V2xOutOptions {
   // The clock is disciplined (GNSS / PTP): offline runs and tests say so; a live service only
   // when its config does. Unsynchronised, nothing is sent (counted).
   bool clock_synchronised = true;
+  // Sign every message with security.key; the credentials are checked when the publisher is
+  // made (core::Error naming the file: not COER, key mismatch, expired, issuer not trusted,
+  // key readable by others).
+  V2xSecurityOptions security;
 };
 
 class V2xPublisher {
@@ -65,6 +83,7 @@ class V2xPublisher {
   int64_t unix_offset_us_ = 0;
   std::set<uint64_t> open_conflicts_;  // conflict ids (with offset) seen and not cancelled
   int64_t terminated_at_shutdown_ = 0;
+  std::shared_ptr<v2x::sec::Its1609Signer> signer_;  // null: unsigned
   std::unique_ptr<v2x::V2xTransmitter> tx_;
   std::unique_ptr<v2x::V2xOutput> out_;
 };
@@ -72,6 +91,8 @@ class V2xPublisher {
 // `p2cws scenarios --pcap`: plays every scenario of `dir` (warn/scenario_bench.h) one after the
 // other (scenario k starts 10 s after scenario k-1 ended, conflict ids kept apart) through the
 // engine and the publisher; the scenario's pedestrians and vehicles are the perceived objects.
+// Signed (options.security), the messages are stamped from now instead of utc_start_us, so
+// they fall inside the validity of the certificate checked at start.
 nlohmann::json ScenariosToV2x(const std::string& dir, const V2xOutOptions& options);
 
 }  // namespace p2cws::runner

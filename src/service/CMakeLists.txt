@@ -10,4 +10,4 @@ add_library(p2cws_service messages.cpp mqtt.cpp dashboard.cpp dashboard_pages.cp
 target_link_libraries(p2cws_service
   PUBLIC p2cws_core p2cws_io p2cws_site p2cws_runner nlohmann_json::nlohmann_json
   PRIVATE p2cws_report PkgConfig::MOSQUITTO PkgConfig::HTTPLIB PkgConfig::SYSTEMD spdlog::spdlog
-          Threads::Threads yaml-cpp opencv_imgcodecs p2cws_v2x)
+          Threads::Threads yaml-cpp opencv_imgcodecs p2cws_v2x p2cws_v2x_security)

@@ -5,13 +5,16 @@
 #include "core/system.h"
 #include "service/metrics.h"
 #include "v2x/cam_receiver.h"
+#include "v2x/security/secured.h"
 #include "v2x/udp.h"
 
 namespace p2cws::service {
 
 CamInput::CamInput(const std::string& bind, int port, const core::GeoPosition& origin,
-                   io::VehicleReportValidator* reports)
-    : reports_(reports) {
+                   io::VehicleReportValidator* reports,
+                   std::unique_ptr<v2x::sec::SecuredReceiver> security)
+    : reports_(reports), security_(std::move(security)) {
+  if (security_) security_live_ = std::make_unique<v2x::sec::SecurityStats>();
   socket_ = std::make_unique<v2x::UdpReceiver>(bind, port);
   receiver_ = std::make_unique<v2x::CamReceiver>(v2x::CamReceiverConfig{}, origin);
   thread_ = std::thread([this] { Loop(); });
@@ -29,7 +32,20 @@ void CamInput::Loop() {
     const auto d = socket_->Receive(100);
     if (!d) continue;
     const int64_t now_us = core::UnixMicros();
-    const auto res = receiver_->Receive(d->bytes.data(), d->bytes.size(), now_us);
+    const uint8_t* bytes = d->bytes.data();
+    size_t size = d->bytes.size();
+    v2x::sec::SecuredReceiver::Result verified;
+    if (security_) {
+      verified = security_->Receive(bytes, size, now_us);
+      {
+        std::lock_guard<std::mutex> lock(live_mu_);
+        *security_live_ = security_->stats();
+      }
+      if (verified.reject != v2x::sec::SecurityReject::kNone) continue;
+      bytes = verified.packet.data();
+      size = verified.packet.size();
+    }
+    const auto res = receiver_->Receive(bytes, size, now_us);
     {
       std::lock_guard<std::mutex> lock(live_mu_);
       live_ = receiver_->stats();
@@ -54,19 +70,32 @@ void CamInput::Loop() {
 
 nlohmann::json CamInput::Stats() const {
   // The receiver's counters are written on the thread: read after Stop().
-  return {{"cam_received", receiver_->stats().received},
-          {"cam_accepted", receiver_->stats().accepted},
-          {"cam_rejected", receiver_->stats().rejected_total()},
-          {"cam_reports_accepted", submitted_.load()}};
+  nlohmann::json j = {{"cam_received", receiver_->stats().received},
+                      {"cam_accepted", receiver_->stats().accepted},
+                      {"cam_rejected", receiver_->stats().rejected_total()},
+                      {"cam_reports_accepted", submitted_.load()}};
+  if (security_) {
+    const v2x::sec::SecurityStats& s = security_->stats();
+    int64_t rejected = 0;
+    for (int64_t n : s.rejected) rejected += n;
+    j["cam_signature_verified"] = s.verified;
+    j["cam_security_rejected"] = rejected;
+    j["cam_certificates_learnt"] = s.certificates_learnt;
+  }
+  return j;
 }
 
 std::string CamInput::MetricsText() const {
   v2x::CamReceiverStats s;
+  v2x::sec::SecurityStats sec;
   {
     std::lock_guard<std::mutex> lock(live_mu_);
     s = live_;
+    if (security_live_) sec = *security_live_;
   }
-  return CamMetricsText(s, submitted_.load());
+  std::string text = CamMetricsText(s, submitted_.load());
+  if (security_) text += SecurityMetricsText(sec);
+  return text;
 }
 
 }  // namespace p2cws::service

@@ -16,6 +16,10 @@
 
 namespace p2cws::v2x {
 class UdpReceiver;
+namespace sec {
+class SecuredReceiver;
+struct SecurityStats;
+}  // namespace sec
 }  // namespace p2cws::v2x
 
 namespace p2cws::service {
@@ -23,8 +27,11 @@ namespace p2cws::service {
 class CamInput {
  public:
   // Binds `bind:port` (core::Error when it cannot); `reports` must outlive this object.
+  // `security` (optional): every datagram is verified first (IEEE 1609.2, v2x/security/
+  // secured.h); what it refuses is counted by reason and never reaches the CAM decoder.
   CamInput(const std::string& bind, int port, const core::GeoPosition& origin,
-           io::VehicleReportValidator* reports);
+           io::VehicleReportValidator* reports,
+           std::unique_ptr<v2x::sec::SecuredReceiver> security = nullptr);
   ~CamInput();  // stops and joins the thread
   CamInput(const CamInput&) = delete;
   CamInput& operator=(const CamInput&) = delete;
@@ -40,6 +47,8 @@ class CamInput {
   std::unique_ptr<v2x::UdpReceiver> socket_;
   std::unique_ptr<v2x::CamReceiver> receiver_;
   io::VehicleReportValidator* reports_;
+  std::unique_ptr<v2x::sec::SecuredReceiver> security_;
+  std::unique_ptr<v2x::sec::SecurityStats> security_live_;  // guarded by live_mu_
   std::atomic<bool> stop_{false};
   std::atomic<int64_t> submitted_{0};
   mutable std::mutex live_mu_;

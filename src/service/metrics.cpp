@@ -4,6 +4,7 @@
 
 #include "core/system.h"
 #include "v2x/cam_receiver.h"
+#include "v2x/security/secured.h"
 
 namespace p2cws::service {
 
@@ -129,6 +130,28 @@ std::string MetricsText(const runner::RuntimeStats& rt, const io::VideoSourceSta
   o << "p2cws_vehicles_tracked " << vehicles << "\n";
   metric("p2cws_resident_bytes", "gauge", "Resident set size");
   o << "p2cws_resident_bytes " << core::ResidentBytes() << "\n";
+  return o.str();
+}
+
+}  // namespace p2cws::service
+
+namespace p2cws::service {
+
+std::string SecurityMetricsText(const v2x::sec::SecurityStats& s) {
+  std::ostringstream o;
+  o << "# HELP p2cws_v2x_security_total Received V2X packets through the signature check\n"
+       "# TYPE p2cws_v2x_security_total counter\n"
+    << "p2cws_v2x_security_total{outcome=\"verified\"} " << s.verified << "\n"
+    << "p2cws_v2x_security_total{outcome=\"unsigned_passed\"} " << s.unsigned_passed << "\n"
+    << "p2cws_v2x_security_total{outcome=\"certificates_learnt\"} " << s.certificates_learnt
+    << "\n";
+  o << "# HELP p2cws_v2x_security_rejected_total Received V2X packets refused, by reason\n"
+       "# TYPE p2cws_v2x_security_rejected_total counter\n";
+  for (size_t i = 1; i < s.rejected.size(); ++i) {
+    o << "p2cws_v2x_security_rejected_total{reason=\""
+      << v2x::sec::SecurityRejectName(static_cast<v2x::sec::SecurityReject>(i)) << "\"} "
+      << s.rejected[i] << "\n";
+  }
   return o.str();
 }
 

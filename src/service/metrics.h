@@ -13,7 +13,10 @@
 
 namespace p2cws::v2x {
 struct CamReceiverStats;
+namespace sec {
+struct SecurityStats;
 }
+}  // namespace p2cws::v2x
 
 namespace p2cws::service {
 
@@ -26,6 +29,9 @@ std::string MetricsText(const runner::RuntimeStats& rt, const io::VideoSourceSta
 // The CAM input's counters (docs/V2X.md): datagrams received / accepted / expired, rejections
 // by reason, vehicle reports the validator accepted from CAMs.
 std::string CamMetricsText(const v2x::CamReceiverStats& s, int64_t reports_accepted);
+// Received V2X packets through the IEEE 1609.2 verifier: verified / unsigned let through, and
+// each reject reason (p2cws_v2x_security_rejected_total{reason=...}).
+std::string SecurityMetricsText(const v2x::sec::SecurityStats& s);
 
 // The pipeline's counters (stage times, failures, skipped pedestrians).
 std::string PipelineMetricsText(const pipeline::PipelineStats& p);

@@ -23,6 +23,7 @@
 #include "service/instance_lock.h"
 #include "service/metrics.h"
 #include "site/site.h"
+#include "v2x/security/secured.h"
 
 namespace p2cws::service {
 namespace {
@@ -64,7 +65,10 @@ json HealthJson(const ServeConfig& c, const runner::Runner& runner, const MqttLi
           {"dropped_frames", rt.dropped_capture + rt.dropped_publish},
           {"latency_p50_ms", rt.latency_p50_ms},
           {"latency_p99_ms", rt.latency_p99_ms},
-          {"frames_processed", rt.frames_processed}};
+          {"frames_processed", rt.frames_processed},
+          {"v2x_security", !c.v2x_enabled             ? "disabled"
+                           : c.v2x.security.enabled() ? "signed"
+                                                      : "unsigned"}};
 }
 
 // Status to MQTT and systemd, readiness and the watchdog, until the source ends, a signal or
@@ -256,11 +260,25 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
       throw core::Error(c.path + ": v2x: needs `site:` with a reference_position (docs/SITE.md)");
     runner::V2xOutOptions o = c.v2x;
     o.clock_synchronised = c.v2x_clock_synchronised;
+    std::unique_ptr<v2x::sec::SecuredReceiver> verifier;
+    if (o.security.enabled()) {
+      // Checked now, before anything starts: a bad file is a start-up error (exit 2).
+      const v2x::sec::Credentials cred = v2x::sec::Credentials::Load(
+          {o.security.certificate, o.security.key, o.security.trust}, core::UnixMicros());
+      spdlog::info("serve: v2x: signing with {} (HashedId8 {}), trust: {} certificate(s)",
+                   o.security.certificate, v2x::sec::Hex(cred.at_id), cred.trust.size());
+      v2x::sec::SecuredReceiverConfig vc;
+      vc.require_signed = c.v2x_require_signed;
+      verifier = std::make_unique<v2x::sec::SecuredReceiver>(cred.trust, vc);
+    } else {
+      spdlog::info("serve: v2x: unsigned (no v2x.security)");
+    }
     v2x.emplace(o, *site->reference);
     if (!c.v2x_clock_synchronised)
       spdlog::warn("serve: v2x: the clock is not marked synchronised: no DENM/CPM is sent");
     if (c.cam_listen_port > 0)
-      cams = std::make_unique<CamInput>(c.cam_bind, c.cam_listen_port, *site->reference, &reports);
+      cams = std::make_unique<CamInput>(c.cam_bind, c.cam_listen_port, *site->reference, &reports,
+                                        std::move(verifier));
   }
   std::unique_ptr<MqttLink> link;
   if (c.mqtt_enabled) {

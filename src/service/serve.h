@@ -61,7 +61,10 @@ struct ServeConfig {
   bool v2x_enabled = false;
   runner::V2xOutOptions v2x;            // forward host/port, station id, pcap (origin: the site's)
   bool v2x_clock_synchronised = false;  // `clock: synchronised` only on a disciplined clock
-  int cam_listen_port = 0;              // 0: no CAM input
+  // Received CAMs must be signed and verify against v2x.security's trust list (default: true
+  // when v2x.security is given; false without it).
+  bool v2x_require_signed = false;
+  int cam_listen_port = 0;  // 0: no CAM input
   std::string cam_bind = "127.0.0.1";
   // `record:` the files of `p2cws run` (runner/sinks.h: frames.jsonl, features.csv,
   // events.jsonl, summary.json; annotated.mp4 with video: true), written by the same sinks.

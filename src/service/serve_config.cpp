@@ -221,7 +221,7 @@ void LoadV2x(const Section& top, const std::string& path, ServeConfig* cp) {
   ServeConfig& c = *cp;
   const Section v2 = top.Sub("v2x");
   v2.CheckKeys({"enabled", "forward_host", "forward_port", "station_id", "clock", "pcap",
-                "cam_listen_port", "cam_bind"});
+                "cam_listen_port", "cam_bind", "security", "require_signed"});
   c.v2x_enabled = static_cast<bool>(top.node["v2x"]);
   v2.Get("enabled", &c.v2x_enabled);
   v2.Get("forward_host", &c.v2x.udp_host);
@@ -243,6 +243,34 @@ void LoadV2x(const Section& top, const std::string& path, ServeConfig* cp) {
   v2.Get("cam_bind", &c.cam_bind);
   if (c.v2x_enabled && c.v2x.udp_host.empty() && c.v2x.pcap.empty())
     v2.Fail("forward_host", "give forward_host/forward_port or pcap (where the messages go)");
+  // Signing and verification (docs/V2X.md, "Security"): {certificate, key, trust: [...]} or
+  // {dir}; the files themselves are checked when the service starts.
+  const Section sec = v2.Sub("security");
+  sec.CheckKeys({"certificate", "key", "trust", "dir"});
+  if (!sec.Absent()) {
+    if (!sec.node.IsMap()) v2.Fail("security", "expected a map");
+    std::string dir;
+    sec.Get("dir", &dir);
+    runner::V2xSecurityOptions& so = c.v2x.security;
+    sec.Get("certificate", &so.certificate);
+    sec.Get("key", &so.key);
+    sec.Get("trust", &so.trust);
+    if (!dir.empty()) {
+      if (so.enabled()) sec.Fail("dir", "give dir or certificate/key/trust, not both");
+      so = runner::SecurityFromDir(Resolve(path, dir));
+    } else {
+      if (so.certificate.empty()) sec.Fail("certificate", "is required (or give dir)");
+      if (so.key.empty()) sec.Fail("key", "is required (or give dir)");
+      if (so.trust.empty()) sec.Fail("trust", "is required: the root and AA certificates");
+      so.certificate = Resolve(path, so.certificate);
+      so.key = Resolve(path, so.key);
+      for (std::string& t : so.trust) t = Resolve(path, t);
+    }
+  }
+  c.v2x_require_signed = c.v2x.security.enabled();
+  v2.Get("require_signed", &c.v2x_require_signed);
+  if (c.v2x_require_signed && !c.v2x.security.enabled())
+    v2.Fail("require_signed", "needs v2x.security (the trust list to verify against)");
 }
 
 void LoadRuntime(const Section& top, const std::string& path, ServeConfig* cp) {

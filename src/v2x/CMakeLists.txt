@@ -17,3 +17,4 @@ add_library(p2cws_v2x
   uper.cpp
 )
 target_link_libraries(p2cws_v2x PUBLIC p2cws_core opencv_core)
+add_subdirectory(security)

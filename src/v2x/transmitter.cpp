@@ -49,6 +49,7 @@ std::vector<OutgoingMessage> V2xTransmitter::Tick(int64_t now_utc_us, ClockStatu
       m.termination = d.denm.termination.has_value();
       m.gn_packet = BuildShbBtpB(config_.gn, source_pv_, now_its, kBtpPortDenm, EncodeDenm(d.denm),
                                  kTrafficClassDenm, 1000LL * config_.denm.validity_duration_s);
+      if (!Secure(PacketSigner::Message::kDenm, now_utc_us, &m.gn_packet)) continue;
       out.push_back(std::move(m));
       ++stats_.denm_sent;
     } catch (const std::exception&) {
@@ -63,6 +64,7 @@ std::vector<OutgoingMessage> V2xTransmitter::Tick(int64_t now_utc_us, ClockStatu
       m.objects = static_cast<int>(c.perceived_objects.size());
       m.gn_packet = BuildShbBtpB(config_.gn, source_pv_, now_its, kBtpPortCpm, EncodeCpm(c),
                                  kTrafficClassCpm, config_.cpm_gn_lifetime_ms);
+      if (!Secure(PacketSigner::Message::kCpm, now_utc_us, &m.gn_packet)) continue;
       out.push_back(std::move(m));
       ++stats_.cpm_sent;
     } catch (const std::exception&) {
@@ -70,6 +72,18 @@ std::vector<OutgoingMessage> V2xTransmitter::Tick(int64_t now_utc_us, ClockStatu
     }
   }
   return out;
+}
+
+bool V2xTransmitter::Secure(PacketSigner::Message message, int64_t utc_us,
+                            std::vector<uint8_t>* packet) {
+  if (!config_.signer) return true;
+  try {
+    *packet = config_.signer->Secure(message, utc_us, *packet);
+    return true;
+  } catch (const std::exception&) {
+    ++stats_.sign_failures;
+    return false;
+  }
 }
 
 V2xOutput::V2xOutput(const std::string& udp_host, uint16_t udp_port, const std::string& pcap_path,

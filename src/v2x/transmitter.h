@@ -30,6 +30,20 @@
 
 namespace p2cws::v2x {
 
+// Secures a finished unsecured GeoNetworking packet (basic header .. message): returns the
+// secured packet (basic header with next header "secured", then the Ieee1609Dot2Data that carries
+// the common header .. message). Implemented by v2x/security (Its1609Signer); called on the
+// thread that calls V2xTransmitter::Tick. Throws core::Error when it cannot sign (counted).
+class PacketSigner {
+ public:
+  enum class Message { kCam, kDenm, kCpm };
+  virtual ~PacketSigner() = default;
+  virtual std::vector<uint8_t> Secure(Message message, int64_t utc_us,
+                                      const std::vector<uint8_t>& unsecured_packet) = 0;
+  // "signed (AT <HashedId8>)" for status and summaries.
+  virtual std::string Describe() const = 0;
+};
+
 struct V2xConfig {
   uint32_t station_id = 1;  // the RSU's ITS station id (ItsPduHeader, actionID)
   RsuReference reference;
@@ -39,6 +53,8 @@ struct V2xConfig {
   bool send_denm = true;
   bool send_cpm = true;
   int64_t cpm_gn_lifetime_ms = 1000;  // GN lifetime of a CPM; a DENM's is its validity
+  // Signs every message when set (docs/V2X.md, "Security"); unsigned when null.
+  std::shared_ptr<PacketSigner> signer;
 };
 
 struct OutgoingMessage {
@@ -60,6 +76,7 @@ struct V2xTransmitterStats {
   int64_t suppressed_unsynchronised = 0;  // messages not sent: clock not synchronised
   int64_t invalid_time = 0;               // ticks skipped: time before 2004 / out of range
   int64_t encode_failures = 0;
+  int64_t sign_failures = 0;  // messages not sent: the signer failed
 };
 
 class V2xTransmitter {
@@ -74,6 +91,8 @@ class V2xTransmitter {
   const V2xConfig& config() const { return config_; }
 
  private:
+  // Signs `packet` in place when a signer is configured; false (counted) when signing failed.
+  bool Secure(PacketSigner::Message message, int64_t utc_us, std::vector<uint8_t>* packet);
   V2xConfig config_;
   RsuGeo geo_;
   DenmService denm_;

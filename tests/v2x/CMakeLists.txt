@@ -27,3 +27,14 @@ if(P2CWS_FUZZ_CXX AND P2CWS_FUZZ_SMOKE)
             --build-dir ${CMAKE_BINARY_DIR}/fuzz)
   set_tests_properties(v2x_fuzz_smoke PROPERTIES LABELS fuzz TIMEOUT 900)
 endif()
+
+# IEEE 1609.2 / TS 103 097 security (docs/V2X.md, "Security"): COER known answers, ECDSA, the
+# test PKI, start-up errors and the verifier; the interop test needs tshark and
+# python3-cryptography (skips without them unless P2CWS_REQUIRE_DATA=1).
+p2cws_add_test(test_v2x_security
+  SOURCES test_security.cpp
+  LIBS p2cws_v2x_security)
+p2cws_add_test(test_v2x_security_interop
+  SOURCES test_security_interop.cpp
+  LIBS p2cws_v2x_security)
+add_dependencies(test_v2x_security_interop p2cws)

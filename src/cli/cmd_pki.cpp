@@ -1,0 +1,39 @@
+// `p2cws pki init --out DIR [--valid-days N] [--region LAT,LON,RADIUS_M]`: a test PKI for labs
+// and tests (v2x/security/pki.h, docs/V2X.md "Security"): DIR/root.cert, aa.cert, at.cert
+// (EtsiTs103097Certificate, COER) and root.key, aa.key, at.key (PEM PKCS#8, P-256, mode 0600);
+// the AT (ITS-AIDs 36, 37, 639) issued by the AA, the AA by the root. Prints the HashedId8s.
+//
+// Exit status: 0, or 2 for bad options / a folder that cannot be written.
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "cli/command.h"
+#include "v2x/security/pki.h"
+
+namespace p2cws::cli {
+namespace {
+CommandRegistrar reg("pki", [](CLI::App& app) {
+  CLI::App* group = SubcommandGroup(app, "pki", "Test PKI for signed V2X (IEEE 1609.2)");
+  auto* cmd = group->add_subcommand("init", "Create a root CA, an AA and an authorization ticket");
+  auto o = std::make_shared<v2x::sec::TestPkiOptions>();
+  auto region = std::make_shared<std::string>();
+  cmd->add_option("--out", o->out_dir, "Folder for the certificates and keys")->required();
+  cmd->add_option("--valid-days", o->valid_days,
+                  "Validity of the AT in days (the AA gets twice, the root four times)")
+      ->capture_default_str();
+  cmd->add_option("--region", *region,
+                  "Circular region LAT,LON,RADIUS_M of the AA and the AT (default: none)");
+  cmd->callback([o, region] {
+    if (!region->empty()) o->region = v2x::sec::ParseTestPkiRegion(*region);
+    const v2x::sec::TestPkiResult r = v2x::sec::CreateTestPki(*o);
+    std::cout << "root.cert " << v2x::sec::Hex(r.root_id) << "\n"
+              << "aa.cert   " << v2x::sec::Hex(r.aa_id) << "\n"
+              << "at.cert   " << v2x::sec::Hex(r.at_id) << "  valid "
+              << v2x::sec::Time32ToIso(r.at_start_time32) << " .. "
+              << v2x::sec::Time32ToIso(r.at_end_time32) << "\n"
+              << "written to " << r.dir << " (keys mode 0600)\n";
+  });
+});
+}  // namespace
+}  // namespace p2cws::cli
