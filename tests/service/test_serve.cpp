@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -23,6 +24,8 @@
 #include "common/run_cli.h"
 #include "core/paths.h"
 #include "site/site.h"
+#include "v2x/security/pki.h"
+#include "v2x/security/secured.h"
 #include "v2x/udp.h"
 
 namespace p2cws::service {
@@ -195,6 +198,16 @@ TEST(Serve, ConfigErrorsNameFileAndKeyAndExit2) {
             "v2x.cam_listen_port: must be in [0, 65535]"},
            {"source: {uri: demo}\nruntime: {pipeline_threads: 3}\n",
             "runtime.pipeline_threads: must be 1 or 2"},
+           {"source: {uri: demo}\nv2x: {pcap: a.pcap, security: {dir: p, key: k}}\n",
+            "v2x.security.dir: give dir or certificate/key/trust, not both"},
+           {"source: {uri: demo}\nv2x: {pcap: a.pcap, security: {certificate: a.cert}}\n",
+            "v2x.security.key: is required"},
+           {"source: {uri: demo}\nv2x: {pcap: a.pcap, security: {certificate: a, key: b}}\n",
+            "v2x.security.trust: is required"},
+           {"source: {uri: demo}\nv2x: {pcap: a.pcap, security: {dir: p, pin: 1}}\n",
+            "v2x.security.pin: unknown key"},
+           {"source: {uri: demo}\nv2x: {pcap: a.pcap, require_signed: true}\n",
+            "v2x.require_signed: needs v2x.security"},
        }) {
     const std::string cfg = dir + "/bad-serve.yaml";
     std::ofstream(cfg) << c.yaml;
@@ -202,6 +215,31 @@ TEST(Serve, ConfigErrorsNameFileAndKeyAndExit2) {
     EXPECT_EQ(r.status, 2) << c.yaml << r.out;
     EXPECT_NE(r.out.find(cfg + ": " + c.expect), std::string::npos) << c.yaml << r.out;
   }
+  // Credentials are checked at start, before the camera: a key others can read, an AT whose
+  // issuer is not in the trust list. Exit 2, the file named, never the key's contents.
+  v2x::sec::TestPkiOptions po;
+  po.out_dir = dir + "/bad-pki";
+  v2x::sec::CreateTestPki(po);
+  const std::string site = std::string(P2CWS_SOURCE_DIR) + "/sites/vtest.yaml";
+  const std::string cfg = dir + "/bad-sec.yaml";
+  ::chmod((po.out_dir + "/at.key").c_str(), 0644);
+  std::ofstream(cfg) << "source: {uri: demo}\nsite: " << site << "\nv2x: {pcap: " << dir
+                     << "/x.pcap, security: {dir: " << po.out_dir << "}}\n";
+  auto r = p2cws::testing::RunP2cws("serve --config " + cfg, /*with_stderr=*/true);
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find(po.out_dir + "/at.key: the private key is accessible to other users"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("PRIVATE KEY"), std::string::npos) << r.out;
+  ::chmod((po.out_dir + "/at.key").c_str(), 0600);
+  std::ofstream(cfg) << "source: {uri: demo}\nsite: " << site << "\nv2x: {pcap: " << dir
+                     << "/x.pcap, security: {certificate: " << po.out_dir
+                     << "/at.cert, key: " << po.out_dir << "/at.key, trust: [" << po.out_dir
+                     << "/root.cert]}}\n";
+  r = p2cws::testing::RunP2cws("serve --config " + cfg, /*with_stderr=*/true);
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find(po.out_dir + "/at.cert: its issuer"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("is not in the trust list"), std::string::npos) << r.out;
 }
 
 // The systemd notify protocol, received on our own socket: READY once frames flow, WATCHDOG=1
@@ -386,6 +424,96 @@ TEST(Serve, CamsOverUdpBecomeVehiclesOnTheObjectList) {
   EXPECT_LE(x["cam_reports_accepted"].get<int>(), x["cam_accepted"].get<int>()) << x.dump();
   EXPECT_GE(x["cam_reports_accepted"].get<int>(), 6) << x.dump();
   EXPECT_EQ(summary["vehicle_reports"]["accepted"], x["cam_reports_accepted"]) << summary.dump();
+}
+
+// Signed V2X in the service (v2x.security: {dir}; require_signed defaults to true): CAMs signed
+// by an AT of the trusted PKI (the first with the certificate, then digests) become vehicles;
+// an unsigned CAM and a signed CAM with one bit changed are refused before the CAM decoder and
+// counted by reason; status and summary say "signed".
+TEST(Serve, SignedCamsAreVerifiedAndUnsignedOnesRefused) {
+  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  ASSERT_NE(std::getenv("P2CWS_BIN"), nullptr) << "run through ctest";
+  const std::string src = P2CWS_SOURCE_DIR;
+  const std::string dir = ::testing::TempDir() + "/serve-signed";
+  v2x::sec::TestPkiOptions po;
+  po.out_dir = dir + "/pki";
+  po.valid_days = 2;
+  v2x::sec::CreateTestPki(po);
+  MosquittoBroker broker;
+  ASSERT_TRUE(broker.Start());
+  RecordingSubscriber sub(broker.port(), "p2cws/serve-sig/#", "rec-sig");
+  ASSERT_TRUE(WaitFor([&] { return sub.Subscribed() > 0; }, 5));
+  const int cam_port = FreeUdpPort();
+  const std::string cfg = dir + "/serve-sig.yaml";
+  std::ofstream(cfg) << "rsu_id: serve-sig\n"
+                     << "source: {uri: demo, loop: true, realtime: true}\n"
+                     << "site: " << src << "/sites/vtest.yaml\n"
+                     << "pipeline: {enabled: false}\nhttp: {enabled: false}\n"
+                     << "status_period_s: 0.5\n"
+                     << "mqtt: {host: 127.0.0.1, port: " << broker.port() << "}\n"
+                     << "v2x: {pcap: " << dir << "/serve-sig.pcap, clock: synchronised, "
+                     << "cam_listen_port: " << cam_port << ", security: {dir: " << dir
+                     << "/pki}}\n";
+  ServeProcess serve;
+  serve.Start(cfg);
+  const site::Site site = site::LoadSite(src + "/sites/vtest.yaml");
+  const core::LocalTangentPlane plane(*site.reference);
+  auto cred = std::make_shared<const v2x::sec::Credentials>(v2x::sec::Credentials::Load(
+      v2x::sec::SecurityFilesInDir(dir + "/pki"), p2cws::testing::NowUnixMs() * 1000));
+  v2x::sec::Its1609Signer signer(cred, {});
+  v2x::UdpSender tx("127.0.0.1", static_cast<uint16_t>(cam_port));
+  auto cam_at = [&](int k, int64_t now_us) {
+    const core::GeoPosition g = plane.ToGeo({-40.0 + 1.0 * k, 1.75});
+    const v2x::Cam cam = v2x::testing::PassengerCarCam(
+        1002, now_us, static_cast<int32_t>(std::lround(g.lat_deg * 1e7)),
+        static_cast<int32_t>(std::lround(g.lon_deg * 1e7)), 1000, 900);
+    return v2x::testing::CamDatagram(cam, now_us);
+  };
+  auto send_signed = [&](int k, bool with_certificate) {
+    const int64_t now_us = p2cws::testing::NowUnixMs() * 1000;
+    if (with_certificate) signer.RequestCertificate();
+    tx.Send(signer.Secure(v2x::PacketSigner::Message::kCam, now_us, cam_at(k, now_us)));
+  };
+  auto seen = [&] {
+    for (const auto& o : OnTopic(sub, "p2cws/serve-sig/objects"))
+      for (const auto& v : o["vehicles"])
+        if (v["id"] == "obu-its-1002") return true;
+    return false;
+  };
+  int k = 0;
+  // Until the service listens, every CAM carries the certificate (one that missed the first
+  // would wait a second for the next); then digests, the certificate once per second.
+  while (!seen() && k < 100) {
+    send_signed(k++, true);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_TRUE(seen()) << "no signed CAM vehicle on the object list after " << k << " CAMs";
+  for (int i = 0; i < 12; ++i, ++k) {  // 1.2 s: digest-signed ones and one certificate
+    send_signed(k, false);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  const int64_t now_us = p2cws::testing::NowUnixMs() * 1000;
+  tx.Send(cam_at(k, now_us));  // unsigned
+  std::vector<uint8_t> flipped =
+      signer.Secure(v2x::PacketSigner::Message::kCam, now_us, cam_at(k + 1, now_us));
+  // The SHB latitude's last octet inside the signed unsecuredData: basic header 4, 03 81 00,
+  // 40, 03 80 <1-octet length>, common header 8, GN address 8, timestamp 4, latitude 4.
+  flipped[4 + 3 + 1 + 3 + 8 + 8 + 4 + 3] ^= 0x01;
+  tx.Send(flipped);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(serve.Signal(SIGTERM), 0);
+  std::ifstream out(serve.out_path);
+  const json summary = json::parse(out);
+  const json& x = summary["v2x"];
+  EXPECT_EQ(x["cam_security_rejected"], 2) << x.dump();
+  EXPECT_GE(x["cam_signature_verified"].get<int>(), 12) << x.dump();
+  EXPECT_EQ(x["cam_received"], x["cam_signature_verified"]) << x.dump();
+  EXPECT_EQ(x["cam_certificates_learnt"], 1) << x.dump();  // the same AT every time
+  EXPECT_EQ(x["security"].get<std::string>().rfind("signed (AT ", 0), 0u) << x.dump();
+  bool status_signed = false;
+  for (const auto& st : OnTopic(sub, "p2cws/serve-sig/status"))
+    if (st.value("v2x_security", "") == "signed") status_signed = true;
+  EXPECT_TRUE(status_signed);
 }
 
 }  // namespace

@@ -106,8 +106,9 @@ std::string Hex(const uint8_t* p, size_t n) {
 Bytes SignatureInput(const Bytes& tbs, const Bytes* signer) {
   const auto a = Sha256(tbs);
   const auto b = signer ? Sha256(*signer) : Sha256(nullptr, 0);
-  Bytes in(a.begin(), a.end());
-  in.insert(in.end(), b.begin(), b.end());
+  Bytes in(64);
+  std::copy(a.begin(), a.end(), in.begin());
+  std::copy(b.begin(), b.end(), in.begin() + 32);
   return in;
 }
 
