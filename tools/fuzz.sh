@@ -11,7 +11,8 @@
 #
 # Options: --seconds N (per target), --build-dir DIR (default build/fuzz), --jobs N (compile).
 # Needs Debian clang-14 and libclang-rt-14-dev (the libFuzzer and sanitizer runtimes), and
-# libopencv-dev (cv::Point2d in the V2X types). Objects are rebuilt only when a source changed.
+# libopencv-dev (cv::Point2d in the V2X types) and libssl-dev (libcrypto: v2x/security). Objects
+# are rebuilt only when a source changed.
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -29,7 +30,7 @@ while [ $# -gt 0 ]; do
     *) TARGETS+=("$1"); shift ;;
   esac
 done
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(cam_decoder gn_btp cam_receiver denm_cpm)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(cam_decoder gn_btp cam_receiver denm_cpm certificate secured_data)
 
 CXX=${P2CWS_FUZZ_CXX:-clang++-14}
 command -v "$CXX" >/dev/null || {
@@ -39,10 +40,12 @@ SAN="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-fram
 CXXFLAGS="-std=c++17 -O1 -g $SAN -I$ROOT/src -I$ROOT/tests/v2x $OPENCV_CFLAGS"
 
 mkdir -p "$BUILD/obj"
-SOURCES=("$ROOT"/src/v2x/*.cpp "$ROOT/src/core/geo.cpp" "$ROOT/src/core/geometry2d.cpp"
-         "$ROOT/tests/v2x/fuzz/fuzz_entries.cpp")
+SOURCES=("$ROOT"/src/v2x/*.cpp "$ROOT"/src/v2x/security/*.cpp "$ROOT/src/core/geo.cpp"
+         "$ROOT/src/core/geometry2d.cpp" "$ROOT/tests/v2x/fuzz/fuzz_entries.cpp"
+         "$ROOT/tests/v2x/fuzz/fuzz_security_entries.cpp")
 # Any header change rebuilds everything (few files; simpler than dependency tracking).
-newest_header=$(ls -t "$ROOT"/src/v2x/*.h "$ROOT"/src/core/*.h "$ROOT"/tests/v2x/fuzz/*.h | head -1)
+newest_header=$(ls -t "$ROOT"/src/v2x/*.h "$ROOT"/src/v2x/security/*.h "$ROOT"/src/core/*.h \
+  "$ROOT"/tests/v2x/fuzz/*.h | head -1)
 stale=()
 for s in "${SOURCES[@]}"; do
   o="$BUILD/obj/$(basename "${s%.cpp}").o"
@@ -62,7 +65,7 @@ for t in "${TARGETS[@]}"; do
   [ -f "$src" ] || { echo "fuzz.sh: no target $t" >&2; exit 2; }
   bin="$BUILD/fuzz_$t"
   if [ ! -x "$bin" ] || [ "$src" -nt "$bin" ] || [ -n "$(find "${objs[@]}" -newer "$bin")" ]; then
-    $CXX $CXXFLAGS -fsanitize=fuzzer "$src" "${objs[@]}" -lopencv_core -o "$bin"
+    $CXX $CXXFLAGS -fsanitize=fuzzer "$src" "${objs[@]}" -lopencv_core -lcrypto -o "$bin"
   fi
   work="$BUILD/work/$t"
   crashes="$BUILD/crashes/$t"

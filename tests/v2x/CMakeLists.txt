@@ -38,3 +38,10 @@ p2cws_add_test(test_v2x_security_interop
   SOURCES test_security_interop.cpp
   LIBS p2cws_v2x_security)
 add_dependencies(test_v2x_security_interop p2cws)
+# Security fuzz entry points (certificate, secured_data): corpus + regressions replayed here;
+# tools/fuzz.sh runs the libFuzzer targets. v2x_make_security_corpus writes the seeds.
+p2cws_add_test(test_v2x_fuzz_security_corpus
+  SOURCES test_fuzz_security_corpus.cpp fuzz/fuzz_security_entries.cpp
+  LIBS p2cws_v2x_security)
+add_executable(v2x_make_security_corpus EXCLUDE_FROM_ALL fuzz/make_security_corpus.cpp)
+target_link_libraries(v2x_make_security_corpus PRIVATE p2cws_v2x_security)
