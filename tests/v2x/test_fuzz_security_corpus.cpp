@@ -41,8 +41,8 @@ size_t Replay(const std::string& target, void (*entry)(const uint8_t*, size_t)) 
 TEST(FuzzSecurityCorpus, Certificate) {
   EXPECT_GE(Replay("certificate", FuzzCertificate), 6u);
   // The seeds are what they claim: each parses.
-  for (const auto& f : fs::directory_iterator(fs::path(P2CWS_SOURCE_DIR) /
-                                              "tests/v2x/fuzz/corpus/certificate")) {
+  for (const auto& f :
+       fs::directory_iterator(fs::path(P2CWS_SOURCE_DIR) / "tests/v2x/fuzz/corpus/certificate")) {
     std::ifstream in(f.path(), std::ios::binary);
     const std::vector<uint8_t> b((std::istreambuf_iterator<char>(in)),
                                  std::istreambuf_iterator<char>());

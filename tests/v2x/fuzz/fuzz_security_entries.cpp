@@ -55,9 +55,8 @@ void SignedDataProperties(const uint8_t* data, size_t size) {
     const sec::SignedData s = sec::ParseSignedData(data, size);
     Check(Within(s.tbs_encoding, data, size), "tbs is a slice of the input");
     const std::vector<uint8_t> tbs = sec::EncodeToBeSignedData(s.payload, s.header);
-    const std::vector<uint8_t> re =
-        sec::EncodeSignedData(tbs, sec::SignedData::Signer::kDigest, s.signer_digest, {},
-                              s.signature);
+    const std::vector<uint8_t> re = sec::EncodeSignedData(tbs, sec::SignedData::Signer::kDigest,
+                                                          s.signer_digest, {}, s.signature);
     const sec::SignedData back = sec::ParseSignedData(re.data(), re.size());
     Check(back.payload == s.payload && back.header.psid == s.header.psid &&
               back.header.generation_time == s.header.generation_time &&
