@@ -29,7 +29,7 @@ while [ $# -gt 0 ]; do
     *) TARGETS+=("$1"); shift ;;
   esac
 done
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(cam_decoder gn_btp cam_receiver denm_cpm)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(cam_decoder gn_btp cam_receiver denm_cpm mapem_spatem)
 
 CXX=${P2CWS_FUZZ_CXX:-clang++-14}
 command -v "$CXX" >/dev/null || {

@@ -14,8 +14,7 @@ struct SiteArgs {
 };
 
 CommandRegistrar reg("site", [](CLI::App& app) {
-  auto* grp = app.add_subcommand("site", "Site files (docs/SITE.md)");
-  grp->require_subcommand(1);
+  auto* grp = SubcommandGroup(app, "site", "Site files (docs/SITE.md)");
   auto a = std::make_shared<SiteArgs>();
   auto* cmd = grp->add_subcommand(
       "check", "Validate a site file, print its contents and reprojection error, draw it");

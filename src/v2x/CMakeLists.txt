@@ -1,4 +1,4 @@
-# ETSI V2X messages (CAM / DENM / CPM, UPER), GeoNetworking + BTP-B framing, pcap, UDP, and the
+# ETSI V2X messages (CAM / DENM / CPM / MAPEM / SPATEM, UPER), GeoNetworking + BTP-B framing, pcap, UDP, and the
 # DENM / CPM policies; see docs/V2X.md. Depends on core only.
 add_library(p2cws_v2x
   cam.cpp
@@ -11,7 +11,11 @@ add_library(p2cws_v2x
   inputs.cpp
   its_container.cpp
   its_time.cpp
+  mapem.cpp
+  mapem_site.cpp
   pcap.cpp
+  signal_phase.cpp
+  signal_receiver.cpp
   transmitter.cpp
   udp.cpp
   uper.cpp

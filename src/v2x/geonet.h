@@ -28,6 +28,8 @@ namespace p2cws::v2x {
 
 constexpr uint16_t kBtpPortCam = 2001;
 constexpr uint16_t kBtpPortDenm = 2002;
+constexpr uint16_t kBtpPortMapem = 2003;   // TS 103 248: MAPEM
+constexpr uint16_t kBtpPortSpatem = 2004;  // TS 103 248: SPATEM
 constexpr uint16_t kBtpPortCpm = 2009;
 constexpr uint16_t kEtherTypeGeoNetworking = 0x8947;
 constexpr size_t kGnShbBtpHeaderBytes = 4 + 8 + 28 + 4;
@@ -53,8 +55,9 @@ class GnError : public core::Error {
 };
 
 // Traffic class IDs of the common header (TC ID -> ITS-G5 access category, EN 302 663).
-constexpr uint8_t kTrafficClassDenm = 0;  // highest priority (AC_VO): safety warnings
-constexpr uint8_t kTrafficClassCpm = 2;   // as CAM
+constexpr uint8_t kTrafficClassDenm = 0;     // highest priority (AC_VO): safety warnings
+constexpr uint8_t kTrafficClassCpm = 2;      // as CAM
+constexpr uint8_t kTrafficClassMapSpat = 2;  // MAPEM / SPATEM: as CAM
 
 struct GnConfig {
   uint8_t station_type = 15;  // ITS station type in the GN address (5 bits; the next 10 are 0)

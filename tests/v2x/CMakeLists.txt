@@ -27,3 +27,12 @@ if(P2CWS_FUZZ_CXX AND P2CWS_FUZZ_SMOKE)
             --build-dir ${CMAKE_BINARY_DIR}/fuzz)
   set_tests_properties(v2x_fuzz_smoke PROPERTIES LABELS fuzz TIMEOUT 900)
 endif()
+
+# MAPEM / SPATEM (docs/V2X.md): codec, phase prediction, `site from-mapem` (yaml-cpp reads the
+# written site back); the tshark interop test skips without tshark like test_v2x_tshark.
+p2cws_add_test(test_v2x_mapem
+  SOURCES test_mapem.cpp
+  LIBS p2cws_v2x yaml-cpp)
+p2cws_add_test(test_v2x_mapem_tshark
+  SOURCES test_mapem_tshark.cpp
+  LIBS p2cws_v2x)

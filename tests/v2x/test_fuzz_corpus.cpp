@@ -37,6 +37,7 @@ TEST(FuzzCorpus, CamDecoder) { EXPECT_GT(Replay("cam_decoder", FuzzCamDecoder), 
 TEST(FuzzCorpus, GnBtp) { EXPECT_GT(Replay("gn_btp", FuzzGnBtp), 5u); }
 TEST(FuzzCorpus, CamReceiver) { EXPECT_GT(Replay("cam_receiver", FuzzCamReceiver), 5u); }
 TEST(FuzzCorpus, DenmCpm) { EXPECT_GT(Replay("denm_cpm", FuzzDenmCpmDecoders), 5u); }
+TEST(FuzzCorpus, MapemSpatem) { EXPECT_GE(Replay("mapem_spatem", FuzzMapemSpatemDecoders), 5u); }
 
 }  // namespace
 }  // namespace p2cws::v2x::fuzz

@@ -10,6 +10,9 @@
 #include "v2x/cpm.h"
 #include "v2x/denm.h"
 #include "v2x/geonet.h"
+#include "v2x/mapem.h"
+#include "v2x/mapem_site.h"
+#include "v2x/signal_phase.h"
 
 namespace p2cws::v2x::fuzz {
 
@@ -50,6 +53,33 @@ void FuzzCamDecoder(const uint8_t* data, size_t size) {
 void FuzzDenmCpmDecoders(const uint8_t* data, size_t size) {
   RoundTripProperty<Denm>(data, size, EncodeDenm, DecodeDenm, "DENM re-encodes identically");
   RoundTripProperty<Cpm>(data, size, EncodeCpm, DecodeCpm, "CPM re-encodes identically");
+}
+
+void FuzzMapemSpatemDecoders(const uint8_t* data, size_t size) {
+  RoundTripProperty<Mapem>(data, size, EncodeMapem, DecodeMapem, "MAPEM re-encodes identically");
+  RoundTripProperty<Spatem>(data, size, EncodeSpatem, DecodeSpatem,
+                            "SPATEM re-encodes identically");
+  try {
+    const Mapem m = DecodeMapem(data, size);
+    try {
+      const SiteFromMapem s = BuildSiteFromMapem(m, "fuzz");
+      for (const SiteLaneFromMapem& l : s.lanes) {
+        Check(l.centerline_m.size() >= 2, "a site lane has two points");
+        for (const cv::Point2d& p : l.centerline_m) {
+          Check(std::isfinite(p.x) && std::isfinite(p.y), "finite lane points");
+        }
+      }
+    } catch (const core::Error&) {
+    }
+  } catch (const UperError&) {
+  }
+  try {
+    const Spatem s = DecodeSpatem(data, size);
+    for (const SignalGroupState& g : PredictSignalPhases(s.spat, 1700000000000000, 0.0)) {
+      Check(!g.min_end_s || std::abs(*g.min_end_s) <= 1800.0, "phase end within half an hour");
+    }
+  } catch (const UperError&) {
+  }
 }
 
 void FuzzGnBtp(const uint8_t* data, size_t size) {

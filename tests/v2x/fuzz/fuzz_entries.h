@@ -15,5 +15,7 @@ void FuzzCamDecoder(const uint8_t* data, size_t size);       // DecodeCam on a r
 void FuzzGnBtp(const uint8_t* data, size_t size);            // GN/BTP parser (raw and Ethernet)
 void FuzzCamReceiver(const uint8_t* data, size_t size);      // the whole receive path
 void FuzzDenmCpmDecoders(const uint8_t* data, size_t size);  // DecodeDenm / DecodeCpm
+// DecodeMapem / DecodeSpatem, the phase prediction and the MAPEM -> site conversion.
+void FuzzMapemSpatemDecoders(const uint8_t* data, size_t size);
 
 }  // namespace p2cws::v2x::fuzz

@@ -9,8 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "mapem_samples.h"
 #include "v2x/cpm.h"
 #include "v2x/denm.h"
+#include "v2x/mapem.h"
 #include "v2x/transmitter.h"
 #include "v2x_samples.h"
 
@@ -128,6 +130,26 @@ int main(int argc, char** argv) {
       const GnBtpPacket pkt = ParseGnBtp(m.gn_packet.data(), m.gn_packet.size());
       Put("denm_cpm", name, std::vector<uint8_t>(pkt.payload, pkt.payload + pkt.payload_size));
     }
+  }
+  // MAPEM / SPATEM: the samples, the smallest ones, and every optional component we model.
+  std::vector<std::vector<uint8_t>> maps;
+  maps.push_back(EncodeMapem(SampleIntersectionMapem()));
+  maps.push_back(EncodeMapem(EveryComponentMapem()));
+  Mapem bare;
+  maps.push_back(EncodeMapem(bare));
+  std::vector<std::vector<uint8_t>> spats;
+  spats.push_back(EncodeSpatem(SampleSpatem()));
+  spats.push_back(EncodeSpatem(EveryComponentSpatem()));
+  for (size_t i = 0; i < maps.size(); ++i) {
+    Put("mapem_spatem", "mapem_" + std::to_string(i), maps[i]);
+    Put("gn_btp", "mapem_" + std::to_string(i),
+        BuildShbBtpB(cfg.gn, {}, 627084805000, kBtpPortMapem, maps[i], kTrafficClassMapSpat, 1000));
+  }
+  for (size_t i = 0; i < spats.size(); ++i) {
+    Put("mapem_spatem", "spatem_" + std::to_string(i), spats[i]);
+    Put("gn_btp", "spatem_" + std::to_string(i),
+        BuildShbBtpB(cfg.gn, {}, 627084805000, kBtpPortSpatem, spats[i], kTrafficClassMapSpat,
+                     1000));
   }
   std::printf("corpus written to %s\n", g_root.c_str());
   return 0;
