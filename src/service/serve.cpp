@@ -22,6 +22,7 @@
 #include "service/cam_input.h"
 #include "service/instance_lock.h"
 #include "service/metrics.h"
+#include "service/signal_input.h"
 #include "site/site.h"
 
 namespace p2cws::service {
@@ -251,6 +252,7 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
   // V2X out (DENM per conflict, CPM of the camera's objects) and CAMs in.
   std::optional<runner::V2xSink> v2x;
   std::unique_ptr<CamInput> cams;
+  std::unique_ptr<SignalInput> signals;  // latest SignalGroupState per group (lead: to the engine)
   if (c.v2x_enabled) {
     if (!site || !site->reference)
       throw core::Error(c.path + ": v2x: needs `site:` with a reference_position (docs/SITE.md)");
@@ -261,6 +263,9 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
       spdlog::warn("serve: v2x: the clock is not marked synchronised: no DENM/CPM is sent");
     if (c.cam_listen_port > 0)
       cams = std::make_unique<CamInput>(c.cam_bind, c.cam_listen_port, *site->reference, &reports);
+    if (c.mapem_listen_port > 0 || c.spatem_listen_port > 0)
+      signals =
+          std::make_unique<SignalInput>(c.cam_bind, c.mapem_listen_port, c.spatem_listen_port);
   }
   std::unique_ptr<MqttLink> link;
   if (c.mqtt_enabled) {
@@ -286,6 +291,7 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
                     reports.NumVehicles(), live_ptr ? live_ptr->Emitted() : 0);
     if (r->Pipeline()) text += PipelineMetricsText(r->PipelineStatsNow());
     if (cams) text += cams->MetricsText();
+    if (signals) text += signals->MetricsText();
     return text;
   };
   if (c.http_enabled) {
@@ -351,6 +357,15 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
   }
   json summary = runner->Summary();
   summary["stop_reason"] = reason;
+  if (signals) {
+    signals->Stop();
+    const v2x::SignalReceiverStats ss = signals->Stats();
+    summary["mapem_spatem"] = {{"received", ss.received},
+                               {"mapem_accepted", ss.mapem_accepted},
+                               {"spatem_accepted", ss.spatem_accepted},
+                               {"rejected", ss.rejected_total()},
+                               {"signal_groups", signals->Latest().size()}};
+  }
   summary["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   AddServiceSummary(*runner, mqtt_stats, reports.Stats(), live.Emitted(), &summary);
   if (v2x) spdlog::info("serve: v2x {}", summary["v2x"].dump());

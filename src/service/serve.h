@@ -63,6 +63,10 @@ struct ServeConfig {
   bool v2x_clock_synchronised = false;  // `clock: synchronised` only on a disciplined clock
   int cam_listen_port = 0;              // 0: no CAM input
   std::string cam_bind = "127.0.0.1";
+  // MAPEM / SPATEM in (GN/BTP over UDP, bound on cam_bind): 0 = off; the same port for both is
+  // one socket, the BTP destination port (2003 / 2004) tells them apart.
+  int mapem_listen_port = 0;
+  int spatem_listen_port = 0;
   // `record:` the files of `p2cws run` (runner/sinks.h: frames.jsonl, features.csv,
   // events.jsonl, summary.json; annotated.mp4 with video: true), written by the same sinks.
   std::string record_dir;  // "": none

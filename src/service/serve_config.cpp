@@ -221,7 +221,7 @@ void LoadV2x(const Section& top, const std::string& path, ServeConfig* cp) {
   ServeConfig& c = *cp;
   const Section v2 = top.Sub("v2x");
   v2.CheckKeys({"enabled", "forward_host", "forward_port", "station_id", "clock", "pcap",
-                "cam_listen_port", "cam_bind"});
+                "cam_listen_port", "cam_bind", "mapem_listen_port", "spatem_listen_port"});
   c.v2x_enabled = static_cast<bool>(top.node["v2x"]);
   v2.Get("enabled", &c.v2x_enabled);
   v2.Get("forward_host", &c.v2x.udp_host);
@@ -241,6 +241,12 @@ void LoadV2x(const Section& top, const std::string& path, ServeConfig* cp) {
   if (c.cam_listen_port < 0 || c.cam_listen_port > 65535)
     v2.Fail("cam_listen_port", "must be in [0, 65535]");
   v2.Get("cam_bind", &c.cam_bind);
+  v2.Get("mapem_listen_port", &c.mapem_listen_port);
+  if (c.mapem_listen_port < 0 || c.mapem_listen_port > 65535)
+    v2.Fail("mapem_listen_port", "must be in [0, 65535]");
+  v2.Get("spatem_listen_port", &c.spatem_listen_port);
+  if (c.spatem_listen_port < 0 || c.spatem_listen_port > 65535)
+    v2.Fail("spatem_listen_port", "must be in [0, 65535]");
   if (c.v2x_enabled && c.v2x.udp_host.empty() && c.v2x.pcap.empty())
     v2.Fail("forward_host", "give forward_host/forward_port or pcap (where the messages go)");
 }
