@@ -73,6 +73,8 @@ v2x:                              # ETSI DENM/CPM out, CAM in (docs/V2X.md); nee
   station_id: 1                   # this RSU's ITS station id
   clock: unsynchronised           # synchronised only when GNSS/PTP disciplines the clock; else nothing is sent
   cam_listen_port: 0              # > 0: receive CAMs here (they join the vehicle reports)
+  mapem_listen_port: 0            # > 0: receive MAPEMs here (BTP port 2003)
+  spatem_listen_port: 0           # > 0: SPATEMs (BTP 2004); = mapem_listen_port: one socket
   cam_bind: 127.0.0.1
 
 vehicle_reports:                  # OBU reports on p2cws/<rsu_id>/vehicle_reports (docs/MQTT.md)

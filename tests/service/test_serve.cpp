@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "../v2x/mapem_samples.h"
 #include "../v2x/v2x_samples.h"
 #include "common/mqtt_test_util.h"
 #include "common/rtsp_test_util.h"
@@ -193,6 +194,8 @@ TEST(Serve, ConfigErrorsNameFileAndKeyAndExit2) {
            {"source: {uri: demo}\nv2x: {station_id: 5}\n", "v2x.forward_host: give forward_host"},
            {"source: {uri: demo}\nv2x: {pcap: a.pcap, cam_listen_port: 70000}\n",
             "v2x.cam_listen_port: must be in [0, 65535]"},
+           {"source: {uri: demo}\nv2x: {pcap: a.pcap, spatem_listen_port: -1}\n",
+            "v2x.spatem_listen_port: must be in [0, 65535]"},
            {"source: {uri: demo}\nruntime: {pipeline_threads: 3}\n",
             "runtime.pipeline_threads: must be 1 or 2"},
        }) {
@@ -386,6 +389,52 @@ TEST(Serve, CamsOverUdpBecomeVehiclesOnTheObjectList) {
   EXPECT_LE(x["cam_reports_accepted"].get<int>(), x["cam_accepted"].get<int>()) << x.dump();
   EXPECT_GE(x["cam_reports_accepted"].get<int>(), 6) << x.dump();
   EXPECT_EQ(summary["vehicle_reports"]["accepted"], x["cam_reports_accepted"]) << summary.dump();
+}
+
+// MAPEM and SPATEM on one UDP port (the BTP port tells them apart): the service decodes both,
+// counts a garbage datagram and a SPATEM sent to the MAPEM's BTP port as rejected, and reports
+// the counts and the signal groups it holds in the summary.
+TEST(Serve, MapemAndSpatemOverOneUdpPortAreDecodedAndBadOnesCounted) {
+  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  ASSERT_NE(std::getenv("P2CWS_BIN"), nullptr) << "run through ctest";
+  const std::string src = P2CWS_SOURCE_DIR;
+  const int port = FreeUdpPort();
+  const std::string dir = ::testing::TempDir();
+  const std::string cfg = dir + "/serve-spat.yaml";
+  std::ofstream(cfg) << "rsu_id: serve-spat\n"
+                     << "source: {uri: demo, loop: true, realtime: true}\n"
+                     << "site: " << src << "/sites/vtest.yaml\n"
+                     << "pipeline: {enabled: false}\nhttp: {enabled: false}\n"
+                     << "v2x: {pcap: " << dir << "/serve-spat.pcap, mapem_listen_port: " << port
+                     << ", spatem_listen_port: " << port << "}\n";
+  ServeProcess serve;
+  serve.Start(cfg);
+  v2x::UdpSender tx("127.0.0.1", static_cast<uint16_t>(port));
+  auto framed = [](uint16_t btp, const std::vector<uint8_t>& pdu) {
+    return v2x::BuildShbBtpB(v2x::GnConfig{}, {}, 1, btp, pdu, v2x::kTrafficClassMapSpat, 1000);
+  };
+  v2x::Spatem spat = v2x::testing::SampleSpatem();
+  spat.spat.intersections[0].moy.reset();  // no TLC clock: no freshness check against ours
+  // Start-up takes a moment: send the MAPEM / SPATEM pair every 200 ms for 4 s, then the bad ones.
+  for (int i = 0; i < 20; ++i) {
+    tx.Send(framed(v2x::kBtpPortMapem, v2x::EncodeMapem(v2x::testing::SampleIntersectionMapem())));
+    tx.Send(framed(v2x::kBtpPortSpatem, v2x::EncodeSpatem(spat)));
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  tx.Send(std::vector<uint8_t>(40, 0xAB));
+  tx.Send(framed(v2x::kBtpPortMapem, v2x::EncodeSpatem(spat)));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(serve.Signal(SIGTERM), 0);
+  std::ifstream out(serve.out_path);
+  const json summary = json::parse(out);
+  const json& m = summary["mapem_spatem"];
+  EXPECT_EQ(m["rejected"], 2) << m.dump();
+  EXPECT_GE(m["mapem_accepted"].get<int>(), 1) << m.dump();
+  EXPECT_GE(m["spatem_accepted"].get<int>(), 1) << m.dump();
+  EXPECT_EQ(m["received"].get<int>(),
+            m["mapem_accepted"].get<int>() + m["spatem_accepted"].get<int>() + 2)
+      << m.dump();
+  EXPECT_EQ(m["signal_groups"], 4) << m.dump();
 }
 
 }  // namespace

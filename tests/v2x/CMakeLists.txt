@@ -28,11 +28,12 @@ if(P2CWS_FUZZ_CXX AND P2CWS_FUZZ_SMOKE)
   set_tests_properties(v2x_fuzz_smoke PROPERTIES LABELS fuzz TIMEOUT 900)
 endif()
 
-# MAPEM / SPATEM (docs/V2X.md): codec, phase prediction, `site from-mapem` (yaml-cpp reads the
-# written site back); the tshark interop test skips without tshark like test_v2x_tshark.
+# MAPEM / SPATEM (docs/V2X.md): codec, phase prediction, receiver, `site from-mapem` (yaml-cpp
+# reads the written site back); the tshark interop test skips without tshark like test_v2x_tshark.
 p2cws_add_test(test_v2x_mapem
   SOURCES test_mapem.cpp
   LIBS p2cws_v2x yaml-cpp)
+add_dependencies(test_v2x_mapem p2cws)  # `p2cws site from-mapem` end to end
 p2cws_add_test(test_v2x_mapem_tshark
   SOURCES test_mapem_tshark.cpp
   LIBS p2cws_v2x)

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/run_cli.h"
+#include "common/test_paths.h"
 #include "mapem_samples.h"
 #include "v2x/geonet.h"
 #include "v2x/mapem_site.h"
@@ -96,33 +98,48 @@ TEST(MapemKnownAnswer, MinimalMapem) {
   g.lanes = {l};
   m.map.intersections = {g};
   const std::vector<uint8_t> expected = Pack({
-      {2, 8},           {5, 8},     {1, 32},  // ItsPduHeader, messageID 5 (mapem)
-      {0, 1},                                 // MapData extension bit
-      {0x10, 8},                    // presence: timeStamp layerType layerID intersections(1) ...
-      {0, 7},                       // msgIssueRevision 0
-      {0, 5},                       // intersections SIZE(1..32): 1
-      {0, 1},           {0x08, 5},  // IntersectionGeometry ext; name, laneWidth(1), speed, preempt,
-                                    // reg
-      {0, 1},           {1, 16},    // id: no region, 1
-      {0, 7},                       // revision
-      {0, 1},           {0, 2},     // Position3D ext; elevation, regional absent
-      {900000000, 31},              // lat 0 in (-900000000..900000001)
-      {1800000000, 32},             // long 0 in (-1800000000..1800000001)
-      {350, 15},                    // laneWidth (0..32767)
-      {0, 8},                       // laneSet SIZE(1..255): 1
-      {0, 1},           {0, 7},     // GenericLane ext; seven optional components absent
-      {1, 8},                       // laneID
-      {0, 1},                       // LaneAttributes.regional absent
-      {2, 2},                       // directionalUse: ingressPath (bit 0) -> "10"
-      {0, 10},                      // sharedWith
-      {0, 1},           {0, 3},     // LaneTypeAttributes ext bit, vehicle (0 of 8)
-      {0, 1},           {0, 8},     // LaneAttributes-Vehicle SIZE(8, ...): root, 8 bits
-      {0, 1},           {0, 1},     // NodeListXY ext bit, nodes (0 of 2)
-      {0, 6},                       // NodeSetXY SIZE(2..63): 2 -> 0
-      {0, 1},           {0, 1},     {0, 3},  // NodeXY ext, attributes absent, node-XY1
-      {612, 10},        {462, 10},           // x 100, y -50 in Offset-B10 (-512..511)
-      {0, 1},           {0, 1},     {1, 3},  // NodeXY ext, attributes absent, node-XY2
-      {24, 11},         {1024, 11},          // x -1000, y 0 in Offset-B11 (-1024..1023)
+      {2, 8},
+      {5, 8},
+      {1, 32},    // ItsPduHeader, messageID 5 (mapem)
+      {0, 1},     // MapData extension bit
+      {0x10, 8},  // presence: timeStamp layerType layerID intersections(1) ...
+      {0, 7},     // msgIssueRevision 0
+      {0, 5},     // intersections SIZE(1..32): 1
+      {0, 1},
+      {0x08, 5},  // IntersectionGeometry ext; name, laneWidth(1), speed, preempt,
+                  // reg
+      {0, 1},
+      {1, 16},  // id: no region, 1
+      {0, 7},   // revision
+      {0, 1},
+      {0, 2},            // Position3D ext; elevation, regional absent
+      {900000000, 31},   // lat 0 in (-900000000..900000001)
+      {1800000000, 32},  // long 0 in (-1800000000..1800000001)
+      {350, 15},         // laneWidth (0..32767)
+      {0, 8},            // laneSet SIZE(1..255): 1
+      {0, 1},
+      {0, 7},   // GenericLane ext; seven optional components absent
+      {1, 8},   // laneID
+      {0, 1},   // LaneAttributes.regional absent
+      {2, 2},   // directionalUse: ingressPath (bit 0) -> "10"
+      {0, 10},  // sharedWith
+      {0, 1},
+      {0, 3},  // LaneTypeAttributes ext bit, vehicle (0 of 8)
+      {0, 1},
+      {0, 8},  // LaneAttributes-Vehicle SIZE(8, ...): root, 8 bits
+      {0, 1},
+      {0, 1},  // NodeListXY ext bit, nodes (0 of 2)
+      {0, 6},  // NodeSetXY SIZE(2..63): 2 -> 0
+      {0, 1},
+      {0, 1},
+      {0, 3},  // NodeXY ext, attributes absent, node-XY1
+      {612, 10},
+      {462, 10},  // x 100, y -50 in Offset-B10 (-512..511)
+      {0, 1},
+      {0, 1},
+      {1, 3},  // NodeXY ext, attributes absent, node-XY2
+      {24, 11},
+      {1024, 11},  // x -1000, y 0 in Offset-B11 (-1024..1023)
   });
   EXPECT_EQ(EncodeMapem(m), expected);
   const Mapem d = DecodeMapem(expected.data(), expected.size());
@@ -477,6 +494,30 @@ TEST(SiteFromMapem, ErrorsNameTheFileAndTheDefect) {
   } catch (const core::Error& e) {
     EXPECT_NE(std::string(e.what()).find("x.mapem: no intersection 13"), std::string::npos);
   }
+}
+
+TEST(SiteFromMapem, TheCommandWritesTheSiteAndNamesTheFileOnError) {
+  P2CWS_REQUIRE_BINARY();
+  const std::string in = OutDir() + "/cli.mapem";
+  const std::string out = OutDir() + "/cli-site.yaml";
+  WriteBytes(in, EncodeMapem(SampleIntersectionMapem()));
+  std::filesystem::remove(out);
+  const auto r = p2cws::testing::RunP2cws(
+      "site from-mapem --mapem " + in + " --out " + out + " --image-size 1920 1080", true);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("intersection 12 (Marienplatz test): 8 lanes (3 connectors), 1 crosswalks, "
+                       "1 other lanes skipped"),
+            std::string::npos)
+      << r.out;
+  const YAML::Node y = YAML::LoadFile(out);
+  EXPECT_EQ(y["image_size_px"][1].as<int>(), 1080);
+  CheckSampleSite(y);
+  const std::string spat = OutDir() + "/cli-spat.bin";
+  WriteBytes(spat, EncodeSpatem(SampleSpatem()));
+  const auto bad =
+      p2cws::testing::RunP2cws("site from-mapem --mapem " + spat + " --out " + out, true);
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.out.find(spat + ": not a MAPEM"), std::string::npos) << bad.out;
 }
 
 // ---- receiving MAPEM / SPATEM -------------------------------------------------------------------
