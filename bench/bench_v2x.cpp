@@ -2,10 +2,14 @@
 // BM_GnParse (header parsing only) is the baseline the others are compared with in docs/V2X.md.
 #include <benchmark/benchmark.h>
 
+#include "../tests/v2x/mapem_samples.h"
 #include "../tests/v2x/v2x_samples.h"
 #include "v2x/cam.h"
 #include "v2x/cam_receiver.h"
 #include "v2x/cpm.h"
+#include "v2x/mapem.h"
+#include "v2x/mapem_site.h"
+#include "v2x/signal_receiver.h"
 #include "v2x/transmitter.h"
 
 namespace {
@@ -39,6 +43,34 @@ void BM_DecodeCamKitchenSink(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_DecodeCamKitchenSink);
+
+void BM_DecodeMapemSample(benchmark::State& state) {
+  const std::vector<uint8_t> pdu = EncodeMapem(SampleIntersectionMapem());
+  for (auto _ : state) benchmark::DoNotOptimize(DecodeMapem(pdu.data(), pdu.size()));
+  state.SetItemsProcessed(state.iterations());
+  state.counters["octets"] = static_cast<double>(pdu.size());
+}
+BENCHMARK(BM_DecodeMapemSample);
+
+void BM_SpatemReceive(benchmark::State& state) {
+  // Parse, decode, freshness, phase prediction and the per-group update of one SPATEM datagram.
+  Spatem s = SampleSpatem();
+  s.spat.intersections[0].moy.reset();
+  const std::vector<uint8_t> d =
+      BuildShbBtpB(GnConfig{}, {}, 1, kBtpPortSpatem, EncodeSpatem(s), kTrafficClassMapSpat, 1000);
+  SignalReceiver rx;
+  for (auto _ : state) benchmark::DoNotOptimize(rx.Receive(d.data(), d.size(), kTestEpochUs, 0));
+  state.SetItemsProcessed(state.iterations());
+  state.counters["octets"] = static_cast<double>(d.size());
+}
+BENCHMARK(BM_SpatemReceive);
+
+void BM_SiteFromMapem(benchmark::State& state) {
+  const Mapem m = SampleIntersectionMapem();
+  for (auto _ : state) benchmark::DoNotOptimize(BuildSiteFromMapem(m, "bench"));
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_SiteFromMapem);
 
 void BM_CamReceiver(benchmark::State& state) {
   // 100 cars driving east at 10 m/s, each sending 10 CAMs per second: 1000 CAMs/s, 20 s of

@@ -259,6 +259,11 @@ SiteFromMapem BuildSiteFromMapem(const Mapem& m, const std::string& what,
   for (const GenericLane& l : g->lanes) {
     const LaneGeometry& lg = geo[l.lane_id];
     const std::string k = where + " lane " + std::to_string(l.lane_id);
+    // The end segments give the lane's direction (stop line, connectors): they need a length.
+    const size_t n = lg.nodes.size();
+    if (lg.nodes[0] == lg.nodes[1] || lg.nodes[n - 2] == lg.nodes[n - 1]) {
+      throw core::Error(k + ": two consecutive nodes coincide at an end of the lane");
+    }
     if (l.attributes.type == LaneType::kCrosswalk) {
       SiteCrosswalkFromMapem cw;
       cw.id = "crosswalk-" + std::to_string(l.lane_id);
@@ -378,7 +383,7 @@ SiteFromMapem WriteSiteFromMapem(const std::string& mapem_path, const std::strin
                                  std::optional<int> intersection_id,
                                  const std::optional<std::pair<int, int>>& image_size) {
   const Mapem m = ReadMapemFile(mapem_path);
-  const SiteFromMapem s = BuildSiteFromMapem(m, mapem_path, intersection_id);
+  SiteFromMapem s = BuildSiteFromMapem(m, mapem_path, intersection_id);
   const std::string yaml = SiteYamlFromMapem(s, mapem_path, image_size);
   std::ofstream out(out_path);
   if (!out) throw core::Error(out_path + ": cannot create");

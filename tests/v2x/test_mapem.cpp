@@ -317,7 +317,7 @@ TEST(SignalPhase, MapsEveryPhaseState) {
 // ---- site from a MAPEM --------------------------------------------------------------------------
 
 std::string OutDir() {
-  const std::string dir = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out/mapem";
+  std::string dir = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out/mapem";
   std::filesystem::create_directories(dir);
   return dir;
 }
@@ -478,6 +478,13 @@ TEST(SiteFromMapem, ErrorsNameTheFileAndTheDefect) {
                       "the laneSet"),
             std::string::npos)
       << ErrorOf(dir + "/dangling.bin");
+  Mapem flat = SampleIntersectionMapem();
+  flat.map.intersections[0].lanes[1].nodes[1] = testing::Xy(0, 0);  // on top of node 0
+  WriteBytes(dir + "/flat.bin", EncodeMapem(flat));
+  EXPECT_NE(ErrorOf(dir + "/flat.bin")
+                .find("flat.bin: intersection 12 lane 2: two consecutive nodes coincide"),
+            std::string::npos)
+      << ErrorOf(dir + "/flat.bin");
   {
     PcapWriter pcap(dir + "/nomap.pcap");
     GnConfig gn;

@@ -22,7 +22,7 @@ using p2cws::testing::TsharkFields;
 std::string WriteMapSpatPcap() {
   const std::string dir = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out";
   std::filesystem::create_directories(dir);
-  const std::string path = dir + "/mapem_spatem.pcap";
+  std::string path = dir + "/mapem_spatem.pcap";
   GnConfig gn;
   GnPositionVector pv;
   pv.latitude = 481371540;
