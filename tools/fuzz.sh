@@ -30,7 +30,7 @@ while [ $# -gt 0 ]; do
     *) TARGETS+=("$1"); shift ;;
   esac
 done
-[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(cam_decoder gn_btp cam_receiver denm_cpm certificate secured_data)
+[ ${#TARGETS[@]} -gt 0 ] || TARGETS=(cam_decoder gn_btp cam_receiver denm_cpm certificate secured_data mapem_spatem)
 
 CXX=${P2CWS_FUZZ_CXX:-clang++-14}
 command -v "$CXX" >/dev/null || {

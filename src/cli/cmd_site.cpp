@@ -48,8 +48,7 @@ void PrintMultiCamera(const runner::SiteCheckRequest& r, const nlohmann::json& j
 }
 
 CommandRegistrar reg("site", [](CLI::App& app) {
-  auto* grp = app.add_subcommand("site", "Site files (docs/SITE.md)");
-  grp->require_subcommand(1);
+  auto* grp = SubcommandGroup(app, "site", "Site files (docs/SITE.md)");
   auto r = std::make_shared<runner::SiteCheckRequest>();
   auto json = std::make_shared<bool>(false);
   auto* cmd = grp->add_subcommand(

@@ -45,3 +45,12 @@ p2cws_add_test(test_v2x_fuzz_security_corpus
   LIBS p2cws_v2x_security)
 add_executable(v2x_make_security_corpus EXCLUDE_FROM_ALL fuzz/make_security_corpus.cpp)
 target_link_libraries(v2x_make_security_corpus PRIVATE p2cws_v2x_security)
+# MAPEM / SPATEM (docs/V2X.md): codec, phase prediction, receiver, `site from-mapem` (yaml-cpp
+# reads the written site back); the tshark interop test skips without tshark like test_v2x_tshark.
+p2cws_add_test(test_v2x_mapem
+  SOURCES test_mapem.cpp
+  LIBS p2cws_v2x yaml-cpp)
+add_dependencies(test_v2x_mapem p2cws)  # `p2cws site from-mapem` end to end
+p2cws_add_test(test_v2x_mapem_tshark
+  SOURCES test_mapem_tshark.cpp
+  LIBS p2cws_v2x)
