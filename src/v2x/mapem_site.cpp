@@ -153,6 +153,22 @@ Mapem ReadMapemFile(const std::string& path) {
   const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                                    std::istreambuf_iterator<char>());
   if (bytes.empty()) throw core::Error(path + ": empty file, not a MAPEM");
+  if (!IsPcap(bytes) && bytes[0] == 0x11) {
+    // A GeoNetworking packet (basic header version 1, next header 1: a saved UDP payload); a
+    // UPER MAPEM starts with protocolVersion 2 instead.
+    try {
+      const GnBtpPacket p = ParseGnBtp(bytes.data(), bytes.size());
+      if (p.destination_port != kBtpPortMapem) {
+        throw core::Error(path + ": a GeoNetworking packet to BTP port " +
+                          std::to_string(p.destination_port) + ", not a MAPEM (2003)");
+      }
+      return DecodeMapem(p.payload, p.payload_size);
+    } catch (const GnError& e) {
+      throw core::Error(path + ": not a MAPEM (nor a GeoNetworking packet: " + e.what() + ")");
+    } catch (const UperError& e) {
+      throw core::Error(path + ": " + Describe(e));
+    }
+  }
   if (!IsPcap(bytes)) {
     try {
       return DecodeMapem(bytes.data(), bytes.size());

@@ -61,8 +61,9 @@ struct SiteFromMapem {
   int skipped_lanes = 0;  // lanes of other types (bike lanes, sidewalks, medians, ...)
 };
 
-// The MAPEM in `path`: a UPER MAPEM, or a pcap of Ethernet / GeoNetworking / BTP-B packets (the
-// first packet to port 2003 that decodes). Throws core::Error naming the file.
+// The MAPEM in `path`: a UPER MAPEM, one GeoNetworking / BTP-B packet (a saved UDP payload), or
+// a pcap of Ethernet / GeoNetworking / BTP-B packets (the first packet to port 2003 that
+// decodes). Throws core::Error naming the file.
 Mapem ReadMapemFile(const std::string& path);
 
 // The site of one intersection (`intersection_id`, default the first). `what` names the source

@@ -421,6 +421,31 @@ TEST(SiteFromMapem, WritesLanesConnectorsStopLinesAndCrosswalksFromAUperFile) {
   CheckSampleSite(y);
 }
 
+TEST(SiteFromMapem, ReadsTheMapemFromOneGnBtpPacket) {
+  const std::string in = OutDir() + "/sample-mapem.gn";
+  const std::string out = OutDir() + "/sample-site-gn.yaml";
+  const std::vector<uint8_t> map = EncodeMapem(SampleIntersectionMapem());
+  WriteBytes(in, BuildShbBtpB(GnConfig{}, {}, 1, kBtpPortMapem, map, kTrafficClassMapSpat, 1000));
+  WriteSiteFromMapem(in, out, std::nullopt, std::nullopt);
+  CheckSampleSite(YAML::LoadFile(out));
+  const std::string spat = OutDir() + "/sample-spatem.gn";
+  WriteBytes(spat, BuildShbBtpB(GnConfig{}, {}, 1, kBtpPortSpatem, EncodeSpatem(SampleSpatem()),
+                                kTrafficClassMapSpat, 1000));
+  EXPECT_THROW(
+      {
+        try {
+          WriteSiteFromMapem(spat, out, std::nullopt, std::nullopt);
+        } catch (const core::Error& e) {
+          EXPECT_NE(std::string(e.what()).find("sample-spatem.gn: a GeoNetworking packet to BTP "
+                                               "port 2004, not a MAPEM (2003)"),
+                    std::string::npos)
+              << e.what();
+          throw;
+        }
+      },
+      core::Error);
+}
+
 TEST(SiteFromMapem, ReadsTheMapemFromAPcapOfGnBtpPackets) {
   const std::string in = OutDir() + "/sample-mapem.pcap";
   const std::string out = OutDir() + "/sample-site-pcap.yaml";
