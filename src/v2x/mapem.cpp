@@ -63,9 +63,16 @@ int ReadEnumRoot(BitReader& r, int root_count, const char* field) {
   return v;
 }
 
-// The regional component of a SEQUENCE: its presence bit must be 0.
-void RefuseRegional(bool present, const char* field) {
-  if (present) Unsupported(std::string(field) + ".regional (REG-EXT-ID-AND-TYPE)");
+// RegionalExtension ::= SEQUENCE {regionId RegionId (0..255), regExtValue <open type>}: the
+// value is an open type (X.691 11.2, a length and the octets), so an extension we do not know
+// (addGrpC, ...) is skipped whole. `SEQUENCE (SIZE(1..4)) OF RegionalExtension` is the list form.
+void SkipRegional(BitReader& r, const char* field) {
+  r.ReadConstrained(0, 255, field);
+  r.SkipOpenType(field);
+}
+void SkipRegionalList(BitReader& r, const char* field) {
+  const size_t n = r.ReadLength(1, 4, field);
+  for (size_t i = 0; i < n; ++i) SkipRegional(r, field);
 }
 
 // ---- MapData ------------------------------------------------------------------------------------
@@ -133,12 +140,12 @@ NodeXY ReadNode(BitReader& r) {
     bool opt[7];
     for (bool& b : opt) b = r.ReadBool(a);
     if (opt[3]) Unsupported("mapem.nodeAttributeSetXY.data");
-    RefuseRegional(opt[6], a);
     if (opt[0]) n.local_node = ReadEnumList(r, kNodeAttributeRoots, "mapem.localNode");
     if (opt[1]) n.disabled = ReadEnumList(r, kSegmentAttributeRoots, "mapem.disabled");
     if (opt[2]) n.enabled = ReadEnumList(r, kSegmentAttributeRoots, "mapem.enabled");
     if (opt[4]) n.d_width_cm = static_cast<int>(r.ReadConstrained(-512, 511, "mapem.dWidth"));
     if (opt[5]) n.d_elevation_cm = static_cast<int>(r.ReadConstrained(-512, 511, a));
+    if (opt[6]) SkipRegionalList(r, "mapem.nodeAttributeSetXY.regional");
     if (aext) r.SkipSequenceExtensions(a);
   }
   if (ext) r.SkipSequenceExtensions(f);
@@ -178,13 +185,14 @@ ComputedLane ReadComputed(BitReader& r) {
   ComputedLane c;
   const bool ext = r.ReadBool(f);
   const bool rot = r.ReadBool(f), sx = r.ReadBool(f), sy = r.ReadBool(f);
-  RefuseRegional(r.ReadBool(f), f);
+  const bool regional = r.ReadBool(f);
   c.reference_lane_id = static_cast<int>(r.ReadConstrained(0, 255, f));
   c.offset_x_cm = ReadDrivenOffset(r, "mapem.computedLane.offsetXaxis");
   c.offset_y_cm = ReadDrivenOffset(r, "mapem.computedLane.offsetYaxis");
   if (rot) c.rotate_xy = static_cast<int>(r.ReadConstrained(0, 28800, f));
   if (sx) c.scale_x = static_cast<int>(r.ReadConstrained(-2048, 2047, f));
   if (sy) c.scale_y = static_cast<int>(r.ReadConstrained(-2048, 2047, f));
+  if (regional) SkipRegionalList(r, "mapem.computedLane.regional");
   if (ext) r.SkipSequenceExtensions(f);
   return c;
 }
@@ -233,7 +241,7 @@ void WriteLaneAttributes(BitWriter& w, const LaneAttributes& a) {
 LaneAttributes ReadLaneAttributes(BitReader& r) {
   const char* f = "mapem.laneAttributes";
   LaneAttributes a;
-  RefuseRegional(r.ReadBool(f), f);
+  const bool regional = r.ReadBool(f);
   a.directional_use = static_cast<uint8_t>(ReadBitString(r, 2, "mapem.directionalUse"));
   a.shared_with = static_cast<uint16_t>(ReadBitString(r, 10, "mapem.sharedWith"));
   if (r.ReadBool("mapem.laneType")) Unsupported("mapem.laneType: extension alternative");
@@ -244,6 +252,7 @@ LaneAttributes ReadLaneAttributes(BitReader& r) {
   } else {
     a.type_bits = static_cast<uint16_t>(ReadBitString(r, 16, f));
   }
+  if (regional) SkipRegional(r, "mapem.laneAttributes.regional");
   return a;
 }
 
@@ -286,7 +295,6 @@ GenericLane ReadLane(BitReader& r) {
   const bool ext = r.ReadBool(f);
   bool opt[7];
   for (bool& b : opt) b = r.ReadBool(f);
-  RefuseRegional(opt[6], f);
   l.lane_id = static_cast<int>(r.ReadConstrained(0, 255, "mapem.laneID"));
   if (opt[0]) l.name = ReadName(r, "mapem.genericLane.name");
   if (opt[1]) l.ingress_approach = static_cast<int>(r.ReadConstrained(0, 15, f));
@@ -308,6 +316,7 @@ GenericLane ReadLane(BitReader& r) {
     l.overlays.resize(r.ReadLength(1, 5, "mapem.overlays"));
     for (int& id : l.overlays) id = static_cast<int>(r.ReadConstrained(0, 255, f));
   }
+  if (opt[6]) SkipRegionalList(r, "mapem.genericLane.regional");
   if (ext) r.SkipSequenceExtensions(f);
   return l;
 }
@@ -325,10 +334,11 @@ Position3D ReadPosition3D(BitReader& r) {
   Position3D p;
   const bool ext = r.ReadBool(f);
   const bool elev = r.ReadBool(f);
-  RefuseRegional(r.ReadBool(f), f);
+  const bool regional = r.ReadBool(f);
   p.latitude = static_cast<int32_t>(r.ReadConstrained(-900000000, 900000001, f));
   p.longitude = static_cast<int32_t>(r.ReadConstrained(-1800000000, 1800000001, f));
   if (elev) p.elevation_dm = static_cast<int>(r.ReadConstrained(-4096, 61439, f));
+  if (regional) SkipRegionalList(r, "mapem.refPoint.regional");
   if (ext) r.SkipSequenceExtensions(f);
   return p;
 }
@@ -364,7 +374,6 @@ IntersectionGeometry ReadIntersection(BitReader& r) {
   bool opt[5];
   for (bool& b : opt) b = r.ReadBool(f);
   if (opt[3]) Unsupported("mapem.preemptPriorityData");
-  RefuseRegional(opt[4], f);
   if (opt[0]) g.name = ReadName(r, "mapem.intersectionGeometry.name");
   g.id = ReadRef(r, "mapem.intersectionGeometry.id");
   g.revision = static_cast<int>(r.ReadConstrained(0, 127, "mapem.intersectionGeometry.revision"));
@@ -379,6 +388,7 @@ IntersectionGeometry ReadIntersection(BitReader& r) {
   }
   g.lanes.resize(r.ReadLength(1, 255, "mapem.laneSet"));
   for (GenericLane& l : g.lanes) l = ReadLane(r);
+  if (opt[4]) SkipRegionalList(r, "mapem.intersectionGeometry.regional");
   if (ext) r.SkipSequenceExtensions(f);
   return g;
 }
@@ -386,6 +396,40 @@ IntersectionGeometry ReadIntersection(BitReader& r) {
 constexpr int kLayerTypeRoots = 8;
 
 // ---- SPAT ---------------------------------------------------------------------------------------
+
+// Read and dropped (not modelled): AdvisorySpeedList and ManeuverAssistList (both SIZE(1..16)).
+void SkipAdvisorySpeeds(BitReader& r) {
+  const char* f = "spatem.speeds";
+  const size_t n = r.ReadLength(1, 16, f);
+  for (size_t i = 0; i < n; ++i) {
+    const bool ext = r.ReadBool(f);
+    bool opt[5];  // speed, confidence, distance, class, regional
+    for (bool& b : opt) b = r.ReadBool(f);
+    r.ReadEnum(4, true, f);                      // AdvisorySpeedType
+    if (opt[0]) r.ReadConstrained(0, 500, f);    // SpeedAdvice
+    if (opt[1]) r.ReadConstrained(0, 7, f);      // SAESpeedConfidence
+    if (opt[2]) r.ReadConstrained(0, 10000, f);  // ZoneLength
+    if (opt[3]) r.ReadConstrained(0, 255, f);    // RestrictionClassID
+    if (opt[4]) SkipRegionalList(r, f);
+    if (ext) r.SkipSequenceExtensions(f);
+  }
+}
+void SkipManeuverAssist(BitReader& r) {
+  const char* f = "spatem.maneuverAssistList";
+  const size_t n = r.ReadLength(1, 16, f);
+  for (size_t i = 0; i < n; ++i) {
+    const bool ext = r.ReadBool(f);
+    bool opt[5];  // queueLength, availableStorageLength, waitOnStop, pedBicycleDetect, regional
+    for (bool& b : opt) b = r.ReadBool(f);
+    r.ReadConstrained(0, 255, f);                // connectionID
+    if (opt[0]) r.ReadConstrained(0, 10000, f);  // ZoneLength
+    if (opt[1]) r.ReadConstrained(0, 10000, f);
+    if (opt[2]) r.ReadBool(f);
+    if (opt[3]) r.ReadBool(f);
+    if (opt[4]) SkipRegionalList(r, f);
+    if (ext) r.SkipSequenceExtensions(f);
+  }
+}
 
 void WriteTiming(BitWriter& w, const TimeChangeDetails& t) {
   // TimeChangeDetails: no extension marker, five presence bits.
@@ -437,8 +481,6 @@ MovementState ReadMovement(BitReader& r) {
   MovementState m;
   const bool ext = r.ReadBool(f);
   const bool name = r.ReadBool(f), assist = r.ReadBool(f), regional = r.ReadBool(f);
-  if (assist) Unsupported("spatem.movementState.maneuverAssistList");
-  RefuseRegional(regional, f);
   if (name) m.movement_name = ReadName(r, "spatem.movementName");
   m.signal_group = static_cast<int>(r.ReadConstrained(0, 255, "spatem.signalGroup"));
   m.events.resize(r.ReadLength(1, 16, "spatem.state-time-speed"));
@@ -446,12 +488,14 @@ MovementState ReadMovement(BitReader& r) {
     const char* g = "spatem.movementEvent";
     const bool eext = r.ReadBool(g);
     const bool timing = r.ReadBool(g), speeds = r.ReadBool(g), eregional = r.ReadBool(g);
-    if (speeds) Unsupported("spatem.movementEvent.speeds");
-    RefuseRegional(eregional, g);
     e.event_state = static_cast<MovementPhaseState>(r.ReadConstrained(0, 9, "spatem.eventState"));
     if (timing) e.timing = ReadTiming(r);
+    if (speeds) SkipAdvisorySpeeds(r);
+    if (eregional) SkipRegionalList(r, "spatem.movementEvent.regional");
     if (eext) r.SkipSequenceExtensions(g);
   }
+  if (assist) SkipManeuverAssist(r);
+  if (regional) SkipRegionalList(r, "spatem.movementState.regional");
   if (ext) r.SkipSequenceExtensions(f);
   return m;
 }
@@ -483,8 +527,7 @@ IntersectionState ReadIntersectionState(BitReader& r) {
   const bool ext = r.ReadBool(f);
   bool opt[6];
   for (bool& b : opt) b = r.ReadBool(f);
-  if (opt[4]) Unsupported("spatem.intersectionState.maneuverAssistList");
-  RefuseRegional(opt[5], f);
+
   if (opt[0]) s.name = ReadName(r, "spatem.intersectionState.name");
   s.id = ReadRef(r, "spatem.intersectionState.id");
   s.revision = static_cast<int>(r.ReadConstrained(0, 127, "spatem.revision"));
@@ -497,6 +540,8 @@ IntersectionState ReadIntersectionState(BitReader& r) {
   }
   s.states.resize(r.ReadLength(1, 255, "spatem.states"));
   for (MovementState& m : s.states) m = ReadMovement(r);
+  if (opt[4]) SkipManeuverAssist(r);
+  if (opt[5]) SkipRegionalList(r, "spatem.intersectionState.regional");
   if (ext) r.SkipSequenceExtensions(f);
   return s;
 }
@@ -573,7 +618,6 @@ Mapem DecodeMapem(const uint8_t* data, size_t size) {
   if (opt[4]) Unsupported("mapem.roadSegments");
   if (opt[5]) Unsupported("mapem.dataParameters");
   if (opt[6]) Unsupported("mapem.restrictionList");
-  RefuseRegional(opt[7], f);
   if (opt[0]) d.time_stamp = static_cast<int>(r.ReadConstrained(0, 527040, "mapem.timeStamp"));
   d.msg_issue_revision = static_cast<int>(r.ReadConstrained(0, 127, "mapem.msgIssueRevision"));
   if (opt[1]) d.layer_type = ReadEnumRoot(r, kLayerTypeRoots, "mapem.layerType");
@@ -582,6 +626,7 @@ Mapem DecodeMapem(const uint8_t* data, size_t size) {
     d.intersections.resize(r.ReadLength(1, 32, "mapem.intersections"));
     for (IntersectionGeometry& g : d.intersections) g = ReadIntersection(r);
   }
+  if (opt[7]) SkipRegionalList(r, "mapem.map.regional");
   if (ext) r.SkipSequenceExtensions(f);
   r.ExpectEnd("MAPEM");
   return m;
@@ -611,12 +656,12 @@ Spatem DecodeSpatem(const uint8_t* data, size_t size) {
   Spat& p = s.spat;
   const char* f = "spatem.spat";
   const bool ext = r.ReadBool(f);
-  const bool ts = r.ReadBool(f), name = r.ReadBool(f);
-  RefuseRegional(r.ReadBool(f), f);
+  const bool ts = r.ReadBool(f), name = r.ReadBool(f), regional = r.ReadBool(f);
   if (ts) p.time_stamp = static_cast<int>(r.ReadConstrained(0, 527040, "spatem.timeStamp"));
   if (name) p.name = ReadName(r, "spatem.name");
   p.intersections.resize(r.ReadLength(1, 32, "spatem.intersections"));
   for (IntersectionState& i : p.intersections) i = ReadIntersectionState(r);
+  if (regional) SkipRegionalList(r, "spatem.spat.regional");
   if (ext) r.SkipSequenceExtensions(f);
   r.ExpectEnd("SPATEM");
   return s;

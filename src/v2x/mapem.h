@@ -16,11 +16,13 @@
 //   SPAT: timeStamp, name, intersections. Per IntersectionState: name, id, revision, status, moy,
 //     timeStamp, enabledLanes, states. Per MovementState: movementName, signalGroup,
 //     state-time-speed; per MovementEvent: eventState and timing (TimeChangeDetails).
-// Refused on decode with UperFailure::kUnsupported (valid, but not modelled): regional extensions
-// (REG-EXT-ID-AND-TYPE), roadSegments, dataParameters, restrictionList, preemptPriorityData,
-// node-LatLon offsets, NodeAttributeSetXY.data, maneuverAssistList, advisory speeds, extension
-// values of enumerations and extension alternatives of CHOICEs. Unknown extension additions of a
-// SEQUENCE are skipped (X.691 19.9), as the CAM / DENM / CPM decoders do.
+// Read and dropped: regional extensions (REG-EXT-ID-AND-TYPE, e.g. addGrpC: their values are
+// open types, skipped whole), SPAT advisory speeds and maneuverAssistList; so is every unknown
+// extension addition of a SEQUENCE (X.691 19.9), as the CAM / DENM / CPM decoders do. The encoder
+// sends none of them. Refused on decode with UperFailure::kUnsupported (valid, not modelled):
+// roadSegments, dataParameters, restrictionList, preemptPriorityData, node-LatLon and regional
+// node offsets, NodeAttributeSetXY.data, extension values of enumerations and extension
+// alternatives of CHOICEs.
 //
 // Node offsets are centimetres east (x) and north (y) of the previous node; the first node's of
 // the intersection's refPoint (J2735 NodeSetXY). TimeMark is tenths of a second within the UTC

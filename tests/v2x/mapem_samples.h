@@ -14,9 +14,59 @@
 // laneWidth 350 cm.
 #pragma once
 
+#include <utility>
+#include <vector>
+
 #include "v2x/mapem.h"
 
 namespace p2cws::v2x::testing {
+
+// Concatenates (value, bits) fields MSB first and pads with zeros to an octet: the layout of a
+// known-answer table below, nothing of the encoder's.
+inline std::vector<uint8_t> Pack(const std::vector<std::pair<uint64_t, int>>& fields) {
+  std::vector<uint8_t> out;
+  size_t bit = 0;
+  for (const auto& [v, n] : fields) {
+    for (int i = n - 1; i >= 0; --i) {
+      if (bit % 8 == 0) out.push_back(0);
+      if ((v >> i) & 1) out.back() |= static_cast<uint8_t>(0x80 >> (bit % 8));
+      ++bit;
+    }
+  }
+  return out;
+}
+
+// A SPATEM (intersection 12, signal group 1 protected green, minEndTime 8050, likelyTime 8075)
+// with a regional extension (addGrpC, regionId 3) on the SPAT and on the MovementState, an
+// advisory speed (greenwave, 139) and a maneuver assist entry (connection 9, queue 250 m), laid
+// out field by field: what our decoder must skip, and tshark must dissect.
+inline std::vector<uint8_t> SpatemWithExtrasPdu() {
+  return Pack(
+      {
+          {2, 8},    {4, 8},     {1, 32},  // ItsPduHeader
+          {0, 1},    {1, 3},               // SPAT: ext; timeStamp 0, name 0, regional 1
+          {0, 5},                          // intersections: 1
+          {0, 1},    {2, 6},  // IntersectionState: ext; ..., maneuverAssistList 1, regional 0
+          {0, 1},    {12, 16},   {1, 7},
+          {0, 16},   {0, 8},                  // id, revision, status, states: 1
+          {0, 1},    {1, 3},                  // MovementState: ext; name 0, assist 0, regional 1
+          {1, 8},    {0, 4},                  // signalGroup 1, state-time-speed: 1
+          {0, 1},    {6, 3},                  // MovementEvent: ext; timing 1, speeds 1, regional 0
+          {6, 4},                             // eventState
+          {4, 5},    {8050, 16}, {8075, 16},  // timing: likelyTime present
+          {0, 4},                             // speeds SIZE(1..16): 1
+          {0, 1},    {16, 5},  // AdvisorySpeed: ext; speed 1, confidence/distance/class/regional 0
+          {0, 1},    {1, 2},   // type: root, greenwave (1 of 4)
+          {139, 9},            // SpeedAdvice (0..500)
+          {0, 2},    {3, 8},     {1, 8},
+          {0xAB, 8},             // MovementState.regional: 1 item, addGrpC, 1 octet
+          {0, 4},                // maneuverAssistList: 1
+          {0, 1},    {16, 5},    // ConnectionManeuverAssist: ext; queueLength 1
+          {9, 8},    {250, 14},  // connectionID 9, queueLength 250 (ZoneLength 0..10000)
+          {0, 2},    {3, 8},     {2, 8},
+          {0xCD, 8}, {0xEF, 8},  // SPAT.regional: addGrpC, 2 octets
+      });
+}
 
 inline NodeXY Xy(int x_cm, int y_cm) {
   NodeXY n;

@@ -24,20 +24,7 @@ namespace {
 using testing::SampleIntersectionMapem;
 using testing::SampleSpatem;
 
-// Concatenates (value, bits) fields MSB first and pads with zeros to an octet: the layout of a
-// known-answer table below, nothing of the encoder's.
-std::vector<uint8_t> Pack(const std::vector<std::pair<uint64_t, int>>& fields) {
-  std::vector<uint8_t> out;
-  size_t bit = 0;
-  for (const auto& [v, n] : fields) {
-    for (int i = n - 1; i >= 0; --i) {
-      if (bit % 8 == 0) out.push_back(0);
-      if ((v >> i) & 1) out.back() |= static_cast<uint8_t>(0x80 >> (bit % 8));
-      ++bit;
-    }
-  }
-  return out;
-}
+using testing::Pack;
 
 // A SPATEM with one intersection and one movement, field by field (ETSI TS 103 301 SPATEM,
 // ISO TS 19091 DSRC; constrained whole numbers as value - lb in ceil(log2(range)) bits, X.691
@@ -81,6 +68,30 @@ TEST(MapemKnownAnswer, MinimalSpatem) {
   const Spatem d = DecodeSpatem(expected.data(), expected.size());
   ASSERT_EQ(d.spat.intersections.size(), 1u);
   EXPECT_EQ(d.spat.intersections[0].states[0].events[0].timing->likely_time, 8075);
+}
+
+// The same SPATEM as a European signal controller may send it: a regional extension (addGrpC,
+// regionId 3) on the SPAT and on the MovementState, an advisory speed (greenwave, 139) and a
+// maneuver assist entry. They are read and dropped: what remains is MinimalSpatem's message.
+TEST(MapemKnownAnswer, SpatemWithRegionalExtensionsAdvisorySpeedAndAssistDecodes) {
+  const std::vector<uint8_t> with_extras = testing::SpatemWithExtrasPdu();
+  const Spatem d = DecodeSpatem(with_extras.data(), with_extras.size());
+  Spatem plain;
+  plain.header = {2, kMessageIdSpatem, 1};
+  IntersectionState is;
+  is.id.id = 12;
+  is.revision = 1;
+  MovementState m;
+  m.signal_group = 1;
+  TimeChangeDetails t;
+  t.min_end_time = 8050;
+  t.likely_time = 8075;
+  m.events = {{MovementPhaseState::kProtectedMovementAllowed, t}};
+  is.states = {m};
+  plain.spat.intersections = {is};
+  EXPECT_EQ(EncodeSpatem(d), EncodeSpatem(plain));
+  // One octet short of the last open type: truncated, not misread.
+  EXPECT_THROW(DecodeSpatem(with_extras.data(), with_extras.size() - 1), UperError);
 }
 
 // A MAPEM with one intersection, one lane of two nodes (node-XY1 then node-XY2).
@@ -214,14 +225,15 @@ TEST(Mapem, RefusesOtherMessagesAndUnmodelledForms) {
     EXPECT_EQ(e.failure(), UperFailure::kConstraint);
     EXPECT_NE(std::string(e.what()).find("messageID 4"), std::string::npos) << e.what();
   }
-  // MapData with the regional presence bit set (bit 48 + 1 + 7 = the last presence bit).
+  // MapData with the roadSegments presence bit set (bit 48 + 1 + 4 = bit 53).
   std::vector<uint8_t> map = EncodeMapem(SampleIntersectionMapem());
-  map[7] |= 0x80 >> 0;  // bit 56: MapData's eighth presence bit (regional)
+  map[6] |= 0x80 >> 5;
   try {
     DecodeMapem(map.data(), map.size());
-    FAIL() << "regional extension accepted";
+    FAIL() << "roadSegments accepted";
   } catch (const UperError& e) {
     EXPECT_EQ(e.failure(), UperFailure::kUnsupported) << e.what();
+    EXPECT_NE(std::string(e.what()).find("roadSegments"), std::string::npos) << e.what();
   }
   // An eventState of 10 (MovementPhaseState has ten values and no extension marker).
   std::vector<uint8_t> bad = Pack({{2, 8},

@@ -152,5 +152,37 @@ TEST(MapemTshark, DissectsEveryOptionalComponentWithoutComplaint) {
   EXPECT_EQ(rows[1].at("dsrc.nextTime"), "36001,36001");
 }
 
+// The regional extensions, advisory speed and maneuver assist our decoder skips are where the
+// hand-made layout says: tshark finds them there, and the rest of the message as before.
+TEST(MapemTshark, DissectsTheHandMadeSpatemWithExtras) {
+  P2CWS_REQUIRE_TSHARK();
+  const std::string path = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out/spatem_extras.pcap";
+  GnConfig gn;
+  {
+    PcapWriter pcap(path);
+    pcap.Write(testing::kTestEpochUs, WrapEthernet(gn, BuildShbBtpB(gn, {}, 1, kBtpPortSpatem,
+                                                                    testing::SpatemWithExtrasPdu(),
+                                                                    kTrafficClassMapSpat, 1000)));
+  }
+  const auto rows =
+      TsharkFields(path, {"its.messageID", "dsrc.id", "dsrc.signalGroup", "dsrc.eventState",
+                          "dsrc.minEndTime", "dsrc.likelyTime", "dsrc.regionId", "dsrc.type",
+                          "dsrc.speed", "dsrc.connectionID", "dsrc.queueLength", "_ws.malformed"});
+  ASSERT_EQ(rows.size(), 1u);
+  const auto& r = rows[0];
+  EXPECT_EQ(r.at("_ws.malformed"), "");
+  EXPECT_EQ(r.at("its.messageID"), "4");
+  EXPECT_EQ(r.at("dsrc.id"), "12");
+  EXPECT_EQ(r.at("dsrc.signalGroup"), "1");
+  EXPECT_EQ(r.at("dsrc.eventState"), "6");
+  EXPECT_EQ(r.at("dsrc.minEndTime"), "8050");
+  EXPECT_EQ(r.at("dsrc.likelyTime"), "8075");
+  EXPECT_EQ(r.at("dsrc.regionId"), "3,3");
+  EXPECT_EQ(r.at("dsrc.type"), "1");
+  EXPECT_EQ(r.at("dsrc.speed"), "139");
+  EXPECT_EQ(r.at("dsrc.connectionID"), "9");
+  EXPECT_EQ(r.at("dsrc.queueLength"), "250");
+}
+
 }  // namespace
 }  // namespace p2cws::v2x

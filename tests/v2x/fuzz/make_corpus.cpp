@@ -145,6 +145,7 @@ int main(int argc, char** argv) {
     Put("gn_btp", "mapem_" + std::to_string(i),
         BuildShbBtpB(cfg.gn, {}, 627084805000, kBtpPortMapem, maps[i], kTrafficClassMapSpat, 1000));
   }
+  spats.push_back(SpatemWithExtrasPdu());  // regional extensions, advisory speed, assist
   for (size_t i = 0; i < spats.size(); ++i) {
     Put("mapem_spatem", "spatem_" + std::to_string(i), spats[i]);
     Put("gn_btp", "spatem_" + std::to_string(i),
