@@ -26,7 +26,8 @@ CommandRegistrar reg("site from-mapem", [](CLI::App& app) {
   cmd->add_option("--intersection", a->intersection,
                   "IntersectionID to take (default: the MAPEM's first intersection)");
   cmd->add_option("--image-size", a->image_size, "Camera frame size W H (image_size_px)")
-      ->expected(2);
+      ->expected(2)
+      ->check(CLI::Range(16, 16384));
   cmd->callback([a] {
     std::optional<std::pair<int, int>> size;
     if (a->image_size.size() == 2) size = std::make_pair(a->image_size[0], a->image_size[1]);

@@ -560,7 +560,7 @@ TEST(SiteFromMapem, TheCommandWritesTheSiteAndNamesTheFileOnError) {
   WriteBytes(spat, EncodeSpatem(SampleSpatem()));
   const auto bad =
       p2cws::testing::RunP2cws("site from-mapem --mapem " + spat + " --out " + out, true);
-  EXPECT_NE(bad.status, 0);
+  EXPECT_EQ(bad.status, 2);  // a user error (docs/TESTING.md exit-code contract)
   EXPECT_NE(bad.out.find(spat + ": not a MAPEM"), std::string::npos) << bad.out;
 }
 
