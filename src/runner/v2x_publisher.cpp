@@ -59,7 +59,11 @@ V2xPublisher::~V2xPublisher() = default;
 
 V2xSecurityOptions SecurityFromDir(const std::string& dir) {
   const v2x::sec::SecurityFiles f = v2x::sec::SecurityFilesInDir(dir);
-  return {f.certificate, f.key, f.trust};
+  V2xSecurityOptions o;
+  o.certificate = f.certificate;
+  o.key = f.key;
+  o.trust = f.trust;
+  return o;
 }
 
 void V2xPublisher::Tick(int64_t t_us, const std::vector<core::WarningEvent>& events,
@@ -106,6 +110,8 @@ void V2xPublisher::Tick(int64_t t_us, const std::vector<core::WarningEvent>& eve
     o.position_m = v.position_m;
     objs.push_back(o);
   }
+  const auto& request = options_.security.certificate_request;
+  if (signer_ && request && request->exchange(false)) signer_->RequestCertificate();
   out_->Deliver(tx_->Tick(utc, Clock(options_), hz, objs));
 }
 

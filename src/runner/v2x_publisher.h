@@ -10,6 +10,7 @@
 // Position: site metres (ENU) with the origin at `origin` (the site's reference_position).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -37,6 +38,9 @@ struct V2xSecurityOptions {
   std::string certificate;
   std::string key;
   std::vector<std::string> trust;
+  // Set from any thread (serve's CAM thread, when a station not heard before appears): the next
+  // CPM carries the full certificate instead of its digest, so the newcomer can verify it.
+  std::shared_ptr<std::atomic<bool>> certificate_request;
   bool enabled() const { return !certificate.empty() || !key.empty() || !trust.empty(); }
 };
 // `--security DIR` / `v2x.security.dir`: DIR/at.cert, DIR/at.key, trust DIR/root.cert, aa.cert.

@@ -12,8 +12,11 @@ namespace p2cws::service {
 
 CamInput::CamInput(const std::string& bind, int port, const core::GeoPosition& origin,
                    io::VehicleReportValidator* reports,
-                   std::unique_ptr<v2x::sec::SecuredReceiver> security)
-    : reports_(reports), security_(std::move(security)) {
+                   std::unique_ptr<v2x::sec::SecuredReceiver> security,
+                   std::function<void()> on_new_station)
+    : reports_(reports),
+      security_(std::move(security)),
+      on_new_station_(std::move(on_new_station)) {
   if (security_) security_live_ = std::make_unique<v2x::sec::SecurityStats>();
   socket_ = std::make_unique<v2x::UdpReceiver>(bind, port);
   receiver_ = std::make_unique<v2x::CamReceiver>(v2x::CamReceiverConfig{}, origin);
@@ -52,6 +55,12 @@ void CamInput::Loop() {
     }
     if (!res.report) continue;
     const v2x::VehicleReport& v = *res.report;
+    if (now_us - known_pruned_us_ > 1000000) {  // forget stations the receiver expired
+      known_stations_.clear();
+      for (const v2x::VehicleReport& a : receiver_->Active()) known_stations_.insert(a.station_id);
+      known_pruned_us_ = now_us;
+    }
+    if (known_stations_.insert(v.station_id).second && on_new_station_) on_new_station_();
     io::VehicleReport r;
     r.id = "its-" + std::to_string(v.station_id);
     r.t_s = static_cast<double>(v.t_us) / 1e6;

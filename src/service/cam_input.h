@@ -4,11 +4,13 @@
 #pragma once
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
+#include <unordered_set>
 
 #include "core/geo.h"
 #include "io/vehicle_report.h"
@@ -27,11 +29,14 @@ namespace p2cws::service {
 class CamInput {
  public:
   // Binds `bind:port` (core::Error when it cannot); `reports` must outlive this object.
+  // `on_new_station` (optional, called on the CAM thread): a CAM of a station not heard in
+  // the last second was accepted (the signer then sends its certificate with the next CPM).
   // `security` (optional): every datagram is verified first (IEEE 1609.2, v2x/security/
   // secured.h); what it refuses is counted by reason and never reaches the CAM decoder.
   CamInput(const std::string& bind, int port, const core::GeoPosition& origin,
            io::VehicleReportValidator* reports,
-           std::unique_ptr<v2x::sec::SecuredReceiver> security = nullptr);
+           std::unique_ptr<v2x::sec::SecuredReceiver> security = nullptr,
+           std::function<void()> on_new_station = {});
   ~CamInput();  // stops and joins the thread
   CamInput(const CamInput&) = delete;
   CamInput& operator=(const CamInput&) = delete;
@@ -49,6 +54,9 @@ class CamInput {
   io::VehicleReportValidator* reports_;
   std::unique_ptr<v2x::sec::SecuredReceiver> security_;
   std::unique_ptr<v2x::sec::SecurityStats> security_live_;  // guarded by live_mu_
+  std::function<void()> on_new_station_;
+  std::unordered_set<uint32_t> known_stations_;  // CAM thread only; rebuilt from Active()
+  int64_t known_pruned_us_ = 0;
   std::atomic<bool> stop_{false};
   std::atomic<int64_t> submitted_{0};
   mutable std::mutex live_mu_;

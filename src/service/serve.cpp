@@ -270,6 +270,7 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
       v2x::sec::SecuredReceiverConfig vc;
       vc.require_signed = c.v2x_require_signed;
       verifier = std::make_unique<v2x::sec::SecuredReceiver>(cred.trust, vc);
+      o.security.certificate_request = std::make_shared<std::atomic<bool>>(false);
     } else {
       spdlog::info("serve: v2x: unsigned (no v2x.security)");
     }
@@ -277,8 +278,11 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
     if (!c.v2x_clock_synchronised)
       spdlog::warn("serve: v2x: the clock is not marked synchronised: no DENM/CPM is sent");
     if (c.cam_listen_port > 0)
-      cams = std::make_unique<CamInput>(c.cam_bind, c.cam_listen_port, *site->reference, &reports,
-                                        std::move(verifier));
+      cams = std::make_unique<CamInput>(
+          c.cam_bind, c.cam_listen_port, *site->reference, &reports, std::move(verifier),
+          [request = o.security.certificate_request] {
+            if (request) *request = true;  // a newcomer: our next CPM carries the certificate
+          });
   }
   std::unique_ptr<MqttLink> link;
   if (c.mqtt_enabled) {

@@ -11,7 +11,12 @@
 #include "common/test_paths.h"
 #include "common/tshark.h"
 #include "core/paths.h"
+#include "core/system.h"
 #include "pipeline/pipeline.h"
+#include "runner/v2x_publisher.h"
+#include "v2x/pcap.h"
+#include "v2x/security/ieee1609.h"
+#include "v2x/security/pki.h"
 
 namespace p2cws::runner {
 using namespace p2cws::pipeline;  // NOLINT(google-build-using-namespace)
@@ -61,6 +66,57 @@ TEST(V2xOut, ScenarioBenchDenmsAndCpmsDecodeInTshark) {
     EXPECT_TRUE(terms.back()) << "actionID " << seq << " never terminated";
   }
   EXPECT_GT(cpms, 100);  // 10 Hz over every scenario with a pedestrian in view
+}
+
+// The publisher signing (V2xOutOptions::security): a pedestrian in view for 2.5 s at 10 Hz gives
+// CPMs signed by digest with the certificate once per second, and one more certificate right
+// after certificate_request was raised (what serve's CAM thread does when a new station
+// appears); the summary names the AT.
+TEST(V2xOut, PublisherSignsCpmsWithTheCertificateOncePerSecondAndOnRequest) {
+  const std::string dir = ::testing::TempDir() + "/v2x_pub_signed";
+  v2x::sec::TestPkiOptions po;
+  po.out_dir = dir + "/pki";
+  const v2x::sec::TestPkiResult pki = v2x::sec::CreateTestPki(po);
+  V2xOutOptions o;
+  o.pcap = dir + "/out.pcap";
+  o.origin = {48.137154, 11.576124, 520.0};
+  o.utc_start_us = core::UnixMicros();  // inside the AT's validity
+  o.security = SecurityFromDir(dir + "/pki");
+  o.security.certificate_request = std::make_shared<std::atomic<bool>>(false);
+  nlohmann::json stats;
+  {
+    V2xPublisher pub(o);
+    core::PedestrianResult p;
+    p.track_id = 1;
+    p.ground_m = cv::Point2d{3, 4};
+    for (int i = 0; i < 25; ++i) {
+      if (i == 14) *o.security.certificate_request = true;
+      p.t_us = i * 100000;
+      pub.Tick(i * 100000, {}, {p}, {});
+    }
+    stats = pub.Stats();
+  }
+  EXPECT_EQ(stats["security"].get<std::string>().rfind("signed (AT " + v2x::sec::Hex(pki.at_id), 0),
+            0u)
+      << stats.dump();
+  const auto records = v2x::ReadPcap(o.pcap);
+  ASSERT_GE(records.size(), 20u);
+  std::vector<size_t> with_certificate;
+  for (size_t i = 0; i < records.size(); ++i) {
+    const auto& f = records[i].frame;
+    ASSERT_EQ(f[14] & 0x0F, 2) << i;  // GN basic header: secured
+    const auto s = v2x::sec::ParseSignedData(f.data() + 18, f.size() - 18);
+    EXPECT_EQ(s.header.psid, 639u);
+    if (s.signer == v2x::sec::SignedData::Signer::kCertificate) with_certificate.push_back(i);
+  }
+  EXPECT_EQ(stats["signed"].get<size_t>(), records.size());
+  EXPECT_EQ(stats["signed_with_certificate"].get<size_t>(), with_certificate.size());
+  // CPMs every 100 ms from the first tick: the certificate at 0 and 1.0 s, on request at 1.4 s
+  // (which restarts the 1 s period), then 2.4 s.
+  ASSERT_GE(with_certificate.size(), 3u);
+  EXPECT_EQ(with_certificate[0], 0u);
+  EXPECT_EQ(records[with_certificate[1]].utc_us - records[0].utc_us, 1000000);
+  EXPECT_EQ(records[with_certificate[2]].utc_us - records[0].utc_us, 1400000);
 }
 
 // `p2cws serve` with `v2x:` on the demo (offline, deterministic): the live pipeline's conflicts
