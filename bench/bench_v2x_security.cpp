@@ -49,7 +49,7 @@ void BM_SignCpmDigest(benchmark::State& state) {
 BENCHMARK(BM_SignCpmDigest);
 
 void BM_SignDenmCertificate(benchmark::State& state) {
-  sec::Its1609Signer signer(Pki(), {520.0, 1000000});
+  sec::Its1609Signer signer(Pki(), {520.0, 1000000, true});
   const auto p = Plain(kBtpPortDenm, 80);
   size_t bytes = 0;
   for (auto _ : state) {
@@ -113,7 +113,7 @@ void BM_TransmitterTick5Conflicts(benchmark::State& state) {
   for (auto _ : state) {
     std::vector<HazardEvent> events(5);
     for (int i = 0; i < 5; ++i) {
-      events[i].conflict_id = static_cast<uint64_t>(i + 1);
+      events[i].conflict_id = static_cast<uint64_t>(i) + 1;
       events[i].kind = t == kTestEpochUs ? HazardEvent::Kind::kNew : HazardEvent::Kind::kUpdate;
       events[i].t_us = t;
       events[i].position_m = {2.0 * i, 3};

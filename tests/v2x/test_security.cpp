@@ -422,7 +422,7 @@ struct Station {
   std::unique_ptr<Its1609Signer> signer;
   explicit Station(const std::string& dir) {
     cred = std::make_shared<const Credentials>(Credentials::Load(SecurityFilesInDir(dir), kNowUs));
-    signer = std::make_unique<Its1609Signer>(cred, SignerConfig{520.0, 1000000});
+    signer = std::make_unique<Its1609Signer>(cred, SignerConfig{520.0, 1000000, true});
   }
 };
 
@@ -532,8 +532,13 @@ TEST(Secured, VerifierLearnsCertificatesAndRefusesEachDefect) {
   // A DENM signed as a CAM (psid 36 on port 2002).
   const Bytes wrong = sign(M::kCam, kNowUs, Packet(kBtpPortDenm));
   EXPECT_EQ(rx.Receive(wrong.data(), wrong.size(), kNowUs).reject, SecurityReject::kPsidMismatch);
-  // Generated after the AT expired (30 days).
-  const Bytes late = sign(M::kDenm, kPkiStartUs + 31 * 86400000000LL, Packet(kBtpPortDenm));
+  // Generated after the AT expired (30 days): our signer refuses; one that does not care
+  // produces what the receiver must refuse.
+  EXPECT_THROW(sign(M::kDenm, kPkiStartUs + 31 * 86400000000LL, Packet(kBtpPortDenm)),
+               core::Error);
+  Its1609Signer careless(st.cred, SignerConfig{0, 1000000, false});
+  const Bytes late =
+      careless.Secure(M::kDenm, kPkiStartUs + 31 * 86400000000LL, Packet(kBtpPortDenm));
   EXPECT_EQ(Receiver(d).Receive(late.data(), late.size(), kNowUs).reject,
             SecurityReject::kCertificateExpired);
   // Another PKI's station: not trusted.

@@ -15,7 +15,7 @@
 
 #include "v2x/security/ieee1609.h"
 
-typedef struct evp_pkey_st EVP_PKEY;
+using EVP_PKEY = struct evp_pkey_st;
 
 namespace p2cws::v2x::sec {
 

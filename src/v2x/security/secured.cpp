@@ -98,6 +98,13 @@ std::vector<uint8_t> Its1609Signer::Secure(Message message, int64_t utc_us,
                                            const std::vector<uint8_t>& pkt) {
   if (pkt.size() < kGnShbBtpHeaderBytes || (pkt[0] & 0x0F) != kNhCommon)
     throw core::Error("signer: not an unsecured SHB packet");
+  if (config_.refuse_outside_validity) {
+    const int64_t t32 = Time32FromUtcUs(utc_us);
+    if (t32 < cred_->at.start_time32 || t32 >= cred_->at.EndTime32())
+      throw core::Error("signer: " + cred_->files.certificate + " is not valid at " +
+                        Time32ToIso(t32) + " (valid " + Time32ToIso(cred_->at.start_time32) +
+                        " .. " + Time32ToIso(cred_->at.EndTime32()) + ")");
+  }
   SignedDataHeader h;
   h.psid = PsidOf(message);
   h.generation_time = static_cast<uint64_t>(Time64FromUtcUs(utc_us));

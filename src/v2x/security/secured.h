@@ -31,6 +31,9 @@ namespace p2cws::v2x::sec {
 struct SignerConfig {
   double elevation_m = 0;                     // the RSU's, for DENM generationLocation
   int64_t certificate_interval_us = 1000000;  // CAM/CPM: the full certificate at least this often
+  // Refuse (throw, counted by the transmitter as sign_failures) to sign at a time outside the
+  // AT's validity: receivers would drop the message. Off only in tests that need such messages.
+  bool refuse_outside_validity = true;
 };
 
 struct SignerStats {

@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
           sec::LoadCertificateFile(o.out_dir + "/" + c + ".cert").encoding);
     auto cred = std::make_shared<const sec::Credentials>(
         sec::Credentials::Load(sec::SecurityFilesInDir(o.out_dir), t0 + 1000000));
-    sec::Its1609Signer signer(cred, {520.0, 1000000});
+    sec::Its1609Signer signer(cred, {520.0, 1000000, true});
     GnConfig gn;
     GnPositionVector pv{481371540, 115761240, true, 0, 0};
     const std::vector<std::pair<PacketSigner::Message, uint16_t>> kinds = {
