@@ -315,7 +315,7 @@ TEST(Crypto, SignatureInputIsHashOfTbsThenHashOfSigner) {
 // --- test PKI and credentials ----------------------------------------------------------------
 
 std::string TempDir(const std::string& name) {
-  const std::string d = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out/sec_" + name;
+  std::string d = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out/sec_" + name;
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;

@@ -32,7 +32,7 @@ using p2cws::testing::RunCommand;
 using p2cws::testing::TsharkFields;
 
 std::string Dir(const std::string& name) {
-  const std::string d = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out/interop_" + name;
+  std::string d = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out/interop_" + name;
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
@@ -63,7 +63,7 @@ std::string SignedScenarioPcap(const std::string& dir) {
   for (const char* f : {"cpfa50_40kmh.yaml", "diagonal_jaywalker_50kmh.yaml"})
     std::filesystem::copy_file(std::string(P2CWS_SOURCE_DIR) + "/tests/scenarios/" + f,
                                scen + "/" + f);
-  const std::string pcap = dir + "/signed.pcap";
+  std::string pcap = dir + "/signed.pcap";
   const int rc = Exit(bin + " scenarios --dir " + scen + " --pcap " + pcap + " --security " + dir +
                       "/pki > /dev/null 2> " + dir + "/err.txt");
   EXPECT_TRUE(rc == 0 || rc == 1) << rc;  // 1: a scenario's verdict, not an error
