@@ -534,8 +534,7 @@ TEST(Secured, VerifierLearnsCertificatesAndRefusesEachDefect) {
   EXPECT_EQ(rx.Receive(wrong.data(), wrong.size(), kNowUs).reject, SecurityReject::kPsidMismatch);
   // Generated after the AT expired (30 days): our signer refuses; one that does not care
   // produces what the receiver must refuse.
-  EXPECT_THROW(sign(M::kDenm, kPkiStartUs + 31 * 86400000000LL, Packet(kBtpPortDenm)),
-               core::Error);
+  EXPECT_THROW(sign(M::kDenm, kPkiStartUs + 31 * 86400000000LL, Packet(kBtpPortDenm)), core::Error);
   Its1609Signer careless(st.cred, SignerConfig{0, 1000000, false});
   const Bytes late =
       careless.Secure(M::kDenm, kPkiStartUs + 31 * 86400000000LL, Packet(kBtpPortDenm));
