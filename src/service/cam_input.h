@@ -29,8 +29,9 @@ namespace p2cws::service {
 class CamInput {
  public:
   // Binds `bind:port` (core::Error when it cannot); `reports` must outlive this object.
-  // `on_new_station` (optional, called on the CAM thread): a CAM of a station not heard in
-  // the last second was accepted (the signer then sends its certificate with the next CPM).
+  // `on_new_station` (optional, called on the CAM thread): a CAM of a station not tracked
+  // before (or expired since) was accepted (the signer then sends its certificate with the
+  // next CPM).
   // `security` (optional): every datagram is verified first (IEEE 1609.2, v2x/security/
   // secured.h); what it refuses is counted by reason and never reaches the CAM decoder.
   CamInput(const std::string& bind, int port, const core::GeoPosition& origin,
