@@ -194,6 +194,28 @@ TEST(Ieee1609, CertificateKnownAnswer) {
   EXPECT_EQ(back.tbs_encoding.size(), enc.size() - 12 - 66);
 }
 
+TEST(Ieee1609, CertificateWithAnExtensionAdditionParses) {
+  // A 1609.2-2022 certificate: ToBeSignedCertificate's extension bit set and the first
+  // addition (flags, BIT STRING SIZE(8)) present after verifyKeyIndicator: presence bitmap
+  // 02 07 80 (2 octets, 7 unused bits, bit 0 set), then the addition as an open type 01 80.
+  const Bytes plain = EncodeCertificate(SampleCertificate());
+  Bytes ext = plain;
+  ext[12] |= 0x80;  // tbs preamble (after 80 03 00 80 + 8-octet digest)
+  const Bytes addition = FromHex(
+      "020780"
+      "0180");
+  ext.insert(ext.end() - 66, addition.begin(), addition.end());
+  const Certificate c = ParseCertificate(ext);
+  EXPECT_EQ(c.encoding, ext);
+  EXPECT_EQ(c.tbs_encoding.size(), ext.size() - 12 - 66);
+  EXPECT_EQ(c.app_permissions.size(), 1u);
+  EXPECT_EQ(c.signature.s[0], 0x33);
+  // Extension bit set but no bitmap: truncated.
+  Bytes bad = plain;
+  bad[12] |= 0x80;
+  EXPECT_THROW(ParseCertificate(bad), CoerError);
+}
+
 TEST(Ieee1609, SignedDataKnownAnswer) {
   SignedDataHeader h;
   h.psid = kPsidCpm;
