@@ -204,9 +204,15 @@ EcdsaP256Signature P256Key::Sign(const Bytes& input) const {
   return out;
 }
 
-bool VerifyP256(const EccP256Point& key, const Bytes& input, const EcdsaP256Signature& sig) {
-  auto pub = PublicKeyFromPoint(key);
-  if (!pub) return false;
+std::shared_ptr<const P256PublicKey> P256PublicKey::FromPoint(const EccP256Point& point) {
+  auto k = PublicKeyFromPoint(point);
+  if (!k) return nullptr;
+  return std::shared_ptr<const P256PublicKey>(new P256PublicKey(k.release()));
+}
+
+P256PublicKey::~P256PublicKey() { EVP_PKEY_free(pkey_); }
+
+bool P256PublicKey::Verify(const Bytes& input, const EcdsaP256Signature& sig) const {
   if (sig.r.form != 0 && sig.r.form != 2 && sig.r.form != 3) return false;
   std::unique_ptr<ECDSA_SIG, SigFree> s(ECDSA_SIG_new());
   BIGNUM* r = BN_bin2bn(sig.r.x.data(), 32, nullptr);
@@ -221,12 +227,17 @@ bool VerifyP256(const EccP256Point& key, const Bytes& input, const EcdsaP256Sign
   if (der_len <= 0) return false;
   std::unique_ptr<EVP_MD_CTX, MdCtxFree> ctx(EVP_MD_CTX_new());
   const bool ok =
-      ctx && EVP_DigestVerifyInit(ctx.get(), nullptr, EVP_sha256(), nullptr, pub.get()) == 1 &&
+      ctx && EVP_DigestVerifyInit(ctx.get(), nullptr, EVP_sha256(), nullptr, pkey_) == 1 &&
       EVP_DigestVerify(ctx.get(), der, static_cast<size_t>(der_len), input.data(), input.size()) ==
           1;
   OPENSSL_free(der);
   ERR_clear_error();
   return ok;
+}
+
+bool VerifyP256(const EccP256Point& key, const Bytes& input, const EcdsaP256Signature& sig) {
+  const auto k = P256PublicKey::FromPoint(key);
+  return k && k->Verify(input, sig);
 }
 
 }  // namespace p2cws::v2x::sec

@@ -53,6 +53,23 @@ class P256Key {
   EVP_PKEY* pkey_ = nullptr;
 };
 
+// A P-256 public key ready for verification (the curve point decompressed and checked once):
+// what the verifier keeps per learnt certificate.
+class P256PublicKey {
+ public:
+  // nullptr for a point not on the curve or an unsupported form (x-only, fill).
+  static std::shared_ptr<const P256PublicKey> FromPoint(const EccP256Point& point);
+  ~P256PublicKey();
+  P256PublicKey(const P256PublicKey&) = delete;
+  P256PublicKey& operator=(const P256PublicKey&) = delete;
+  // ECDSA-SHA256 verification of `input`.
+  bool Verify(const Bytes& input, const EcdsaP256Signature& sig) const;
+
+ private:
+  explicit P256PublicKey(EVP_PKEY* k) : pkey_(k) {}
+  EVP_PKEY* pkey_;
+};
+
 // ECDSA-SHA256 verification of `input` against an EccP256CurvePoint public key. False for a
 // wrong signature, a point not on the curve or an unsupported form.
 bool VerifyP256(const EccP256Point& key, const Bytes& input, const EcdsaP256Signature& sig);

@@ -287,12 +287,23 @@ void TrustStore::Learn(const Certificate& c) {
   const HashedId8 id = HashedId8Of(c.encoding);
   if (cache_.count(id) || capacity_ == 0) return;
   while (cache_.size() >= capacity_) {
+    if (!anchors_.count(order_.front())) keys_.erase(order_.front());
     cache_.erase(order_.front());
     order_.pop_front();
     ++evicted_;
   }
   cache_.emplace(id, c);
   order_.push_back(id);
+}
+
+std::shared_ptr<const P256PublicKey> TrustStore::Key(const HashedId8& id) {
+  auto k = keys_.find(id);
+  if (k != keys_.end()) return k->second;
+  const Certificate* c = Find(id);
+  if (!c) return nullptr;
+  auto key = P256PublicKey::FromPoint(c->verification_key);
+  if (key) keys_.emplace(id, key);
+  return key;
 }
 
 const Certificate* TrustStore::Find(const HashedId8& id) const {

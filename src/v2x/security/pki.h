@@ -13,6 +13,7 @@
 
 #include <list>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -81,6 +82,9 @@ class TrustStore {
   // learnt evicted). Find looks in the cache, then the anchors.
   void Learn(const Certificate& c);
   const Certificate* Find(const HashedId8& id) const;
+  // The verification key of a certificate Find() knows, decompressed once and kept while the
+  // certificate is (nullptr for an unknown id or a key not on the curve).
+  std::shared_ptr<const P256PublicKey> Key(const HashedId8& id);
   size_t cached() const { return cache_.size(); }
   int64_t evicted() const { return evicted_; }
   const std::map<HashedId8, Certificate>& anchors() const { return anchors_; }
@@ -89,7 +93,8 @@ class TrustStore {
   std::map<HashedId8, Certificate> anchors_;
   size_t capacity_;
   std::map<HashedId8, Certificate> cache_;
-  std::list<HashedId8> order_;  // learning order, oldest first
+  std::list<HashedId8> order_;                                      // learning order, oldest first
+  std::map<HashedId8, std::shared_ptr<const P256PublicKey>> keys_;  // of cache_ and anchors_
   int64_t evicted_ = 0;
 };
 

@@ -211,7 +211,8 @@ SecuredReceiver::Result SecuredReceiver::Process(const uint8_t* d, size_t n, int
   bool learn = false;
   HashedId8 id{};
   if (s.signer == SignedData::Signer::kDigest) {
-    cert = trust_.Find(s.signer_digest);
+    id = s.signer_digest;
+    cert = trust_.Find(id);
     if (!cert)
       return Reject(SecurityReject::kUnknownSigner,
                     "digest " + Hex(s.signer_digest) + " of a certificate not seen yet");
@@ -252,9 +253,13 @@ SecuredReceiver::Result SecuredReceiver::Process(const uint8_t* d, size_t n, int
     if (!RegionContains(*cert->region, where))
       return Reject(SecurityReject::kOutsideRegion, "generated outside the certificate's region");
   }
-  if (!VerifyP256(cert->verification_key, SignatureInput(s.tbs_encoding, &cert->encoding),
-                  s.signature))
-    return Reject(SecurityReject::kBadSignature, "signature does not verify");
+  // A known certificate's key is decompressed once (TrustStore::Key); a new one's only here.
+  const Bytes input = SignatureInput(s.tbs_encoding, &cert->encoding);
+  const bool ok = learn ? VerifyP256(cert->verification_key, input, s.signature) : [&] {
+    const auto key = trust_.Key(id);
+    return key && key->Verify(input, s.signature);
+  }();
+  if (!ok) return Reject(SecurityReject::kBadSignature, "signature does not verify");
   if (learn) {
     trust_.Learn(*cert);
     ++stats_.certificates_learnt;
