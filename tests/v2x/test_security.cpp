@@ -194,6 +194,28 @@ TEST(Ieee1609, CertificateKnownAnswer) {
   EXPECT_EQ(back.tbs_encoding.size(), enc.size() - 12 - 66);
 }
 
+TEST(Ieee1609, CertificateWithAnExtensionAdditionParses) {
+  // A 1609.2-2022 certificate: ToBeSignedCertificate's extension bit set and the first
+  // addition (flags, BIT STRING SIZE(8)) present after verifyKeyIndicator: presence bitmap
+  // 02 07 80 (2 octets, 7 unused bits, bit 0 set), then the addition as an open type 01 80.
+  const Bytes plain = EncodeCertificate(SampleCertificate());
+  Bytes ext = plain;
+  ext[12] |= 0x80;  // tbs preamble (after 80 03 00 80 + 8-octet digest)
+  const Bytes addition = FromHex(
+      "020780"
+      "0180");
+  ext.insert(ext.end() - 66, addition.begin(), addition.end());
+  const Certificate c = ParseCertificate(ext);
+  EXPECT_EQ(c.encoding, ext);
+  EXPECT_EQ(c.tbs_encoding.size(), ext.size() - 12 - 66);
+  EXPECT_EQ(c.app_permissions.size(), 1u);
+  EXPECT_EQ(c.signature.s[0], 0x33);
+  // Extension bit set but no bitmap: truncated.
+  Bytes bad = plain;
+  bad[12] |= 0x80;
+  EXPECT_THROW(ParseCertificate(bad), CoerError);
+}
+
 TEST(Ieee1609, SignedDataKnownAnswer) {
   SignedDataHeader h;
   h.psid = kPsidCpm;
@@ -315,7 +337,7 @@ TEST(Crypto, SignatureInputIsHashOfTbsThenHashOfSigner) {
 // --- test PKI and credentials ----------------------------------------------------------------
 
 std::string TempDir(const std::string& name) {
-  const std::string d = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out/sec_" + name;
+  std::string d = std::string(P2CWS_BINARY_DIR) + "/tests/v2x/out/sec_" + name;
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
@@ -422,7 +444,7 @@ struct Station {
   std::unique_ptr<Its1609Signer> signer;
   explicit Station(const std::string& dir) {
     cred = std::make_shared<const Credentials>(Credentials::Load(SecurityFilesInDir(dir), kNowUs));
-    signer = std::make_unique<Its1609Signer>(cred, SignerConfig{520.0, 1000000});
+    signer = std::make_unique<Its1609Signer>(cred, SignerConfig{520.0, 1000000, true});
   }
 };
 
@@ -532,8 +554,12 @@ TEST(Secured, VerifierLearnsCertificatesAndRefusesEachDefect) {
   // A DENM signed as a CAM (psid 36 on port 2002).
   const Bytes wrong = sign(M::kCam, kNowUs, Packet(kBtpPortDenm));
   EXPECT_EQ(rx.Receive(wrong.data(), wrong.size(), kNowUs).reject, SecurityReject::kPsidMismatch);
-  // Generated after the AT expired (30 days).
-  const Bytes late = sign(M::kDenm, kPkiStartUs + 31 * 86400000000LL, Packet(kBtpPortDenm));
+  // Generated after the AT expired (30 days): our signer refuses; one that does not care
+  // produces what the receiver must refuse.
+  EXPECT_THROW(sign(M::kDenm, kPkiStartUs + 31 * 86400000000LL, Packet(kBtpPortDenm)), core::Error);
+  Its1609Signer careless(st.cred, SignerConfig{0, 1000000, false});
+  const Bytes late =
+      careless.Secure(M::kDenm, kPkiStartUs + 31 * 86400000000LL, Packet(kBtpPortDenm));
   EXPECT_EQ(Receiver(d).Receive(late.data(), late.size(), kNowUs).reject,
             SecurityReject::kCertificateExpired);
   // Another PKI's station: not trusted.

@@ -15,7 +15,7 @@
 
 #include "v2x/security/ieee1609.h"
 
-typedef struct evp_pkey_st EVP_PKEY;
+using EVP_PKEY = struct evp_pkey_st;
 
 namespace p2cws::v2x::sec {
 
@@ -51,6 +51,23 @@ class P256Key {
  private:
   explicit P256Key(EVP_PKEY* k) : pkey_(k) {}
   EVP_PKEY* pkey_ = nullptr;
+};
+
+// A P-256 public key ready for verification (the curve point decompressed and checked once):
+// what the verifier keeps per learnt certificate.
+class P256PublicKey {
+ public:
+  // nullptr for a point not on the curve or an unsupported form (x-only, fill).
+  static std::shared_ptr<const P256PublicKey> FromPoint(const EccP256Point& point);
+  ~P256PublicKey();
+  P256PublicKey(const P256PublicKey&) = delete;
+  P256PublicKey& operator=(const P256PublicKey&) = delete;
+  // ECDSA-SHA256 verification of `input`.
+  bool Verify(const Bytes& input, const EcdsaP256Signature& sig) const;
+
+ private:
+  explicit P256PublicKey(EVP_PKEY* k) : pkey_(k) {}
+  EVP_PKEY* pkey_;
 };
 
 // ECDSA-SHA256 verification of `input` against an EccP256CurvePoint public key. False for a

@@ -98,6 +98,13 @@ std::vector<uint8_t> Its1609Signer::Secure(Message message, int64_t utc_us,
                                            const std::vector<uint8_t>& pkt) {
   if (pkt.size() < kGnShbBtpHeaderBytes || (pkt[0] & 0x0F) != kNhCommon)
     throw core::Error("signer: not an unsecured SHB packet");
+  if (config_.refuse_outside_validity) {
+    const int64_t t32 = Time32FromUtcUs(utc_us);
+    if (t32 < cred_->at.start_time32 || t32 >= cred_->at.EndTime32())
+      throw core::Error("signer: " + cred_->files.certificate + " is not valid at " +
+                        Time32ToIso(t32) + " (valid " + Time32ToIso(cred_->at.start_time32) +
+                        " .. " + Time32ToIso(cred_->at.EndTime32()) + ")");
+  }
   SignedDataHeader h;
   h.psid = PsidOf(message);
   h.generation_time = static_cast<uint64_t>(Time64FromUtcUs(utc_us));
@@ -204,7 +211,8 @@ SecuredReceiver::Result SecuredReceiver::Process(const uint8_t* d, size_t n, int
   bool learn = false;
   HashedId8 id{};
   if (s.signer == SignedData::Signer::kDigest) {
-    cert = trust_.Find(s.signer_digest);
+    id = s.signer_digest;
+    cert = trust_.Find(id);
     if (!cert)
       return Reject(SecurityReject::kUnknownSigner,
                     "digest " + Hex(s.signer_digest) + " of a certificate not seen yet");
@@ -245,9 +253,13 @@ SecuredReceiver::Result SecuredReceiver::Process(const uint8_t* d, size_t n, int
     if (!RegionContains(*cert->region, where))
       return Reject(SecurityReject::kOutsideRegion, "generated outside the certificate's region");
   }
-  if (!VerifyP256(cert->verification_key, SignatureInput(s.tbs_encoding, &cert->encoding),
-                  s.signature))
-    return Reject(SecurityReject::kBadSignature, "signature does not verify");
+  // A known certificate's key is decompressed once (TrustStore::Key); a new one's only here.
+  const Bytes input = SignatureInput(s.tbs_encoding, &cert->encoding);
+  const bool ok = learn ? VerifyP256(cert->verification_key, input, s.signature) : [&] {
+    const auto key = trust_.Key(id);
+    return key && key->Verify(input, s.signature);
+  }();
+  if (!ok) return Reject(SecurityReject::kBadSignature, "signature does not verify");
   if (learn) {
     trust_.Learn(*cert);
     ++stats_.certificates_learnt;
