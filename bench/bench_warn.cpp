@@ -11,11 +11,29 @@
 namespace {
 namespace w = p2cws::warn;
 
-w::SiteGeometry Site() {
+// graph: the eastbound lane ends at x = -8 and branches into straight, left (radius 9.75 m)
+// and right (6.25 m), as in the intersection scenarios: three vehicle hypotheses per vehicle.
+w::SiteGeometry Site(bool graph = false) {
   w::SiteGeometry s;
   s.crosswalks.push_back({"cw1", {{-2, -3.5}, {2, -3.5}, {2, 3.5}, {-2, 3.5}}});
   s.roads.push_back({"main", {{-200, -3.5}, {80, -3.5}, {80, 3.5}, {-200, 3.5}}});
-  s.lanes.push_back({"eastbound", {{-200, -1.75}, {80, -1.75}}, 3.5});
+  if (!graph) {
+    s.lanes.push_back({"eastbound", {{-200, -1.75}, {80, -1.75}}, 3.5});
+  } else {
+    s.lanes.push_back(
+        {"eastbound", {{-200, -1.75}, {-8, -1.75}}, 3.5, {"straight", "left", "right"}});
+    s.lanes.push_back({"straight", {{-8, -1.75}, {80, -1.75}}, 3.5});
+    w::Lane left{"left", {}, 3.5}, right{"right", {}, 3.5};
+    for (int i = 0; i <= 15; ++i) {
+      const double a = 3.14159265358979 / 2 * i / 15;
+      left.centerline_m.emplace_back(-8 + 9.75 * std::sin(a), 8 - 9.75 * std::cos(a));
+      right.centerline_m.emplace_back(-8 + 6.25 * std::sin(a), -8 + 6.25 * std::cos(a));
+    }
+    left.centerline_m.emplace_back(1.75, 80);
+    right.centerline_m.emplace_back(-1.75, -80);
+    s.lanes.push_back(left);
+    s.lanes.push_back(right);
+  }
   s.lanes.push_back({"westbound", {{80, 1.75}, {-200, 1.75}}, 3.5});
   return s;
 }
@@ -47,7 +65,8 @@ w::TickInput Tick(int k, int peds, int vehs) {
 
 void BM_Tick(benchmark::State& state) {
   const int peds = static_cast<int>(state.range(0)), vehs = static_cast<int>(state.range(1));
-  w::WarningEngine engine(Site());
+  const bool graph = state.range(2) != 0;
+  w::WarningEngine engine(Site(graph));
   int k = 0;
   for (; k < 45; ++k) engine.Process(Tick(k, peds, vehs));  // warm up: filters ready
   std::vector<w::TickInput> ticks;
@@ -57,7 +76,7 @@ void BM_Tick(benchmark::State& state) {
   for (auto _ : state) {
     if (i == ticks.size()) {  // restart the clock with a fresh engine outside the timing
       state.PauseTiming();
-      engine = w::WarningEngine(Site());
+      engine = w::WarningEngine(Site(graph));
       for (int j = 0; j < 45; ++j) engine.Process(Tick(j, peds, vehs));
       i = 0;
       state.ResumeTiming();
@@ -67,8 +86,15 @@ void BM_Tick(benchmark::State& state) {
   state.counters["pairs"] = peds * vehs;
   state.counters["ticks/s"] = benchmark::Counter(state.iterations(), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_Tick)->Args({1, 1})->Args({4, 2})->Args({10, 4})->Args({20, 8})->Unit(
-    benchmark::kMicrosecond);
+BENCHMARK(BM_Tick)
+    ->Args({1, 1, 0})
+    ->Args({4, 2, 0})
+    ->Args({10, 4, 0})
+    ->Args({20, 8, 0})
+    ->Args({1, 1, 1})
+    ->Args({10, 4, 1})
+    ->Args({20, 8, 1})
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_AssessPair(benchmark::State& state) {
   const w::EngineConfig c;

@@ -7,6 +7,7 @@ add_library(p2cws_core
   core/geometry2d.cpp
   core/geo.cpp
   core/warning.cpp
+  core/lane_graph.cpp
   core/system.cpp
   core/yaml_file.cpp
 )

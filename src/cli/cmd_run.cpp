@@ -81,6 +81,10 @@ CommandRegistrar reg("run", [](CLI::App& app) {
       "Recorded OBU vehicle reports (JSON Lines: id, t_s, x_m/y_m or lat/lon, "
       "speed_mps, heading_compass_deg), replayed in video time into the warning engine and "
       "fused with the camera's vehicle tracks");
+  cmd->add_option("--signals", a->signals,
+                  "Signal states (JSON Lines {\"t_s\", \"group\", \"state\": red|amber|green}), "
+                  "replayed in video time into the warning engine (the site's lanes' and "
+                  "crosswalks' signal_group)");
   cmd->add_option("--pcap", a->pcap,
                   "Also write the ETSI DENMs / CPMs the RSU would send (pcap, GeoNetworking; needs "
                   "the site's reference_position)");

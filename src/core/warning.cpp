@@ -37,4 +37,15 @@ const char* HypothesisName(PedestrianHypothesis h) {
   }
 }
 
+const char* ManeuverName(Maneuver m) {
+  switch (m) {
+    case Maneuver::kLeft:
+      return "left";
+    case Maneuver::kRight:
+      return "right";
+    default:
+      return "straight";
+  }
+}
+
 }  // namespace p2cws::core

@@ -23,6 +23,11 @@ enum class PedestrianHypothesis {
 };
 const char* HypothesisName(PedestrianHypothesis h);  // "moving", "standing", "starting"
 
+// How the vehicle was predicted for the decision: the lane-graph hypothesis (a route whose
+// heading turns by 30 degrees or more to the left / right) or straight on.
+enum class Maneuver { kStraight, kLeft, kRight };
+const char* ManeuverName(Maneuver m);  // "straight", "left", "right"
+
 // One decision about one (pedestrian, vehicle) pair. `kNew` when a conflict is first issued,
 // `kUpdate` at the re-issue rate and on every level change, `kCancel` once when it clears (or an
 // object is lost); the conflict id is the same on all of them.
@@ -43,9 +48,12 @@ struct WarningEvent {
   std::optional<double> pet_s;    // predicted post-encroachment time at the crossing point
   std::optional<double> p_cross;  // the P(crossing) the decision used; none when unknown
   PedestrianHypothesis hypothesis = PedestrianHypothesis::kMoving;
-  Level level = Level::kNone;  // kNone only on cancel events
-  std::string reason;          // cancel: "cleared", "pedestrian lost", "vehicle lost"
-  std::string vehicle_label;   // an OBU vehicle's station id ("" for a camera track)
+  Maneuver maneuver = Maneuver::kStraight;  // the vehicle hypothesis that decided
+  double maneuver_p = 1;                    // its probability
+  bool red_light_runner = false;            // the vehicle cannot stop for its red
+  Level level = Level::kNone;               // kNone only on cancel events
+  std::string reason;                       // cancel: "cleared", "pedestrian lost", "vehicle lost"
+  std::string vehicle_label;                // an OBU vehicle's station id ("" for a camera track)
 };
 
 }  // namespace p2cws::core

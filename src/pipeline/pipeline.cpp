@@ -143,11 +143,13 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config,
       } else {
         warn::SiteGeometry g;
         for (const auto& c : config.site->crosswalks)
-          if (c.polygon_m.size() >= 3) g.crosswalks.push_back({c.id, c.polygon_m});
+          if (c.polygon_m.size() >= 3) g.crosswalks.push_back({c.id, c.polygon_m, c.signal_group});
         for (const auto& r : config.site->roads)
           if (r.polygon_m.size() >= 3) g.roads.push_back({r.id, r.polygon_m});
         for (const auto& l : config.site->lanes)
-          if (l.centerline_m.size() >= 2) g.lanes.push_back({l.id, l.centerline_m, l.width_m});
+          if (l.centerline_m.size() >= 2)
+            g.lanes.push_back(
+                {l.id, l.centerline_m, l.width_m, l.next, l.signal_group, l.stop_line_m});
         warn::ValidateSiteGeometry(g, config.site->path);
         p->warn_ = std::make_unique<warn::WarningEngine>(g, config.warn.engine);
       }
@@ -506,6 +508,7 @@ void Pipeline::WarnStep(core::FrameResult* r) {
     const WarnStageConfig& wc = config_.warn;
     warn::TickInput tick;
     tick.t_us = r->t_us;
+    if (wc.signals) tick.signals = wc.signals->StatesAt(static_cast<double>(r->t_us) * 1e-6);
     for (const auto& p : r->pedestrians) {
       if (!p.ground_m) continue;
       warn::PedestrianObservation o;

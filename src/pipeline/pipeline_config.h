@@ -25,6 +25,7 @@
 #include "pose/pose_estimator.h"
 #include "site/site.h"
 #include "warn/config.h"
+#include "warn/signals.h"
 
 namespace p2cws::pipeline {
 
@@ -73,6 +74,8 @@ struct WarnStageConfig {
   double vehicle_sigma_m = 0.5;     // camera vehicle foot point (the box's bottom centre)
   double obu_sigma_m = 0.5;         // GNSS position of an OBU report
   double fuse_radius_m = 3.0;       // an OBU vehicle and a camera vehicle track this close are one
+  // Signal states in source time (`p2cws run --signals`, warn/signals.h); null: none.
+  std::shared_ptr<const warn::SignalPlan> signals;
 };
 
 // <model dir>/intent-best-nostate.p2int: the `best-nostate` preset that scripts/setup.sh

@@ -30,6 +30,12 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
   rc.runtime.max_frames = a.max_frames;
   rc.pipeline_threads = a.sequential ? 1 : 2;
   rc.vehicle_reports_file = a.vehicle_reports;
+  if (!a.signals.empty()) {
+    if (!cfg.site || !cfg.site->ground || !cfg.warn.enabled)
+      throw core::Error(a.signals +
+                        ": signal states need the warning stage (a site with a ground_plane)");
+    cfg.warn.signals = std::make_shared<const warn::SignalPlan>(warn::LoadSignalReplay(a.signals));
+  }
 
   // Recorded OBU reports go through the same validator MQTT feeds live.
   std::unique_ptr<io::VehicleReportValidator> reports;

@@ -32,6 +32,9 @@ struct RunOptions {
   // Recorded OBU vehicle reports (JSON Lines, io/vehicle_report.h), replayed in video time:
   // each report is delivered when the video reaches its t_s. Bad lines are reported and skipped.
   std::string vehicle_reports;
+  // Signal states replayed in video time (JSON Lines {"t_s", "group", "state"}, warn/signals.h)
+  // into the warning engine; a bad line is an error naming the file and line.
+  std::string signals;
   // Write the DENMs / CPMs the RSU would have sent (runner/v2x_publisher.h) to this pcap; needs the
   // site's reference_position. Message time = 2026-01-01T00:00:00Z + video time.
   std::string pcap;

@@ -78,6 +78,8 @@ WarningMessage FromEvent(const core::WarningEvent& e, const std::string& run_tag
   w.conflict_point_m = e.conflict_point_m;
   w.time_to_conflict_s = e.time_to_conflict_s;
   w.p_crossing = e.p_cross.value_or(kUnknown);
+  w.maneuver = core::ManeuverName(e.maneuver);
+  w.red_light_runner = e.red_light_runner;
   w.observation_t_us = e.t_us;
   return w;
 }

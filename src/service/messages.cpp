@@ -52,6 +52,8 @@ json ToJson(const WarningMessage& w) {
            {{"in_s", NumberOrNull(w.conflict_in_s)}, {"point_m", PointOrNull(w.conflict_point_m)}}},
           {"time_to_conflict_s", NumberOrNull(w.time_to_conflict_s)},
           {"p_crossing", NumberOrNull(w.p_crossing)},
+          {"maneuver", w.maneuver},
+          {"red_light_runner", w.red_light_runner},
           {"observation_t_us", w.observation_t_us},
           {"issued_unix_ms", w.issued_unix_ms},
           {"expires_unix_ms", w.expires_unix_ms}};

@@ -52,6 +52,8 @@ struct WarningMessage {
   cv::Point2d conflict_point_m{kUnknown, kUnknown};
   double time_to_conflict_s = kUnknown;  // the vehicle's time to the conflict zone
   double p_crossing = kUnknown;          // the intention model's P(crossing), [0,1]
+  std::string maneuver = "straight";     // the vehicle hypothesis: straight | left | right
+  bool red_light_runner = false;         // the vehicle cannot stop for its red
   int64_t observation_t_us = 0;          // source time of the frame the decision was made on
   // Filled by the runtime / publisher, not the warning engine:
   int64_t capture_steady_us = 0;  // monotonic arrival stamp of that frame (glass time)

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/lane_graph.h"
 #include "core/yaml_file.h"
 
 namespace p2cws::site {
@@ -378,12 +379,21 @@ void UniqueId(const std::string& path, const YAML::Node& n, const std::string& k
   if (!ids->insert(id).second) Fail(path, n, k, "id '" + id + "' is used twice");
 }
 
+// A signal group id: an integer in 0..255 (SAE J2735 SignalGroupID).
+int SignalGroup(const std::string& path, const YAML::Node& n, const std::string& key) {
+  const int g = Integer(path, n, key);
+  if (g < 0 || g > 255) Fail(path, n, key, "must be in 0..255 (SignalGroupID)");
+  return g;
+}
+
 // The parsers of one list item below: `s` has the image size and ground plane already.
 
 Crosswalk ParseCrosswalk(const Site& s, const std::string& path, const YAML::Node& n,
                          const std::string& k, std::set<std::string>* ids) {
-  CheckKeys(path, n, k, {"id", "entrance_px", "polygon_px", "polygon_m"});
+  CheckKeys(path, n, k, {"id", "entrance_px", "polygon_px", "polygon_m", "signal_group"});
   Crosswalk cw;
+  if (n["signal_group"])
+    cw.signal_group = SignalGroup(path, n["signal_group"], k + ".signal_group");
   cw.id = Text(path, Required(path, n, k, "id"), k + ".id");
   UniqueId(path, n["id"], k + ".id", cw.id, ids);
   ParseEntrances(s, path, Required(path, n, k, "entrance_px"), k + ".entrance_px", &cw);
@@ -429,7 +439,9 @@ Road ParseRoad(const Site& s, const std::string& path, const YAML::Node& n, cons
 
 Lane ParseLane(const Site& s, const std::string& path, const YAML::Node& n, const std::string& k,
                std::set<std::string>* ids) {
-  CheckKeys(path, n, k, {"id", "centerline_px", "centerline_m", "width_m"});
+  CheckKeys(
+      path, n, k,
+      {"id", "centerline_px", "centerline_m", "width_m", "next", "signal_group", "stop_line_m"});
   Lane l;
   l.id = Text(path, Required(path, n, k, "id"), k + ".id");
   UniqueId(path, n["id"], k + ".id", l.id, ids);
@@ -447,6 +459,19 @@ Lane ParseLane(const Site& s, const std::string& path, const YAML::Node& n, cons
   if (l.centerline_px.empty() && s.ground)
     for (const auto& m : l.centerline_m) l.centerline_px.push_back(s.ground->ToPx(m));
   if (n["width_m"]) l.width_m = Positive(path, n["width_m"], k + ".width_m");
+  if (const YAML::Node next = n["next"]) {
+    if (!next.IsSequence()) Fail(path, next, k + ".next", "expected a list of lane ids");
+    for (size_t i = 0; i < next.size(); ++i)
+      l.next.push_back(Text(path, next[i], k + ".next[" + std::to_string(i) + "]"));
+  }
+  if (n["signal_group"]) l.signal_group = SignalGroup(path, n["signal_group"], k + ".signal_group");
+  if (const YAML::Node sl = n["stop_line_m"]) {
+    l.stop_line_m = Points(path, sl, k + ".stop_line_m", 2);
+    if (l.stop_line_m.size() != 2)
+      Fail(path, sl, k + ".stop_line_m", "expected two points [[x, y], [x, y]]");
+    if (core::Norm(l.stop_line_m[1] - l.stop_line_m[0]) < 0.1)
+      Fail(path, sl, k + ".stop_line_m", "the two points are less than 0.1 m apart");
+  }
   return l;
 }
 
@@ -489,6 +514,24 @@ Site ParseSite(const YAML::Node& root, const std::string& path) {
     ForEachItem(path, list, "lanes", [&](const YAML::Node& n, const std::string& k) {
       s.lanes.push_back(ParseLane(s, path, n, k, &ids));
     });
+    // The lane graph (in metres; lanes drawn only in pixels need the ground plane for it).
+    std::vector<core::LaneGraphNode> nodes;
+    for (const auto& l : s.lanes) {
+      if (l.centerline_m.size() < 2 && !l.next.empty())
+        Fail(path, list, "lanes", "lane '" + l.id + "' has `next` but no centre-line in metres");
+      if (l.centerline_m.size() >= 2)
+        nodes.push_back({l.id, l.next, l.centerline_m.front(), l.centerline_m.back()});
+    }
+    if (nodes.size() == s.lanes.size()) {
+      if (const auto p = core::CheckLaneGraph(nodes)) {
+        const YAML::Node lane = list[p->lane];
+        const size_t br = p->key.find('[');
+        YAML::Node at = lane["next"];
+        if (br != std::string::npos && at && at.IsSequence())
+          at = at[std::stoul(p->key.substr(br + 1))];
+        Fail(path, at ? at : lane, "lanes[" + std::to_string(p->lane) + "]." + p->key, p->what);
+      }
+    }
   }
   s.label_map = RenderLabelMap(s);
   return s;

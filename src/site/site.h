@@ -48,9 +48,10 @@ struct Entrance {
 
 struct Crosswalk {
   std::string id;
-  std::vector<Entrance> entrances;  // >= 1
-  core::Polygon2d polygon_px;       // may be empty (then no crossing-state / warning area)
-  core::Polygon2d polygon_m;        // given, or mapped from polygon_px by the homography
+  std::vector<Entrance> entrances;    // >= 1
+  core::Polygon2d polygon_px;         // may be empty (then no crossing-state / warning area)
+  core::Polygon2d polygon_m;          // given, or mapped from polygon_px by the homography
+  std::optional<int> signal_group{};  // its pedestrian signal (green = walk), 0..255
 };
 
 // A location-semantics region (the paper's segmentation stand-in): pixels inside carry the
@@ -67,12 +68,17 @@ struct Road {
   core::Polygon2d polygon_m;
 };
 
-// A driving lane: its centre-line in the driving direction.
+// A driving lane: its centre-line in the driving direction, the lanes a vehicle may continue
+// into at its end (`next`, a lane graph checked by core/lane_graph.h), the signal group that
+// governs it and its stop line (metres; default: the lane's end).
 struct Lane {
   std::string id;
   core::Polyline2d centerline_px;
   core::Polyline2d centerline_m;
   double width_m = 3.5;
+  std::vector<std::string> next{};
+  std::optional<int> signal_group{};  // 0..255 (SAE J2735 SignalGroupID)
+  core::Polyline2d stop_line_m{};     // empty or two points across the lane
 };
 
 // Ground-plane calibration: a homography image pixels -> site metres fitted to >= 4 point

@@ -4,6 +4,8 @@
 add_library(p2cws_warn
   config.cpp
   kinematics.cpp
+  routes.cpp
+  signals.cpp
   conflict.cpp
   engine.cpp
   event_json.cpp

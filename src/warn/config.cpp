@@ -52,6 +52,24 @@ std::vector<Param> Params(EngineConfig& c) {
       {"accel_deadband_mps2", &c.accel_deadband_mps2, nullptr, nullptr, 0, 5},
       {"accel_sigmas", &c.accel_sigmas, nullptr, nullptr, 0, 10},
       {"max_accel_duration_s", &c.max_accel_duration_s, nullptr, nullptr, 0, 60},
+      {"lateral_accel_mps2", &c.lateral_accel_mps2, nullptr, nullptr, 0, 20, true},
+      {"turn_decel_mps2", &c.turn_decel_mps2, nullptr, nullptr, 0, 20, true},
+      {"turn_decel_max_mps2", &c.turn_decel_max_mps2, nullptr, nullptr, 0, 20, true},
+      {"implausible_likelihood", &c.implausible_likelihood, nullptr, nullptr, 0, 1},
+      {"curve_probe_m", &c.curve_probe_m, nullptr, nullptr, 0, 50, true},
+      {"maneuver_turn_deg", &c.maneuver_turn_deg, nullptr, nullptr, 0, 180, true},
+      {"maneuver_p_min", &c.maneuver_p_min, nullptr, nullptr, 0, 1},
+      {"indicator_hit", &c.indicator_hit, nullptr, nullptr, 0, 1, true},
+      {"indicator_false", &c.indicator_false, nullptr, nullptr, 0, 1, true},
+      {"yaw_rate_min_dps", &c.yaw_rate_min_dps, nullptr, nullptr, 0, 180},
+      {"yaw_rate_factor", &c.yaw_rate_factor, nullptr, nullptr, 1, 100},
+      {"decel_turn_factor", &c.decel_turn_factor, nullptr, nullptr, 1, 100},
+      {"lateral_offset_m", &c.lateral_offset_m, nullptr, nullptr, 0, 10, true},
+      {"lateral_offset_factor", &c.lateral_offset_factor, nullptr, nullptr, 1, 100},
+      {"signal_reaction_s", &c.signal_reaction_s, nullptr, nullptr, 0, 10},
+      {"signal_decel_mps2", &c.signal_decel_mps2, nullptr, nullptr, 0, 20, true},
+      {"p_enter_red", &c.p_enter_red, nullptr, nullptr, 0, 1},
+      {"walk_start_s", &c.walk_start_s, nullptr, nullptr, 0, 60},
       {"sep_m", &c.sep_m, nullptr, nullptr, 0, 10},
       {"stop_margin_m", &c.stop_margin_m, nullptr, nullptr, 0, 10},
       {"pet_serious_s", &c.pet_serious_s, nullptr, nullptr, 0, 30},
@@ -187,6 +205,10 @@ void ValidateEngineConfig(const EngineConfig& config, const std::string& where) 
   }
   if (c.sep_clear_m < c.sep_m) {
     throw core::Error(where + ".sep_clear_m: must be >= sep_m (" + Num(c.sep_m) + ")");
+  }
+  if (c.turn_decel_max_mps2 < c.turn_decel_mps2) {
+    throw core::Error(where + ".turn_decel_max_mps2: must be >= turn_decel_mps2 (" +
+                      Num(c.turn_decel_mps2) + ")");
   }
   if (c.step_s > c.horizon_s) throw core::Error(where + ".step_s: must be <= horizon_s");
   if (c.first_conflict_id == 0) throw core::Error(where + ": first conflict id must be >= 1");

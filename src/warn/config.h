@@ -72,6 +72,38 @@ struct EngineConfig {
   double accel_sigmas = 2.0;
   double max_accel_duration_s = 3.0;  // a positive acceleration is extrapolated this long at most
 
+  // --- Lane graph: multi-hypothesis vehicles (docs/WARNINGS.md, "Turns and signals") -------------
+  // Comfortable curve speed v_c = sqrt(lateral_accel R) for a curve of radius R (~3 m/s^2:
+  // drivers' comfortable lateral acceleration in urban turns).
+  double lateral_accel_mps2 = 3.0;
+  // A route's curve speeds are reachable when they need at most turn_decel_mps2 from now (own:
+  // an ordinary turn approach); the turn is implausible from turn_decel_max_mps2 on (AASHTO's
+  // 3.4 m/s^2, which 90 % of drivers exceed only when braking for an unexpected object), the
+  // likelihood linear in between. The prediction along a turn brakes at turn_decel_mps2.
+  double turn_decel_mps2 = 2.5;
+  double turn_decel_max_mps2 = 3.4;
+  double implausible_likelihood = 0.02;  // likelihood factor of an implausible hypothesis
+  double curve_probe_m = 3.0;     // local radius of a centre-line from points this far either side
+  double maneuver_turn_deg = 30;  // a route turning by this much is a left / right turn
+  double maneuver_p_min = 0.1;    // vehicle hypotheses below this probability are not assessed
+  // Direction indicator (when reported): P(indicator on | turning that way), P(on | not).
+  double indicator_hit = 0.75;
+  double indicator_false = 0.02;
+  double yaw_rate_min_dps = 5;    // a yaw rate above this (at >= 2 m/s) says which way it turns
+  double yaw_rate_factor = 3;     // ... multiplying the agreeing hypotheses' likelihood by this
+  double decel_turn_factor = 2;   // a decelerating vehicle (significant a < 0): turning x this
+  double lateral_offset_m = 0.5;  // an offset this far to one side of the lane centre ...
+  double lateral_offset_factor = 1.5;  // ... favours the turns to that side by this
+  // --- Signals
+  // ------------------------------------------------------------------------------------ Facing
+  // red, a vehicle stops when it can: v t_r + v^2 / (2 a) fits before the stop line (ITE kinematic
+  // values 1.0 s, 10 ft/s^2), or its own deceleration already stops it there; else it is a
+  // red-light runner.
+  double signal_reaction_s = 1.0;
+  double signal_decel_mps2 = 3.0;
+  double p_enter_red = 0.8;   // a pedestrian at a red pedestrian signal starts only from this P
+  double walk_start_s = 3.2;  // after its walk turns green a waiting pedestrian is assumed to start
+
   // --- Decision ---------------------------------------------------------------------------------
   double sep_m = 0.5;              // footprints closer than this: conflict
   double stop_margin_m = 1.0;      // a vehicle predicted to stop closer than this: conflict

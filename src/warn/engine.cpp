@@ -9,6 +9,8 @@
 
 #include "core/error.h"
 #include "core/geo.h"
+#include "core/lane_graph.h"
+#include "warn/routes.h"
 
 namespace p2cws::warn {
 namespace {
@@ -81,6 +83,16 @@ double SquaredMahalanobis(const cv::Point2d& v, const cv::Matx22d& C) {
   return Quadratic(v, inv);
 }
 
+// The estimated acceleration along `heading`, used only when significant (|a| >=
+// accel_deadband_mps2 and >= accel_sigmas of its sigma), clamped to [-max_decel, max_accel].
+double AlongTrackAccel(const KinematicFilter::Estimate& est, const cv::Point2d& heading,
+                       const EngineConfig& c) {
+  double a = est.accel_mps2.dot(heading);
+  const double a_sigma = std::sqrt(std::max(0.0, Quadratic(heading, est.accel_cov)));
+  if (std::abs(a) < std::max(c.accel_deadband_mps2, c.accel_sigmas * a_sigma)) a = 0;
+  return std::clamp(a, -c.max_decel_mps2, c.max_accel_mps2);
+}
+
 bool ValidCov(const cv::Matx22d& c) {
   for (double v : c.val) {
     if (!std::isfinite(v)) return false;
@@ -130,6 +142,61 @@ void ValidateSiteGeometry(const SiteGeometry& site, const std::string& where) {
       throw core::Error(at + ".width_m ('" + lane.id + "'): must be in (0, 20] metres");
     }
   }
+  if (const auto p = FindLaneGraphProblem(site))
+    throw core::Error(where + "." + p->key + ": " + p->what);
+}
+
+std::optional<SiteProblem> FindLaneGraphProblem(const SiteGeometry& site) {
+  std::set<int> defined;
+  if (site.signal_groups) defined.insert(site.signal_groups->begin(), site.signal_groups->end());
+  auto group_problem = [&](const std::optional<int>& g, const std::string& key,
+                           const std::string& id) -> std::optional<SiteProblem> {
+    if (!g) return std::nullopt;
+    if (*g < 0 || *g > 255) {
+      return SiteProblem{key, std::to_string(*g) + " is outside 0..255 (SignalGroupID)"};
+    }
+    if (site.signal_groups && !defined.count(*g)) {
+      return SiteProblem{key, "'" + id + "' uses signal group " + std::to_string(*g) +
+                                  ", which `signals` does not define"};
+    }
+    return std::nullopt;
+  };
+  std::vector<core::LaneGraphNode> nodes;
+  for (size_t i = 0; i < site.lanes.size(); ++i) {
+    const Lane& lane = site.lanes[i];
+    const std::string at = "lanes[" + std::to_string(i) + "]";
+    if (lane.centerline_m.empty()) continue;  // ValidateSiteGeometry reports it
+    nodes.push_back({lane.id, lane.next, lane.centerline_m.front(), lane.centerline_m.back()});
+    if (const auto p = group_problem(lane.signal_group, at + ".signal_group", lane.id)) return p;
+    if (!lane.stop_line_m.empty()) {
+      const auto& sl = lane.stop_line_m;
+      if (sl.size() != 2)
+        return SiteProblem{at + ".stop_line_m", "expected two points [[x, y], [x, y]]"};
+      if (!Finite(sl[0]) || !Finite(sl[1])) return SiteProblem{at + ".stop_line_m", "not finite"};
+      if (core::Norm(sl[1] - sl[0]) < 0.1) {
+        return SiteProblem{at + ".stop_line_m", "the two points are less than 0.1 m apart"};
+      }
+      const auto pr = core::ProjectOntoPolyline(lane.centerline_m, 0.5 * (sl[0] + sl[1]));
+      if (core::Norm(0.5 * (sl[0] + sl[1]) - pr.point) > lane.width_m) {
+        return SiteProblem{at + ".stop_line_m", "its middle is more than a lane width (" +
+                                                    std::to_string(lane.width_m) +
+                                                    " m) from lane '" + lane.id + "'"};
+      }
+    }
+  }
+  if (nodes.size() == site.lanes.size()) {
+    if (const auto p = core::CheckLaneGraph(nodes)) {
+      return SiteProblem{"lanes[" + std::to_string(p->lane) + "]." + p->key, p->what};
+    }
+  }
+  for (size_t i = 0; i < site.crosswalks.size(); ++i) {
+    if (const auto p = group_problem(site.crosswalks[i].signal_group,
+                                     "crosswalks[" + std::to_string(i) + "].signal_group",
+                                     site.crosswalks[i].id)) {
+      return p;
+    }
+  }
+  return std::nullopt;
 }
 
 WarningEngine::WarningEngine(SiteGeometry site, EngineConfig config)
@@ -163,6 +230,16 @@ WarningEngine::WarningEngine(SiteGeometry site, EngineConfig config)
       }
     }
     crosswalk_axis_.push_back(axis);
+  }
+  predecessors_.assign(site_.lanes.size(), {});
+  for (size_t i = 0; i < site_.lanes.size(); ++i) {
+    const Lane& lane = site_.lanes[i];
+    lane_graph_ = lane_graph_ || !lane.next.empty() || lane.signal_group.has_value();
+    for (const std::string& n : lane.next) {
+      for (size_t j = 0; j < site_.lanes.size(); ++j) {
+        if (site_.lanes[j].id == n) predecessors_[j].push_back(static_cast<int>(i));
+      }
+    }
   }
 }
 
@@ -226,7 +303,9 @@ void WarningEngine::Ingest(const VehicleObservation& o, int64_t tick_us) {
     KinematicFilter f(KinematicFilter::Model::kConstantAcceleration, fc.vehicle_jerk_psd, o.t_us,
                       o.position_m, R, fc.vehicle_init_speed_sigma_mps,
                       fc.vehicle_init_accel_sigma_mps2);
-    Vehicle v{f, o.t_us, config_.vehicle_length_m, config_.vehicle_width_m, -1, std::nullopt};
+    Vehicle v{
+        f,           o.t_us, config_.vehicle_length_m, config_.vehicle_width_m, -1, std::nullopt,
+        std::nullopt};
     it = vehicles_.emplace(o.id, v).first;
   } else {
     it->second.filter.PredictTo(o.t_us);
@@ -236,6 +315,7 @@ void WarningEngine::Ingest(const VehicleObservation& o, int64_t tick_us) {
   v.last_t_us = o.t_us;
   if (o.length_m) v.length_m = *o.length_m;
   if (o.width_m) v.width_m = *o.width_m;
+  if (o.indicator) v.indicator = o.indicator;
   if (o.speed_mps) {
     // A reported speed: along the reported heading, else along the estimated direction.
     std::optional<cv::Point2d> dir;
@@ -365,13 +445,187 @@ std::vector<WarningEngine::PedestrianPrediction> WarningEngine::PredictPedestria
   }
   out.push_back(
       {PedestrianHypothesis::kStanding, PredictPedestrian(e.position_m, {0, 0}, config_)});
-  // Issue 9, item 2: a standing pedestrian is assumed to start only on the intention model's say.
-  if (ped.p_cross && *ped.p_cross >= config_.p_enter) {
+  // Issue 9, item 2: a standing pedestrian is assumed to start only on the intention model's say;
+  // issue 22: at a red pedestrian signal only from p_enter_red, and within walk_start_s of its
+  // walk turning green whatever the model says (docs/WARNINGS.md, "Turns and signals").
+  bool start = ped.p_cross && *ped.p_cross >= config_.p_enter;
+  const int cw = NearestCrosswalk(e.position_m);
+  if (cw >= 0) {
+    const std::optional<int>& group = site_.crosswalks[cw].signal_group;
+    if (const auto state = SignalOf(group)) {
+      if (*state != SignalState::kGreen) {
+        start = ped.p_cross && *ped.p_cross >= config_.p_enter_red;
+      } else {
+        const auto since = green_since_us_.find(*group);
+        if (since != green_since_us_.end() &&
+            t_us - since->second <=
+                static_cast<int64_t>(std::llround(config_.walk_start_s * 1e6))) {
+          start = true;
+        }
+      }
+    }
+  }
+  if (start) {
     if (const auto dir = StartDirection(e.position_m)) {
       out.push_back({PedestrianHypothesis::kStarting,
                      PredictPedestrian(e.position_m, config_.start_speed_mps * *dir, config_)});
     }
   }
+  return out;
+}
+
+void WarningEngine::UpdateSignals(const TickInput& tick) {
+  for (const auto& [group, in] : tick.signals) {
+    const auto prev = signals_.find(group);
+    if (in.state == SignalState::kGreen && prev != signals_.end() &&
+        prev->second.state != SignalState::kGreen) {
+      green_since_us_[group] = tick.t_us;
+    }
+    if (in.state != SignalState::kGreen) green_since_us_.erase(group);
+  }
+  signals_ = tick.signals;
+}
+
+std::optional<SignalState> WarningEngine::SignalOf(const std::optional<int>& group) const {
+  if (!group) return std::nullopt;
+  const auto it = signals_.find(*group);
+  if (it == signals_.end()) return std::nullopt;
+  return it->second.state;
+}
+
+int WarningEngine::NearestCrosswalk(const cv::Point2d& p) const {
+  int cw = -1;
+  double best = std::numeric_limits<double>::infinity();
+  for (size_t i = 0; i < site_.crosswalks.size(); ++i) {
+    const double d = core::DistancePointPolygon(p, site_.crosswalks[i].polygon_m);
+    if (d <= config_.crosswalk_near_m && d < best) {
+      best = d;
+      cw = static_cast<int>(i);
+    }
+  }
+  return cw;
+}
+
+std::vector<WarningEngine::VehicleHypothesis> WarningEngine::LaneHypotheses(
+    const Vehicle& v, const VehicleMotion& m, const KinematicFilter::Estimate& est) const {
+  const EngineConfig& c = config_;
+  const std::vector<Lane>& lanes = site_.lanes;
+  // At a branch: a vehicle that could still be in a sibling of its lane (another successor of a
+  // branching predecessor qualifies too) is predicted from that predecessor, over all of them.
+  int base = v.lane;
+  std::vector<int> allowed_first;  // the successors of the base the vehicle may be in
+  for (int pred : predecessors_[v.lane]) {
+    if (lanes[pred].next.size() < 2) continue;
+    std::vector<int> qualifying;
+    for (const std::string& id : lanes[pred].next) {
+      for (size_t j = 0; j < lanes.size(); ++j) {
+        if (lanes[j].id != id) continue;
+        if (static_cast<int>(j) == v.lane || LaneMatchCost(lanes[j], m.position_m, v.heading, c)) {
+          qualifying.push_back(static_cast<int>(j));
+        }
+      }
+    }
+    if (qualifying.size() >= 2) {
+      base = pred;
+      allowed_first = qualifying;
+      break;
+    }
+  }
+  const core::PolylineProjection on_base =
+      core::ProjectOntoPolyline(lanes[base].centerline_m, m.position_m);
+  const double reach = std::max(m.speed_mps, 1.0) * c.horizon_s + 20;
+  std::vector<Route> routes = RoutesFrom(lanes, base, on_base.s, reach, c);
+  if (!allowed_first.empty()) {
+    routes.erase(std::remove_if(routes.begin(), routes.end(),
+                                [&](const Route& r) {
+                                  return r.lanes.size() < 2 ||
+                                         std::find(allowed_first.begin(), allowed_first.end(),
+                                                   r.lanes[1]) == allowed_first.end();
+                                }),
+                 routes.end());
+  }
+  VehicleEvidence ev;
+  ev.indicator = v.indicator;
+  ev.lateral_m = core::ProjectOntoPolyline(lanes[v.lane].centerline_m, m.position_m).lateral;
+  const double speed = core::Norm(est.velocity_mps);
+  if (speed >= 2.0) {
+    // Yaw rate of the filtered motion: (v x a) / |v|^2, when its lateral acceleration is
+    // significant.
+    const cv::Point2d dir = est.velocity_mps * (1 / speed), nrm(-dir.y, dir.x);
+    const double a_lat = est.accel_mps2.dot(nrm);
+    const double q = nrm.x * nrm.x * est.accel_cov(0, 0) +
+                     nrm.x * nrm.y * (est.accel_cov(0, 1) + est.accel_cov(1, 0)) +
+                     nrm.y * nrm.y * est.accel_cov(1, 1);
+    if (std::abs(a_lat) >= c.accel_sigmas * std::sqrt(std::max(0.0, q))) {
+      ev.yaw_rate_dps = a_lat / speed * 180 / kPi;
+    }
+  }
+  const double half_length = v.length_m / 2;
+  std::vector<VehicleHypothesis> out;
+  double total = 0;
+  for (const Route& r : routes) {
+    const core::PolylineProjection on_route = core::ProjectOntoPolyline(r.line, m.position_m);
+    const double s = on_route.s;
+    // The motion along this route's direction here (a turning vehicle at the branch is not
+    // slowed by the angle to its matched lane).
+    VehicleMotion mr = m;
+    mr.heading = on_route.tangent;
+    mr.speed_mps = std::max(0.0, est.velocity_mps.dot(mr.heading));
+    mr.accel_mps2 = AlongTrackAccel(est, mr.heading, c);
+    ev.speed_mps = mr.speed_mps;
+    ev.accel_mps2 = mr.accel_mps2;
+    VehicleHypothesis h;
+    h.speed_mps = mr.speed_mps;
+    // The maneuver: the route's turn from the start of the vehicle's own lane (the base's when the
+    // route does not take it), so that a vehicle through most of its turn still says "left".
+    double from_s = 0;
+    for (size_t i = 0; i < r.lanes.size(); ++i) {
+      if (r.lanes[i] == v.lane) from_s = r.lane_start_s[i];
+    }
+    h.maneuver = ManeuverOf(RouteTurnDeg(r, from_s), c);
+    h.p = RouteWeight(r, s, h.maneuver, ev, c);
+    // The first signal ahead on the route: its stop line (default: the signalled lane's end).
+    std::optional<double> stop_s;
+    for (size_t i = 0; i < r.lanes.size(); ++i) {
+      const Lane& lane = lanes[r.lanes[i]];
+      if (!lane.signal_group) continue;
+      double stop_front = r.lane_end_s[i];
+      if (lane.stop_line_m.size() == 2) {
+        const cv::Point2d mid = 0.5 * (lane.stop_line_m[0] + lane.stop_line_m[1]);
+        stop_front = r.lane_start_s[i] + core::ProjectOntoPolyline(lane.centerline_m, mid).s;
+      }
+      const double d = stop_front - (s + half_length);  // front bumper to the stop line
+      if (d < -0.5) continue;                           // already across it
+      const auto state = SignalOf(lane.signal_group);
+      if (state == SignalState::kRed) {
+        // ITE kinematics: stopping needs v t_r + v^2 / (2 a) before the line; a vehicle already
+        // braking has reacted: it needs v^2 / (2 d) <= a.
+        const double vv = mr.speed_mps;
+        const bool braking_to_stop =
+            mr.accel_mps2 < 0 && vv * vv / (2 * std::max(d, 0.1)) <= c.signal_decel_mps2;
+        const bool can_stop = vv < c.min_vehicle_speed_mps || braking_to_stop ||
+                              d >= vv * c.signal_reaction_s + vv * vv / (2 * c.signal_decel_mps2);
+        if (can_stop) {
+          stop_s = std::max(s, stop_front - half_length);
+        } else {
+          h.runner = true;
+        }
+      }
+      break;
+    }
+    h.trajectory = PredictVehicleOnRoute(mr, r, stop_s, c);
+    total += h.p;
+    out.push_back(std::move(h));
+  }
+  if (out.empty()) return out;
+  for (auto& h : out) h.p = total > 0 ? h.p / total : 1.0 / static_cast<double>(out.size());
+  std::stable_sort(
+      out.begin(), out.end(),
+      [](const VehicleHypothesis& a, const VehicleHypothesis& b) { return a.p > b.p; });
+  const double keep = std::min(c.maneuver_p_min, out.front().p);
+  out.erase(std::remove_if(out.begin(), out.end(),
+                           [&](const VehicleHypothesis& h) { return h.p < keep; }),
+            out.end());
   return out;
 }
 
@@ -384,6 +638,7 @@ std::vector<WarningEvent> WarningEngine::Process(const TickInput& tick) {
   last_tick_us_ = tick.t_us;
   ++stats_.ticks;
   // update -> prune -> predict -> assess -> decide
+  UpdateSignals(tick);
   IngestAll(tick);
   DropLost(tick.t_us, &events);
   const std::map<int64_t, VehiclePrediction> vehicles = PredictVehicles(tick.t_us);
@@ -466,13 +721,23 @@ std::map<int64_t, WarningEngine::VehiclePrediction> WarningEngine::PredictVehicl
       m.heading = *v.heading;
     }
     m.speed_mps = std::max(0.0, vp.est.velocity_mps.dot(m.heading));
-    double a = vp.est.accel_mps2.dot(m.heading);
-    const double a_sigma = std::sqrt(std::max(0.0, Quadratic(m.heading, vp.est.accel_cov)));
-    if (std::abs(a) < std::max(c.accel_deadband_mps2, c.accel_sigmas * a_sigma)) a = 0;
-    m.accel_mps2 = std::clamp(a, -c.max_decel_mps2, c.max_accel_mps2);
+    m.accel_mps2 = AlongTrackAccel(vp.est, m.heading, c);
     vp.speed_mps = m.speed_mps;
     vp.moving = ready && (v.lane >= 0 || v.heading) && m.speed_mps >= c.min_vehicle_speed_mps;
-    if (vp.moving) vp.trajectory = PredictVehicle(m, c);
+    if (vp.moving && lane_graph_ && v.lane >= 0) vp.hypotheses = LaneHypotheses(v, m, vp.est);
+    if (vp.moving && vp.hypotheses.empty()) {
+      VehicleHypothesis h;
+      h.speed_mps = m.speed_mps;
+      h.trajectory = PredictVehicle(m, c);
+      if (m.lane && m.lane->centerline_m.size() >= 2) {
+        // The lane's own turn, start to end (a lane without successors).
+        const auto& cl = m.lane->centerline_m;
+        const cv::Point2d t0 = Unit(cl[1] - cl[0]);
+        const cv::Point2d t1 = Unit(cl.back() - cl[cl.size() - 2]);
+        h.maneuver = ManeuverOf(std::atan2(core::Cross(t0, t1), t0.dot(t1)) * 180 / kPi, c);
+      }
+      vp.hypotheses.push_back(std::move(h));
+    }
     vpred.emplace(id, std::move(vp));
   }
 
@@ -492,25 +757,36 @@ std::map<WarningEngine::PairKey, WarningEngine::Decision> WarningEngine::AssessP
       if (!vp.moving) continue;
       Decision best;
       bool have = false;
-      for (const auto& h : hyps) {
-        PairAssessment a = AssessPair(h.trajectory, vp.trajectory, vp.length_m, vp.width_m, c);
-        ++stats_.pairs_assessed;
-        if (c.pedestrian_on_road && a.has_candidate && !OnRoad(a.conflict_point_m)) {
-          a.conflict = a.hold = false;
+      for (const auto& vh : vp.hypotheses) {
+        for (const auto& h : hyps) {
+          PairAssessment a = AssessPair(h.trajectory, vh.trajectory, vp.length_m, vp.width_m, c);
+          ++stats_.pairs_assessed;
+          if (c.pedestrian_on_road && a.has_candidate && !OnRoad(a.conflict_point_m)) {
+            a.conflict = a.hold = false;
+          }
+          auto rank = [](const PairAssessment& x) {
+            return std::make_tuple(x.conflict, x.hold, x.has_candidate, -x.conflict_time_s);
+          };
+          if (!have || rank(a) > rank(best.a)) {
+            best.a = a;
+            best.hypothesis = h.hypothesis;
+            best.maneuver = vh.maneuver;
+            best.maneuver_p = vh.p;
+            best.runner = vh.runner;
+            best.speed_mps = vh.speed_mps;
+            have = true;
+          }
         }
-        auto rank = [](const PairAssessment& x) {
-          return std::make_tuple(x.conflict, x.hold, x.has_candidate, -x.conflict_time_s);
-        };
-        if (!have || rank(a) > rank(best.a)) {
-          best.a = a;
-          best.hypothesis = h.hypothesis;
-          have = true;
-        }
+      }
+      if (best.runner && best.a.has_candidate) {
+        // Pedestrians crossing on their green (walk) at the conflict point.
+        const int cw = NearestCrosswalk(best.a.conflict_point_m);
+        best.runner_on_green =
+            cw >= 0 && SignalOf(site_.crosswalks[cw].signal_group) == SignalState::kGreen;
       }
       best.ped = pe;
       best.veh = vp.est;
       best.p_cross = ped.p_cross;
-      best.speed_mps = vp.speed_mps;
       decisions.emplace(std::make_pair(pid, vid), best);
     }
   }
@@ -527,8 +803,11 @@ void WarningEngine::Decide(const PairKey& key, const Decision* d, int64_t t,
   const int64_t lower_us = static_cast<int64_t>(std::llround(c.level_down_hold_s * 1e6));
   const bool conflict = d && d->a.conflict;
   const bool holding = d && d->a.hold && d->a.has_candidate;
-  const Level raw =
+  Level raw =
       d && d->a.has_candidate ? LevelFor(d->a.conflict_time_s, d->speed_mps, c) : Level::kNone;
+  // A red-light runner's conflict with pedestrians on their green is warned at once.
+  const bool at_once = conflict && d->runner_on_green;
+  if (at_once) raw = std::max(raw, Level::kWarning);
   auto st_it = pairs_.find(key);
   if (st_it == pairs_.end()) {
     if (!(conflict && raw >= Level::kAdvisory)) return;
@@ -553,6 +832,11 @@ void WarningEngine::Decide(const PairKey& key, const Decision* d, int64_t t,
       e.lane_id = v != vehicles_.end() && v->second.lane >= 0 ? site_.lanes[v->second.lane].id : "";
       e.p_cross = d->p_cross;
       e.hypothesis = d->hypothesis;
+      if (d->a.has_candidate) {  // while a conflict only holds, the hypothesis that raised it
+        e.maneuver = d->maneuver;
+        e.maneuver_p = d->maneuver_p;
+        e.red_light_runner = d->runner;
+      }
       e.min_distance_m = d->a.min_distance_m;
       e.pet_s = d->a.pet_s;
       if (d->a.has_candidate) {
@@ -574,7 +858,7 @@ void WarningEngine::Decide(const PairKey& key, const Decision* d, int64_t t,
       pairs_.erase(st_it);
       return;
     }
-    if (st.onset >= c.onset_ticks) {
+    if (st.onset >= (at_once ? 1 : c.onset_ticks)) {
       st.active = true;
       st.id = next_conflict_id_++;
       st.level = raw;

@@ -50,6 +50,16 @@ struct EngineStats {
 // simple, a centre-line has fewer than 2 distinct points, a width is not positive, ids repeat.
 void ValidateSiteGeometry(const SiteGeometry& site, const std::string& where);
 
+// The lane graph and signal keys of a site (core/lane_graph.h's rules; a stop line of two
+// distinct finite points; a signal group in 0..255 and, when site.signal_groups is set, one of
+// them): the first problem as the key path ("lanes[1].next[0]", "crosswalks[0].signal_group")
+// and what is wrong, for loaders that name the line; nullopt when valid. ValidateSiteGeometry
+// applies it too.
+struct SiteProblem {
+  std::string key, what;
+};
+std::optional<SiteProblem> FindLaneGraphProblem(const SiteGeometry& site);
+
 class WarningEngine {
  public:
   explicit WarningEngine(SiteGeometry site, EngineConfig config = {});
@@ -76,7 +86,16 @@ class WarningEngine {
     int64_t last_t_us = 0;
     double length_m = 0, width_m = 0;
     int lane = -1;
-    std::optional<cv::Point2d> heading;  // last known direction of travel
+    std::optional<cv::Point2d> heading;    // last known direction of travel
+    std::optional<Indicator> indicator{};  // last reported
+  };
+  // One vehicle prediction hypothesis (a route of the lane graph, or the single lane / heading).
+  struct VehicleHypothesis {
+    Trajectory trajectory;
+    Maneuver maneuver = Maneuver::kStraight;
+    double p = 1;
+    double speed_mps = 0;  // along the hypothesis' direction now (the level's v)
+    bool runner = false;   // facing red and unable to stop before the stop line
   };
   struct PairState {
     uint64_t id = 0;
@@ -93,7 +112,7 @@ class WarningEngine {
     KinematicFilter::Estimate est;
     double speed_mps = 0;  // along the lane / heading
     bool moving = false;   // ready, with a direction, at least min_vehicle_speed_mps
-    Trajectory trajectory;
+    std::vector<VehicleHypothesis> hypotheses;  // probability >= maneuver_p_min, most likely first
     double length_m = 0, width_m = 0;
   };
   // What one tick says about one pair (the most severe pedestrian hypothesis).
@@ -103,6 +122,10 @@ class WarningEngine {
     KinematicFilter::Estimate ped, veh;
     std::optional<double> p_cross;
     double speed_mps = 0;
+    Maneuver maneuver = Maneuver::kStraight;
+    double maneuver_p = 1;
+    bool runner = false;           // the deciding vehicle hypothesis runs a red
+    bool runner_on_green = false;  // ... through a crosswalk whose pedestrians have green
   };
   // One prediction hypothesis of a pedestrian.
   struct PedestrianPrediction {
@@ -123,6 +146,12 @@ class WarningEngine {
   void Ingest(const VehicleObservation& o, int64_t tick_us);
   std::vector<PedestrianPrediction> PredictPedestrianHypotheses(const Pedestrian& p,
                                                                 int64_t t_us) const;
+  std::vector<VehicleHypothesis> LaneHypotheses(const Vehicle& v, const VehicleMotion& m,
+                                                const KinematicFilter::Estimate& est) const;
+  void UpdateSignals(const TickInput& tick);
+  // The known state of a group (nullopt: no such group / unknown now).
+  std::optional<SignalState> SignalOf(const std::optional<int>& group) const;
+  int NearestCrosswalk(const cv::Point2d& p) const;  // within crosswalk_near_m, else -1
   std::optional<cv::Point2d> StartDirection(const cv::Point2d& p) const;
   bool OnRoad(const cv::Point2d& p) const;
   // Off every road and crosswalk: the unit direction to the nearest one; nullopt on them or
@@ -134,6 +163,10 @@ class WarningEngine {
   SiteGeometry site_;
   EngineConfig config_;
   std::vector<cv::Point2d> crosswalk_axis_;  // unit crossing direction of each crosswalk
+  bool lane_graph_ = false;  // some lane has `next` or a signal group: routes are predicted
+  std::vector<std::vector<int>> predecessors_;  // per lane, the lanes whose `next` names it
+  std::map<int, SignalInput> signals_;          // this tick's signal states
+  std::map<int, int64_t> green_since_us_;       // when a group last turned green (seen change)
   std::map<int64_t, Pedestrian> pedestrians_;
   std::map<int64_t, Vehicle> vehicles_;
   std::map<PairKey, PairState> pairs_;

@@ -27,6 +27,9 @@ nlohmann::json EventToJson(const WarningEvent& e) {
                    {"pet_s", e.pet_s ? nlohmann::json(*e.pet_s) : nlohmann::json(nullptr)}};
   j["p_cross"] = e.p_cross ? nlohmann::json(*e.p_cross) : nlohmann::json(nullptr);
   j["hypothesis"] = HypothesisName(e.hypothesis);
+  j["maneuver"] = ManeuverName(e.maneuver);
+  j["maneuver_p"] = e.maneuver_p;
+  if (e.red_light_runner) j["red_light_runner"] = true;
   if (e.kind == EventKind::kCancel) j["reason"] = e.reason;
   if (!e.vehicle_label.empty()) j["vehicle"]["label"] = e.vehicle_label;
   return j;

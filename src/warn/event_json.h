@@ -5,7 +5,9 @@
 //    "velocity_mps": [vx, vy]}, "vehicle": {"id": 2, "position_m": [...], "velocity_mps": [...],
 //    "speed_mps": 13.9}, "conflict": {"t_us": ..., "point_m": [x, y], "time_to_conflict_s": ...,
 //    "min_distance_m": ..., "pet_s": ... | null}, "p_cross": 0.8 | null,
-//    "hypothesis": "moving|standing|starting", "reason": "cleared" (cancel only)}
+//    "hypothesis": "moving|standing|starting", "maneuver": "straight|left|right",
+//    "maneuver_p": 0.5 (the vehicle hypothesis's probability), "red_light_runner": true (only
+//    when it is one), "reason": "cleared" (cancel only)}
 #pragma once
 
 #include <nlohmann/json.hpp>

@@ -175,30 +175,36 @@ Trajectory PredictPedestrian(const cv::Point2d& position_m, const cv::Point2d& v
   return traj;
 }
 
+std::optional<double> LaneMatchCost(const Lane& lane, const cv::Point2d& position_m,
+                                    const std::optional<cv::Point2d>& heading,
+                                    const EngineConfig& c) {
+  const double cos_max = std::cos(c.lane_max_heading_deg * kPi / 180);
+  const core::PolylineProjection pr = core::ProjectOntoPolyline(lane.centerline_m, position_m);
+  const double half = lane.width_m / 2 + c.lane_margin_m;
+  // Beyond either end of the centre-line the projection is the end point: measure the true
+  // distance there so that a vehicle past the lane's end is not matched to it.
+  const double offset = core::Norm(position_m - pr.point);
+  if (offset > half) return std::nullopt;
+  double heading_cost = 0;
+  if (heading) {
+    const double cosang = heading->dot(pr.tangent);
+    if (cosang < cos_max) return std::nullopt;
+    heading_cost = (1 - cosang) / std::max(1e-9, 1 - cos_max);
+  }
+  return offset / half + heading_cost;
+}
+
 int MatchLane(const std::vector<Lane>& lanes, const cv::Point2d& position_m,
               const std::optional<cv::Point2d>& heading, const EngineConfig& c, int previous) {
-  const double cos_max = std::cos(c.lane_max_heading_deg * kPi / 180);
   int best = -1;
   double best_cost = 0;
   for (size_t i = 0; i < lanes.size(); ++i) {
-    const Lane& lane = lanes[i];
-    const core::PolylineProjection pr = core::ProjectOntoPolyline(lane.centerline_m, position_m);
-    const double half = lane.width_m / 2 + c.lane_margin_m;
-    // Beyond either end of the centre-line the projection is the end point: measure the true
-    // distance there so that a vehicle past the lane's end is not matched to it.
-    const double offset = core::Norm(position_m - pr.point);
-    if (offset > half) continue;
-    double heading_cost = 0;
-    if (heading) {
-      const double cosang = heading->dot(pr.tangent);
-      if (cosang < cos_max) continue;
-      heading_cost = (1 - cosang) / std::max(1e-9, 1 - cos_max);
-    }
+    const std::optional<double> cost = LaneMatchCost(lanes[i], position_m, heading, c);
+    if (!cost) continue;
     if (static_cast<int>(i) == previous) return previous;  // hysteresis: keep the lane
-    const double cost = offset / half + heading_cost;
-    if (best < 0 || cost < best_cost) {
+    if (best < 0 || *cost < best_cost) {
       best = static_cast<int>(i);
-      best_cost = cost;
+      best_cost = *cost;
     }
   }
   return best;

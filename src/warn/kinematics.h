@@ -106,6 +106,11 @@ Trajectory PredictPedestrian(const cv::Point2d& position_m, const cv::Point2d& v
 // |lateral offset| <= width/2 + lane_margin_m and heading within lane_max_heading_deg of the
 // lane's direction; the best match by offset and heading, `previous` preferred while it still
 // qualifies. -1 when none.
+// The match cost of one lane by those criteria (offset / half-width + heading cost in [0, 1]);
+// nullopt when the lane does not qualify.
+std::optional<double> LaneMatchCost(const Lane& lane, const cv::Point2d& position_m,
+                                    const std::optional<cv::Point2d>& heading,
+                                    const EngineConfig& config);
 int MatchLane(const std::vector<Lane>& lanes, const cv::Point2d& position_m,
               const std::optional<cv::Point2d>& heading, const EngineConfig& config,
               int previous = -1);

@@ -181,8 +181,8 @@ std::optional<cv::Point2d> PathPosition(const std::vector<PathPoint>& path, doub
 Scenario ParseScenario(const YAML::Node& root, const std::string& file) {
   if (!root || root.IsNull()) throw core::Error(file + ": empty file");
   const MapReader top(root, file, "",
-                      {"name", "description", "rate_hz", "noise_m", "seed", "site", "pedestrians",
-                       "vehicles", "expect"});
+                      {"name", "description", "rate_hz", "noise_m", "seed", "site", "signals",
+                       "pedestrians", "vehicles", "expect"});
   Scenario s;
   s.file = file;
   s.name = top.String("name");
@@ -203,16 +203,101 @@ Scenario ParseScenario(const YAML::Node& root, const std::string& file) {
   }
 
   const MapReader site(top.Get("site"), file, "site", {"crosswalks", "roads", "lanes"});
-  for (const auto& r : Items(site, "crosswalks", {"id", "polygon_m"})) {
-    s.site.crosswalks.push_back({r.String("id"), r.Points("polygon_m")});
+  auto group_of = [](const MapReader& r) -> std::optional<int> {
+    if (!r.Has("signal_group")) return std::nullopt;
+    const int64_t g = r.Integer("signal_group");
+    if (g < 0 || g > 255) {
+      r.Fail(r.Get("signal_group"), r.Key("signal_group"), "must be in 0..255 (SignalGroupID)");
+    }
+    return static_cast<int>(g);
+  };
+  for (const auto& r : Items(site, "crosswalks", {"id", "polygon_m", "signal_group"})) {
+    s.site.crosswalks.push_back({r.String("id"), r.Points("polygon_m"), group_of(r)});
   }
   for (const auto& r : Items(site, "roads", {"id", "polygon_m"})) {
     s.site.roads.push_back({r.String("id"), r.Points("polygon_m")});
   }
-  for (const auto& r : Items(site, "lanes", {"id", "centerline_m", "width_m"})) {
-    Lane lane{r.String("id"), r.Points("centerline_m"), 3.5};
+  for (const auto& r :
+       Items(site, "lanes",
+             {"id", "centerline_m", "width_m", "next", "signal_group", "stop_line_m"})) {
+    Lane lane;
+    lane.id = r.String("id");
+    lane.centerline_m = r.Points("centerline_m");
     if (r.Has("width_m")) lane.width_m = r.Number("width_m");
+    if (r.Has("next")) {
+      const YAML::Node n = r.Get("next");
+      if (!n.IsSequence()) r.Fail(n, r.Key("next"), "expected a list of lane ids");
+      for (size_t i = 0; i < n.size(); ++i) {
+        if (!n[i].IsScalar() || n[i].Scalar().empty()) {
+          r.Fail(n[i], r.Key("next") + "[" + std::to_string(i) + "]", "expected a lane id");
+        }
+        lane.next.push_back(n[i].Scalar());
+      }
+    }
+    lane.signal_group = group_of(r);
+    if (r.Has("stop_line_m")) {
+      lane.stop_line_m = r.Points("stop_line_m");
+      if (lane.stop_line_m.size() != 2) {
+        r.Fail(r.Get("stop_line_m"), r.Key("stop_line_m"), "expected two points [[x, y], [x, y]]");
+      }
+    }
     s.site.lanes.push_back(lane);
+  }
+
+  // The signal plan: per group its phases [[t_s, state], ...], times increasing.
+  if (top.Has("signals") && !top.Get("signals").IsNull()) {
+    std::vector<int> groups;
+    for (const auto& r : Items(top, "signals", {"group", "phases"})) {
+      const int64_t g = r.Integer("group");
+      if (g < 0 || g > 255) r.Fail(r.Get("group"), r.Key("group"), "must be in 0..255");
+      if (s.signals.phases.count(static_cast<int>(g))) {
+        r.Fail(r.Get("group"), r.Key("group"), "group " + std::to_string(g) + " is defined twice");
+      }
+      const YAML::Node ph = r.Get("phases");
+      if (!ph.IsSequence() || ph.size() == 0) {
+        r.Fail(ph, r.Key("phases"), "expected a list of [t_s, red | amber | green]");
+      }
+      auto& list = s.signals.phases[static_cast<int>(g)];
+      for (size_t i = 0; i < ph.size(); ++i) {
+        const std::string at = r.Key("phases") + "[" + std::to_string(i) + "]";
+        if (!ph[i].IsSequence() || ph[i].size() != 2 || !ph[i][1].IsScalar()) {
+          r.Fail(ph[i], at, "expected [t_s, red | amber | green]");
+        }
+        const double t = r.ScalarNumber(ph[i][0], at);
+        const auto state = ParseSignalState(ph[i][1].Scalar());
+        if (!state) {
+          r.Fail(ph[i][1], at, "state '" + ph[i][1].Scalar() + "' is not red, amber or green");
+        }
+        if (!list.empty() && !(t > list.back().first)) {
+          r.Fail(ph[i], at, "time is not after the previous phase's");
+        }
+        list.emplace_back(t, *state);
+      }
+      groups.push_back(static_cast<int>(g));
+    }
+    s.site.signal_groups = groups;
+  } else {
+    s.site.signal_groups = std::vector<int>{};  // a scenario defines every group it uses
+  }
+  // Lane graph and signal keys first, to name the line of the offending key.
+  if (const auto p = FindLaneGraphProblem(s.site)) {
+    YAML::Node at = site.node();
+    std::string rest = p->key;
+    while (!rest.empty()) {  // "lanes[1].next[0]" -> site["lanes"][1]["next"][0]
+      const size_t dot = rest.find('.');
+      const std::string part = rest.substr(0, dot);
+      rest = dot == std::string::npos ? "" : rest.substr(dot + 1);
+      const size_t br = part.find('[');
+      const YAML::Node child = at[part.substr(0, br)];
+      if (!child) break;
+      at = child;
+      if (br != std::string::npos) {
+        const YAML::Node item = at[std::stoul(part.substr(br + 1))];
+        if (!item) break;
+        at = item;
+      }
+    }
+    site.Fail(at, "site." + p->key, p->what);
   }
   try {
     ValidateSiteGeometry(s.site, "site");
@@ -242,7 +327,7 @@ Scenario ParseScenario(const YAML::Node& root, const std::string& file) {
     }
     s.pedestrians.push_back(p);
   }
-  for (const auto& r : Items(top, "vehicles", {"id", "path", "length_m", "width_m"})) {
+  for (const auto& r : Items(top, "vehicles", {"id", "path", "length_m", "width_m", "indicator"})) {
     ScenarioVehicle v;
     v.id = r.Integer("id");
     if (!veh_ids.insert(v.id).second) r.Fail(r.Get("id"), r.Key("id"), "id used twice");
@@ -252,6 +337,13 @@ Scenario ParseScenario(const YAML::Node& root, const std::string& file) {
       const double d = r.Number(key);
       if (d <= 0 || d > 30) r.Fail(r.Get(key), r.Key(key), "must be in (0, 30] metres");
       (std::string(key) == "length_m" ? v.length_m : v.width_m) = d;
+    }
+    if (r.Has("indicator")) {
+      v.indicator = ParseIndicator(r.String("indicator"));
+      if (!v.indicator) {
+        r.Fail(r.Get("indicator"), r.Key("indicator"),
+               "'" + r.String("indicator") + "' is not left, right or none");
+      }
     }
     s.vehicles.push_back(v);
   }

@@ -11,6 +11,10 @@
 //     crosswalks: [{id: cw1, polygon_m: [[x, y], ...]}]
 //     roads: [{id: road, polygon_m: [[x, y], ...]}]
 //     lanes: [{id: eastbound, centerline_m: [[x, y], ...], width_m: 3.5}]   # driving direction
+//       # optional per lane: next: [ids] (successors at its end), signal_group: 1,
+//       # stop_line_m: [[x, y], [x, y]]; per crosswalk: signal_group: 3 (its pedestrian signal)
+//   signals:                         # optional: the signal plan (states from t_s on)
+//     - {group: 1, phases: [[0.0, green], [9.0, amber], [12.0, red]]}
 //   pedestrians:
 //     - id: 1
 //       path: [[t_s, x_m, y_m], ...]  # linear in between; observed only from first to last time
@@ -20,6 +24,7 @@
 //       path: [[t_s, x_m, y_m], ...]
 //       length_m: 4.5                 # optional (4.5 x 1.8 default)
 //       width_m: 1.8
+//       indicator: left               # optional: left | right | none (reported all along)
 //   expect:
 //     warn: true                      # false: no pair may reach level warning
 //     pedestrian: 1                   # required when warn is true
@@ -29,7 +34,10 @@
 //
 // Errors: core::Error "<file>: <key path> (line N): <problem>" for a missing or unknown key, a
 // wrong type, a non-finite number, a path whose time does not increase or that implies a speed
-// above max_pedestrian_speed_mps / max_vehicle_speed_mps, an unknown id in `expect`.
+// above max_pedestrian_speed_mps / max_vehicle_speed_mps, an unknown id in `expect`, a lane graph
+// problem (an unknown lane in `next`, a cycle, a successor far from the lane's end:
+// core/lane_graph.h), a signal group a lane or crosswalk uses that `signals` does not define, a
+// phase time that does not increase, a state other than red / amber / green.
 #pragma once
 
 #include <cstdint>
@@ -37,6 +45,7 @@
 #include <string>
 #include <vector>
 
+#include "warn/signals.h"
 #include "warn/types.h"
 
 namespace YAML {
@@ -60,6 +69,7 @@ struct ScenarioVehicle {
   int64_t id = -1;
   std::vector<PathPoint> path;
   std::optional<double> length_m, width_m;
+  std::optional<Indicator> indicator;
 };
 
 struct ScenarioExpect {
@@ -77,6 +87,7 @@ struct Scenario {
   SiteGeometry site;
   std::vector<ScenarioPedestrian> pedestrians;
   std::vector<ScenarioVehicle> vehicles;
+  SignalPlan signals;  // empty: no signals
   ScenarioExpect expect;
 };
 

@@ -139,6 +139,7 @@ ScenarioResult RunScenario(const Scenario& sc, const EngineConfig& config,
     if (t > t_end + kTimeEps) break;
     TickInput tick;
     tick.t_us = ToUs(t);
+    tick.signals = sc.signals.StatesAt(t);
     for (const auto& p : sc.pedestrians) {
       const auto pos = PathPosition(p.path, t);
       if (!pos) continue;
@@ -162,6 +163,7 @@ ScenarioResult RunScenario(const Scenario& sc, const EngineConfig& config,
       o.sigma_m = sc.noise_m;
       o.length_m = v.length_m;
       o.width_m = v.width_m;
+      o.indicator = v.indicator;
       tick.vehicles.push_back(o);
     }
     const std::vector<WarningEvent> events = engine.Process(tick);

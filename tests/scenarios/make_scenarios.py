@@ -64,24 +64,37 @@ class Scenario:
     def ped(self, pid, path, p_cross=None):
         self.peds.append((pid, path, p_cross))
 
-    def veh(self, vid, path, length=None, width=None):
-        self.vehs.append((vid, path, length, width))
+    def veh(self, vid, path, length=None, width=None, indicator=None):
+        self.vehs.append((vid, path, length, width, indicator))
 
     def write(self):
         out = [f"name: \"{self.name}\"", "description: |"]
         out += ["  " + line if line else "" for line in self.description.strip().split("\n")]
         out += [f"rate_hz: {self.rate}", f"noise_m: {f(self.noise)}", f"seed: {self.seed}", "site:"]
         out.append("  crosswalks:")
-        for cid, poly in self.site["crosswalks"]:
-            out.append(f"    - {{id: {cid}, polygon_m: {pts(poly)}}}")
+        for cid, poly, *group in self.site["crosswalks"]:
+            g = f", signal_group: {group[0]}" if group and group[0] is not None else ""
+            out.append(f"    - {{id: {cid}, polygon_m: {pts(poly)}{g}}}")
         if not self.site["crosswalks"]:
             out[-1] = "  crosswalks: []"
         out.append("  roads:")
         for rid, poly in self.site["roads"]:
             out.append(f"    - {{id: {rid}, polygon_m: {pts(poly)}}}")
         out.append("  lanes:")
-        for lid, line, width in self.site["lanes"]:
-            out.append(f"    - {{id: {lid}, centerline_m: {pts(line)}, width_m: {f(width)}}}")
+        for lid, line, width, *extra in self.site["lanes"]:
+            keys = ""
+            for k, v in (extra[0] if extra else {}).items():
+                if v is None:
+                    continue
+                text = ("[" + ", ".join(v) + "]" if k == "next" else
+                        pts(v) if k == "stop_line_m" else str(v))
+                keys += f", {k}: {text}"
+            out.append(f"    - {{id: {lid}, centerline_m: {pts(line)}, width_m: {f(width)}{keys}}}")
+        if getattr(self, "signals", None):
+            out.append("signals:")
+            for group, phases in self.signals:
+                ph = ", ".join(f"[{f(t)}, {state}]" for t, state in phases)
+                out.append(f"  - {{group: {group}, phases: [{ph}]}}")
         out.append("pedestrians:")
         for pid, path, pc in self.peds:
             out.append(f"  - id: {pid}")
@@ -91,13 +104,15 @@ class Scenario:
         if not self.peds:
             out[-1] = "pedestrians: []"
         out.append("vehicles:")
-        for vid, path, length, width in self.vehs:
+        for vid, path, length, width, indicator in self.vehs:
             out.append(f"  - id: {vid}")
             out.append(f"    path: {pts(path)}")
             if length:
                 out.append(f"    length_m: {f(length)}")
             if width:
                 out.append(f"    width_m: {f(width)}")
+            if indicator:
+                out.append(f"    indicator: {indicator}")
         out.append("expect:")
         for k in ("warn", "pedestrian", "vehicle", "by_s", "conflict_s"):
             if k in self.expect:
@@ -576,10 +591,383 @@ crosses cw1 right in front of it (0.45 m from its front). A standing vehicle (sp
     s.expect = {"warn": False}
     scenarios.append(s)
 
+    scenarios += intersection_scenarios()
+
     for s in scenarios:
         s.write()
     print(f"wrote {len(scenarios)} scenarios to {HERE}")
 
+
+# --- Signalised intersection: turns over the lane graph, signals (issue 22) -----------------------
+#
+# Two two-lane roads cross at the origin (right-hand traffic): main road east-west, y in
+# [-3.5, 3.5]; cross road north-south, x in [-3.5, 3.5]. The eastbound approach ends at the stop
+# line x = -8 and branches into straight (y = -1.75), left (a quarter circle of radius 9.75 m from
+# (-8, -1.75) into the northbound lane x = 1.75) and right (radius 6.25 m into the southbound lane
+# x = -1.75). Crosswalks 3 m wide, 1 m outside the junction box: cw-west (x in [-7.5, -4.5]),
+# cw-north (y in [4.5, 7.5]), cw-south (y in [-7.5, -4.5]). Signal groups: 1 the eastbound
+# approach, 2 / 3 / 4 the pedestrian signals of cw-west / cw-north / cw-south.
+R_LEFT, R_RIGHT = 9.75, 6.25
+A_LAT = 3.0  # comfortable lateral acceleration (docs/WARNINGS.md)
+V_LEFT, V_RIGHT = math.sqrt(A_LAT * R_LEFT), math.sqrt(A_LAT * R_RIGHT)
+APP_LEN = 112.0  # the approach from x = -120 to the stop line
+APPROACH = [(-8 - APP_LEN, -1.75), (-8, -1.75)]
+STRAIGHT = [(-8, -1.75), (80, -1.75)]
+LEFT = [(-8 + R_LEFT * math.sin(math.pi / 2 * i / 15), 8 - R_LEFT * math.cos(math.pi / 2 * i / 15))
+        for i in range(16)] + [(1.75, 80)]
+RIGHT = [(-8 + R_RIGHT * math.sin(math.pi / 2 * i / 15),
+          -8 + R_RIGHT * math.cos(math.pi / 2 * i / 15)) for i in range(16)] + [(-1.75, -80)]
+WESTBOUND = [(80, 1.75), (-120, 1.75)]
+
+
+def rect(x0, x1, y0, y1):
+    return [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+
+
+def inter_site(signals=False):
+    g = (lambda v: v) if signals else (lambda v: None)
+    return {
+        "crosswalks": [("cw-west", rect(-7.5, -4.5, -3.5, 3.5), g(2)),
+                       ("cw-north", rect(-3.5, 3.5, 4.5, 7.5), g(3)),
+                       ("cw-south", rect(-3.5, 3.5, -7.5, -4.5), g(4))],
+        "roads": [("main", rect(-120, 80, -3.5, 3.5)), ("cross", rect(-3.5, 3.5, -80, 80))],
+        "lanes": [("eb-approach", APPROACH, 3.5,
+                   {"next": ["eb-straight", "eb-left", "eb-right"], "signal_group": g(1),
+                    "stop_line_m": [(-8, -3.5), (-8, 0)]}),
+                  ("eb-straight", STRAIGHT, 3.5), ("eb-left", LEFT, 3.5),
+                  ("eb-right", RIGHT, 3.5), ("westbound", WESTBOUND, 3.5)],
+    }
+
+
+def join(*lines):
+    out = []
+    for line in lines:
+        for p in line:
+            if not out or math.dist(out[-1], p) > 1e-9:
+                out.append(p)
+    return out
+
+
+def at_s(line, s):
+    """Point and unit tangent at arc length s (extended along the end segments)."""
+    for i in range(1, len(line)):
+        a, b = line[i - 1], line[i]
+        seg = math.dist(a, b)
+        if s <= seg or i == len(line) - 1:
+            t = ((b[0] - a[0]) / seg, (b[1] - a[1]) / seg)
+            return (a[0] + t[0] * s, a[1] + t[1] * s), t
+        s -= seg
+    raise ValueError
+
+
+def front_at(line, s):
+    p, t = at_s(line, s)
+    return (p[0] + L / 2 * t[0], p[1] + L / 2 * t[1])
+
+
+def s_where(line, fn, lo, hi):
+    """Smallest arc length in [lo, hi] where fn(front point) changes sign (bisection on a scan)."""
+    prev, k = fn(front_at(line, lo)), lo
+    while k < hi:
+        k2 = min(hi, k + 0.25)
+        cur = fn(front_at(line, k2))
+        if (cur > 0) != (prev > 0):
+            a, b = k, k2
+            for _ in range(60):
+                m = 0.5 * (a + b)
+                if (fn(front_at(line, m)) > 0) == (prev > 0):
+                    a = m
+                else:
+                    b = m
+            return 0.5 * (a + b)
+        prev, k = cur, k2
+    raise ValueError("no crossing")
+
+
+def drive(line, s_of_t, t0, t1, dt=0.1):
+    path, t = [], t0
+    while t <= t1 + 1e-9:
+        p, _ = at_s(line, s_of_t(t))
+        path.append((round(t, 4), p[0], p[1]))
+        t += dt
+    return path
+
+
+def turn_case(file, name, turn, side, v_kmh, signals=None, indicator=None, extra=""):
+    """Euro NCAP CPTA-like: the eastbound car turns (left: into the north arm across cw-north;
+    right: into the south arm across cw-south) at constant speed; an adult (5 km/h) crosses that
+    arm's crosswalk from the near kerb (the kerb of the lane the car turns into) or the far one."""
+    v, vp = v_kmh * KMH, 5 * KMH
+    line = join(APPROACH, LEFT if turn == "left" else RIGHT)
+    y_cw = 6.0 if turn == "left" else -6.0
+    s_arc0 = APP_LEN  # the approach's length: the arc starts at the stop line
+    s_c = s_where(line, lambda p: p[1] - y_cw if turn == "left" else y_cw - p[1], s_arc0, s_arc0 + 30)
+    x_imp = front_at(line, s_c)[0]
+    tc = 9.0
+    # Near kerb: east (x = 3.5) for the left turn into x = +1.75, west for the right turn into
+    # x = -1.75. The pedestrian walks from 2 m outside the road.
+    from_east = (turn == "left") == (side == "near")
+    vel = (-vp, 0) if from_east else (vp, 0)
+    x_start = 5.5 if from_east else -5.5
+    t_start = tc - abs(x_imp - x_start) / vp
+    s = Scenario(file, name, "", site=inter_site(bool(signals)))
+    if signals:
+        s.signals = signals
+    s.ped(1, walker((x_imp, y_cw), tc, vel, max(0.0, t_start - 1.0), tc + 4))
+    s.veh(1, drive(line, lambda t: s_c + v * (t - tc), 0.0, tc + 3), indicator=indicator)
+    due = tc - t_warn(v)
+    vc = V_LEFT if turn == "left" else V_RIGHT
+    s.description = f"""
+Euro NCAP CPTA-like ({turn} turn, {side} side): the eastbound car at {v_kmh:g} km/h ({v:.3f} m/s)
+turns {turn} along eb-{turn} (radius {R_LEFT if turn == 'left' else R_RIGHT:g} m from the stop line x = -8; its
+comfortable curve speed sqrt(3 R) = {vc:.2f} m/s is not below the car's: the turn is plausible
+all along); an adult walks {'west' if from_east else 'east'} at 5 km/h across
+{'cw-north (y = 6)' if turn == 'left' else 'cw-south (y = -6)'} from the {side} kerb
+(x = {x_start:g}, seen from t = {max(0.0, t_start - 1.0):.2f} s). The car's front reaches the
+pedestrian's line at x = {x_imp:.2f} at t = {tc:g} s (conflict_s), when the pedestrian is there.
+On the approach the car's three successors are hypotheses (1/3 each, the speed factor 1 for
+every one{', the indicator ' + indicator + ' favouring it' if indicator else ''}): the {turn} one predicts
+the conflict. T_warn({v:.3f}) = {t_warn(v):.3f} s: due at {due:.3f} s; by_s = {due:.3f} +
+{ALLOW:.3f} = {due + ALLOW:.2f} s.{extra}
+"""
+    s.expect = {"warn": True, "pedestrian": 1, "vehicle": 1, "by_s": round(due + ALLOW, 2),
+                "conflict_s": tc}
+    return s
+
+
+def intersection_scenarios():
+    out = []
+    out.append(turn_case("cpta_left_far_15kmh.yaml",
+                         "CPTA left turn 15 km/h, far side (issue 22)", "left", "far", 15))
+    out.append(turn_case("cpta_left_near_10kmh.yaml", "CPTA left turn 10 km/h, near side",
+                         "left", "near", 10))
+    out.append(turn_case("cpta_left_far_19kmh.yaml", "CPTA left turn 19 km/h, far side",
+                         "left", "far", 19))
+    out.append(turn_case("cpta_left_near_19kmh.yaml", "CPTA left turn 19 km/h, near side",
+                         "left", "near", 19))
+    out.append(turn_case("cpta_right_near_10kmh.yaml", "CPTA right turn 10 km/h, near side",
+                         "right", "near", 10))
+    out.append(turn_case("cpta_right_far_15kmh.yaml", "CPTA right turn 15 km/h, far side",
+                         "right", "far", 15))
+    out.append(turn_case("cpta_right_near_15kmh_indicator.yaml",
+                         "CPTA right turn 15 km/h, near side, indicator on", "right", "near", 15,
+                         indicator="right"))
+    walk = [(1, [(0, "green")]), (2, [(0, "red")]), (3, [(0, "green")]), (4, [(0, "red")])]
+    out.append(turn_case("walk_permissive_left_15kmh.yaml",
+                         "Walk phase with a permissive left turn, 15 km/h", "left", "far", 15,
+                         signals=walk, indicator="left",
+                         extra="\nSignals: the car's group 1 and cw-north's walk (group 3) are green together (a\n"
+                               "permissive left turn must yield): no signal rule suppresses the conflict."))
+
+    # Straight on at 30 km/h past the left-turn arm's crosswalk: no warning.
+    v, vp = 30 * KMH, 5 * KMH
+    line = join(APPROACH, STRAIGHT)
+    s = Scenario("straight_past_left_arm_30kmh.yaml",
+                 "Straight on at 30 km/h past a crosswalk on the left-turn arm", "",
+                 site=inter_site())
+    t_front0 = 6.0  # the car's front reaches x = -8 (the branch) at t = 6
+    s_front0 = APP_LEN - L / 2
+    s.veh(1, drive(line, lambda t: s_front0 + v * (t - t_front0), 0.0, 12.0))
+    s.ped(1, walker((-3.5, 6.0), t_front0, (vp, 0), 3.0, 12.0))
+    d_plaus = (v * v - V_LEFT ** 2) / (2 * 2.5)
+    d_impl = (v * v - V_LEFT ** 2) / (2 * 3.4)
+    s.description = f"""
+The eastbound car drives straight on at 30 km/h ({v:.3f} m/s) through the intersection while an
+adult crosses cw-north (the left-turn arm) eastwards at 5 km/h, at the kerb x = -3.5 when the
+car's front reaches the branch (x = -8, t = {t_front0:g} s): a left-turning car would meet them.
+Turning left needs the curve speed sqrt(3 x {R_LEFT}) = {V_LEFT:.2f} m/s at the arc: from
+{d_plaus:.1f} m before it the deceleration needed exceeds 2.5 m/s^2 and at {d_impl:.1f} m it reaches
+3.4 m/s^2 (the left hypothesis is then implausible, x 0.02). Until then the left hypothesis' own
+prediction slows to the curve speed, which puts its time to the crosswalk above
+T_warn({v:.3f}) = {t_warn(v):.2f} s: advisories at most, no warning.
+"""
+    s.expect = {"warn": False}
+    out.append(s)
+
+    # --- Signals ------------------------------------------------------------------------------
+    red = [(1, [(0, "red")]), (2, [(0, "green")]), (3, [(0, "red")]), (4, [(0, "red")])]
+    v, vp, tc = 40 * KMH, 5 * KMH, 8.0
+    line = join(APPROACH, STRAIGHT)
+    s_front_c = APP_LEN + 2.0  # the front at x = -6 (cw-west's centre line)
+    d_run = v * 1.0 + v * v / (2 * 3.0)
+    t_run = tc - (d_run + 2.0) / v
+    y_imp = -1.75 + W / 2 - 0.5 * W
+    s = Scenario("red_light_runner_40kmh.yaml", "Red-light runner at 40 km/h, pedestrian on walk",
+                 "", site=inter_site(True))
+    s.signals = red
+    s.veh(1, drive(line, lambda t: s_front_c - L / 2 + v * (t - tc), 0.0, tc + 3))
+    s.ped(1, walker((-6.0, y_imp), tc, (0, -vp), 2.5, tc + 4))
+    s.description = f"""
+The eastbound car approaches its red (group 1 red all along) at 40 km/h ({v:.3f} m/s) and does
+not slow down; an adult crosses cw-west southwards on its walk (group 2 green) at 5 km/h and
+would be hit at x = -6, y = {y_imp:.2f} at t = {tc:g} s. While the car can still stop comfortably
+(ITE: 1.0 s reaction + v^2 / (2 x 3.0) = {d_run:.2f} m before the stop line x = -8) it is predicted
+to stop there, 1.7 m short of the pedestrian's path: no conflict. From t = {t_run:.3f} s (front
+{d_run:.2f} m before the line) it cannot: a red-light runner, warned at once (level warning, no
+onset ticks) although T_warn({v:.3f}) = {t_warn(v):.3f} s was due at {tc - t_warn(v):.3f} s, when
+the car could still stop. by_s = {t_run:.3f} + {ALLOW:.3f} = {t_run + ALLOW:.2f} s.
+"""
+    s.expect = {"warn": True, "pedestrian": 1, "vehicle": 1, "by_s": round(t_run + ALLOW, 2),
+                "conflict_s": tc}
+    out.append(s)
+
+    # A car that stops at red: brakes at 1.5 m/s^2 from 41 m.
+    a_b = 1.5
+    d_b = v * v / (2 * a_b)
+    s_stop_c = APP_LEN - L / 2  # centre when the front is at the stop line
+    t_b = tc - (d_b + 2.0) / v  # when the undisturbed car would hit at tc
+
+    def s_brake(t):
+        if t <= t_b:
+            return s_stop_c - d_b - v * (t_b - t)
+        u = min(t - t_b, v / a_b)
+        return s_stop_c - d_b + v * u - a_b * u * u / 2
+    s = Scenario("stopping_at_red_40kmh.yaml", "Car stops at its red, pedestrian on walk", "",
+                 site=inter_site(True))
+    s.signals = red
+    s.veh(1, drive(line, s_brake, 0.0, 14.0))
+    s.ped(1, walker((-6.0, y_imp), tc, (0, -vp), 2.5, tc + 4))
+    s.description = f"""
+The same approach at 40 km/h to a red, but the driver brakes at {a_b} m/s^2 from {d_b:.1f} m before the
+stop line (t = {t_b:.2f} s) and stops with the front at x = -8 at t = {t_b + v / a_b:.2f} s; the
+pedestrian crosses cw-west on walk as in red_light_runner_40kmh (the car undisturbed would hit
+them at t = {tc:g} s). Before the braking the car can stop comfortably (front {d_b:.1f} m >=
+{d_run:.2f} m): predicted to stop at the line; once it brakes, its own deceleration stops it
+there (v^2 / (2 d) <= 3 m/s^2). It stops 1.7 m short of the pedestrian's path: no warning.
+"""
+    s.expect = {"warn": False}
+    out.append(s)
+
+    # A pedestrian at a red pedestrian signal: P(crossing) 0.6 is not enough to start (0.8 is).
+    green_car = [(1, [(0, "green")]), (2, [(0, "red")]), (3, [(0, "red")]), (4, [(0, "red")])]
+    t_s, y_wait = 5.0, -4.0
+    y_imp = -1.75 - W / 2 + 0.25 * W
+    tc = t_s + (y_imp - y_wait) / vp
+    for starts in (True, False):
+        file = "pedestrian_starting_on_red_40kmh.yaml" if starts else "waiting_at_red_p06_40kmh.yaml"
+        s = Scenario(file, "Pedestrian starts on red, car 40 km/h" if starts else
+                     "Pedestrian waits at red, P(crossing) 0.6, car 40 km/h", "",
+                     site=inter_site(True))
+        s.signals = green_car
+        if starts:
+            s.ped(1, [(1.0, -6.0, y_wait), (t_s, -6.0, y_wait), (tc + 4, -6.0, y_wait + vp * (tc + 4 - t_s))],
+                  p_cross=[(1.0, 0.6)])
+        else:
+            s.ped(1, [(1.0, -6.0, y_wait), (tc + 4, -6.0, y_wait)], p_cross=[(1.0, 0.6)])
+        s.veh(1, drive(line, lambda t: APP_LEN + 2.0 - L / 2 + v * (t - tc), 0.0, tc + 3))
+        if starts:
+            s.description = f"""
+An adult waits at cw-west's south kerb (x = -6, y = {y_wait:g}) at its red (group 2), the
+intention model saying P(crossing) = 0.6: below p_enter_red = 0.8, so no starting hypothesis (at a
+green or without a signal 0.6 >= p_enter = 0.5 would start them). At t = {t_s:g} s they step off on
+red at 5 km/h; the eastbound car (green, 40 km/h) would hit them at y = {y_imp:.2f} at
+t = {tc:.3f} s ({tc - t_s:.2f} s later: no warning can be on time). The walk is seen like the
+child behind parked cars: by_s = {t_s:g} + 0.4 = {t_s + 0.4:.2f} s.
+"""
+            s.expect = {"warn": True, "pedestrian": 1, "vehicle": 1, "by_s": round(t_s + 0.4, 2),
+                        "conflict_s": round(tc, 3)}
+        else:
+            s.description = f"""
+An adult waits at cw-west's south kerb at its red (group 2) with P(crossing) = 0.6 and never
+steps off; the eastbound car passes at 40 km/h on its green. At a red pedestrian signal the
+starting hypothesis needs P >= p_enter_red = 0.8: no conflict, no warning (without the signal,
+P = 0.6 >= 0.5 would predict them starting into the car's path at t = {tc:.2f} s).
+"""
+            s.expect = {"warn": False}
+        out.append(s)
+
+    # The walk turns green: a waiting pedestrian is assumed to start (HCM start-up 3.2 s).
+    v = 15 * KMH
+    line = join(APPROACH, LEFT)
+    s_c = s_where(line, lambda p: p[1] - 6.0, APP_LEN, APP_LEN + 30)
+    x_imp = front_at(line, s_c)[0]
+    t_green, t_s, x_wait = 4.0, 5.5, 4.0
+    tc = t_s + (x_wait - x_imp) / vp
+    sig = [(1, [(0, "green")]), (2, [(0, "red")]), (3, [(0, "red"), (t_green, "green")]),
+           (4, [(0, "red")])]
+    s = Scenario("walk_onset_waiting_pedestrian_left_15kmh.yaml",
+                 "Walk turns green for a waiting pedestrian, left turn 15 km/h", "",
+                 site=inter_site(True))
+    s.signals = sig
+    s.ped(1, [(1.0, x_wait, 6.0), (t_s, x_wait, 6.0), (tc + 4, x_wait - vp * (tc + 4 - t_s), 6.0)],
+          p_cross=[(1.0, 0.2)])
+    s.veh(1, drive(line, lambda t: s_c + v * (t - tc), 0.0, tc + 3), indicator="left")
+    due = tc - t_warn(v)
+    s.description = f"""
+An adult waits at cw-north's east kerb (x = {x_wait:g}, y = 6) at red, P(crossing) 0.2; their walk
+(group 3) turns green at t = {t_green:g} s and they step off {t_s - t_green:g} s later (a start-up
+time within HCM's 3.2 s), walking west at 5 km/h. The car (group 1 green, indicator left) turns
+left at 15 km/h ({v:.3f} m/s) and its front reaches their line at x = {x_imp:.2f} at t = {tc:.3f} s.
+T_warn = {t_warn(v):.3f} s is due at {due:.3f} s, before the step-off ({t_s:g} s): only the rule
+"a waiting pedestrian whose walk has just turned green starts" (for walk_start_s = 3.2 s) can warn
+in time; P = 0.2 alone would not. by_s = {due:.3f} + {ALLOW:.3f} = {due + ALLOW:.2f} s.
+"""
+    s.expect = {"warn": True, "pedestrian": 1, "vehicle": 1, "by_s": round(due + ALLOW, 2),
+                "conflict_s": round(tc, 3)}
+    out.append(s)
+
+    # A right turn on green while the pedestrians of cw-south have red and wait (P 0.6).
+    v = 15 * KMH
+    line = join(APPROACH, RIGHT)
+    s = Scenario("right_turn_pedestrian_waits_at_red.yaml",
+                 "Right turn 15 km/h, pedestrian waits at red (P 0.6)", "", site=inter_site(True))
+    s.signals = green_car
+    s_c = s_where(line, lambda p: -6.0 - p[1], APP_LEN, APP_LEN + 23)
+    tc = 8.0
+    s.veh(1, drive(line, lambda t: s_c + v * (t - tc), 0.0, tc + 3))
+    s.ped(1, [(1.0, -4.0, -6.0), (tc + 4, -4.0, -6.0)], p_cross=[(1.0, 0.6)])
+    s.description = f"""
+The eastbound car turns right at 15 km/h on its green across cw-south, reaching y = -6 at
+t = {tc:g} s; an adult waits at cw-south's west kerb (x = -4, y = -6) at their red (group 4),
+P(crossing) 0.6 < p_enter_red = 0.8, and does not step off: no warning.
+"""
+    s.expect = {"warn": False}
+    out.append(s)
+
+    # Approach at 30 km/h, slow to 15 km/h, turn left (far-side pedestrian).
+    v1, v2, a_d = 30 * KMH, 15 * KMH, 2.0
+    line = join(APPROACH, LEFT)
+    s_c = s_where(line, lambda p: p[1] - 6.0, APP_LEN, APP_LEN + 30)
+    x_imp = front_at(line, s_c)[0]
+    tc = 10.0
+    t_d = (v1 - v2) / a_d
+    s_d = (v1 * v1 - v2 * v2) / (2 * a_d)
+    s_end_dec = APP_LEN - 15.0  # the deceleration ends 15 m (centre) before the arc
+    t_end_dec = tc - (s_c - s_end_dec) / v2
+
+    def s_slow(t):
+        if t >= t_end_dec:
+            return s_end_dec + v2 * (t - t_end_dec)
+        if t >= t_end_dec - t_d:
+            u = t_end_dec - t
+            return s_end_dec - v2 * u - a_d * u * u / 2
+        return s_end_dec - s_d - v1 * (t_end_dec - t_d - t)
+    s = Scenario("cpta_left_far_slowing_30to15kmh.yaml",
+                 "Slows from 30 to 15 km/h and turns left, far side", "", site=inter_site())
+    s.ped(1, walker((x_imp, 6.0), tc, (vp, 0), max(0.0, tc - (x_imp + 5.5) / vp - 1), tc + 4))
+    s.veh(1, drive(line, s_slow, 0.0, tc + 3))
+    due = tc - t_warn(v2)
+    s.description = f"""
+The eastbound car approaches at 30 km/h, brakes at {a_d:g} m/s^2 from t = {t_end_dec - t_d:.2f} s to
+15 km/h (reached at t = {t_end_dec:.2f} s, 15 m before the arc) and turns left at 15 km/h; an adult
+crosses cw-north eastwards from the far kerb and is at x = {x_imp:.2f} when the car's front is, at
+t = {tc:g} s. At 30 km/h the left turn is still plausible on the approach (curve speed
+{V_LEFT:.2f} m/s reachable at <= 2.5 m/s^2 from more than {(v1 * v1 - V_LEFT ** 2) / 5:.1f} m); the
+deceleration favours the turns (x 2). T_warn(15 km/h) = {t_warn(v2):.3f} s: due at {due:.3f} s,
+{due - t_end_dec:.2f} s after the deceleration ended; by_s = {due:.3f} + {ALLOW:.3f} =
+{due + ALLOW:.2f} s.
+"""
+    s.expect = {"warn": True, "pedestrian": 1, "vehicle": 1, "by_s": round(due + ALLOW, 2),
+                "conflict_s": tc}
+    out.append(s)
+
+    # Two vehicles, one turning: the turning one warns, the straight one does not.
+    s = turn_case("two_vehicles_one_turning.yaml", "Two vehicles, one turning left", "left", "far",
+                  15, extra="\nVehicle 2 drives west at 30 km/h on the westbound lane through the "
+                            "intersection\n(never near cw-north): it must not warn.")
+    s.veh(2, westbound_car(30 * KMH, -20.0, 6.0, t1=10.0))
+    out.append(s)
+    return out
 
 if __name__ == "__main__":
     main()

@@ -47,6 +47,7 @@ WarningMessage Warn(const std::string& id, WarningKind kind,
   w.conflict_point_m = {1.5, 1.75};
   w.time_to_conflict_s = 2.4;
   w.p_crossing = 0.83;
+  w.maneuver = "left";
   w.observation_t_us = 123456;
   return w;
 }
@@ -98,6 +99,8 @@ TEST(MqttLink, WarningLifecyclePayloadsAndRetainedStatus) {
   EXPECT_EQ(w[0]["conflict"]["point_m"], json::array({1.5, 1.75}));
   EXPECT_DOUBLE_EQ(w[0]["time_to_conflict_s"].get<double>(), 2.4);
   EXPECT_DOUBLE_EQ(w[0]["p_crossing"].get<double>(), 0.83);
+  EXPECT_EQ(w[0]["maneuver"], "left");
+  EXPECT_EQ(w[0]["red_light_runner"], false);
   EXPECT_EQ(w[0]["observation_t_us"], 123456);
   // Validity 2.5 s from the glass time: expires_unix_ms - issued = 2500 ms (within clock steps).
   const int64_t validity =

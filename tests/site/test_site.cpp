@@ -134,6 +134,59 @@ TEST(Site, ErrorsNameFileLineAndKey) {
 
 // Site metres are ENU (right-handed, z up): a frame with y pointing south (towards the camera
 // here) is mirrored in the image and rejected, naming the point; the same pairs with y north load.
+// Issue 22: lane successors, signal groups and stop lines; the lane graph's problems named with
+// file, line and key.
+TEST(Site, LaneGraphKeys) {
+  const std::string base =
+      "image_size_px: [800, 600]\n"
+      "crosswalks:\n"
+      "  - {id: cw, entrance_px: [[1, 1], [5, 1]], polygon_m: [[-2, -3], [2, -3], [2, 3], [-2, 3]],"
+      " signal_group: 3}\n"
+      "lanes:\n"
+      "  - {id: in, centerline_m: [[-80, -1.75], [-8, -1.75]], next: [out, left], signal_group: 1,"
+      " stop_line_m: [[-8, -3.5], [-8, 0]]}\n"
+      "  - {id: out, centerline_m: [[-8, -1.75], [80, -1.75]]}\n"
+      "  - {id: left, centerline_m: [[-8, -1.75], [1.75, 8], [1.75, 80]]}\n";
+  const Site s = LoadSite(Write("lanes.yaml", base));
+  ASSERT_EQ(s.lanes.size(), 3u);
+  EXPECT_EQ(s.lanes[0].next, (std::vector<std::string>{"out", "left"}));
+  EXPECT_EQ(*s.lanes[0].signal_group, 1);
+  EXPECT_EQ(s.lanes[0].stop_line_m[0], cv::Point2d(-8, -3.5));
+  EXPECT_FALSE(s.lanes[1].signal_group);
+  EXPECT_EQ(*s.crosswalks[0].signal_group, 3);
+
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string t = base;
+    t.replace(t.find(from), from.size(), to);
+    return ErrorOf(t);
+  };
+  std::string e = with("next: [out, left]", "next: [out, lfet]");
+  EXPECT_NE(e.find("bad.yaml:5: lanes[0].next[1]: lane 'in': no lane 'lfet' in the site"),
+            std::string::npos)
+      << e;
+  e = with("[[-8, -1.75], [80, -1.75]]}", "[[-8, -1.75], [80, -1.75]], next: [in]}");
+  EXPECT_NE(e.find("bad.yaml:6: lanes[1].next[0]: lane 'in' starts 160 m from the end of lane "
+                   "'out'"),
+            std::string::npos)
+      << e;
+  e = with("[1.75, 80]]}",
+           "[1.75, 80], [-80, -1.75]]}\n  - {id: x, centerline_m: [[0, 0], [1, 0]]}");
+  EXPECT_EQ(e, "");  // a lane ending where `in` starts is fine while no `next` closes a loop
+  e = with("[1.75, 80]]}", "[1.75, 40], [-80, -1.75]], next: [in]}");
+  EXPECT_NE(e.find("bad.yaml:7: lanes[2].next[0]: the lanes form a cycle: 'in' -> 'left' -> 'in'"),
+            std::string::npos)
+      << e;
+  e = with("signal_group: 1,", "signal_group: 256,");
+  EXPECT_NE(e.find("bad.yaml:5: lanes[0].signal_group: must be in 0..255"), std::string::npos) << e;
+  e = with("[[-8, -3.5], [-8, 0]]", "[[-8, -3.5], [-8, -3.5]]");
+  EXPECT_NE(e.find("lanes[0].stop_line_m: the two points are less than 0.1 m apart"),
+            std::string::npos)
+      << e;
+  e = with("signal_group: 3}", "signal_group: x}");
+  EXPECT_NE(e.find("bad.yaml:3: crosswalks[0].signal_group: expected a number"), std::string::npos)
+      << e;
+}
+
 TEST(Site, MirroredMetreFrameIsRejected) {
   const std::string mirrored =
       "image_size_px: [800, 600]\nground_plane:\n  points:\n    - {px: [0, 600], m: [0, 6]}\n"

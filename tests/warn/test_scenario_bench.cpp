@@ -147,6 +147,21 @@ TEST(ScenarioBench, NoisyScenariosAreDeterministic) {
   EXPECT_NEAR(*a.warning_s, 4.533, 0.3 + 1 / 15.0);
 }
 
+// Issue 22, item 5: the noisy scenarios hold for other noise draws, not only for their seed 7
+// (docs/WARNINGS.md, "Noisy crossings over 50 seeds": the 40 km/h crossing warns at 4.13-4.93 s,
+// by_s 4.98 s; the two negatives never warn).
+TEST(ScenarioBench, NoisyScenariosHoldForEverySeed) {
+  for (const char* file : {"noisy_cpna50_40kmh.yaml", "walking_parallel_noisy.yaml",
+                           "noisy_waiting_no_intention.yaml"}) {
+    Scenario s = LoadScenario(kDir + "/" + file);
+    for (uint64_t seed = 1; seed <= 20; ++seed) {
+      s.seed = seed;
+      const ScenarioResult r = RunScenario(s);
+      EXPECT_TRUE(r.pass) << file << " seed " << seed << ": " << r.outcome;
+    }
+  }
+}
+
 TEST(ScenarioBench, ABadFileIsReportedAndTheOthersStillRun) {
   const auto dir = std::filesystem::temp_directory_path() / "p2cws_warn_bench";
   std::filesystem::remove_all(dir);
