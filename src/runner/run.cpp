@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include "core/error.h"
 #include "core/paths.h"
@@ -35,6 +36,17 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
       throw core::Error(a.signals +
                         ": signal states need the warning stage (a site with a ground_plane)");
     cfg.warn.signals = std::make_shared<const warn::SignalPlan>(warn::LoadSignalReplay(a.signals));
+    // A group the site names but the replay never sets stays unknown: say so (the replay may be
+    // for a part of the intersection only, so it is not an error).
+    std::set<int> used;
+    for (const auto& l : cfg.site->lanes)
+      if (l.signal_group) used.insert(*l.signal_group);
+    for (const auto& c : cfg.site->crosswalks)
+      if (c.signal_group) used.insert(*c.signal_group);
+    for (int g : used)
+      if (!cfg.warn.signals->phases.count(g))
+        spdlog::warn("{}: signal group {} of the site {} has no state in the replay", a.signals, g,
+                     cfg.site->path);
   }
 
   // Recorded OBU reports go through the same validator MQTT feeds live.

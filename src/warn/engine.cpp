@@ -167,7 +167,7 @@ std::optional<SiteProblem> FindLaneGraphProblem(const SiteGeometry& site) {
     const std::string at = "lanes[" + std::to_string(i) + "]";
     if (lane.centerline_m.empty()) continue;  // ValidateSiteGeometry reports it
     nodes.push_back({lane.id, lane.next, lane.centerline_m.front(), lane.centerline_m.back()});
-    if (const auto p = group_problem(lane.signal_group, at + ".signal_group", lane.id)) return p;
+    if (auto p = group_problem(lane.signal_group, at + ".signal_group", lane.id)) return p;
     if (!lane.stop_line_m.empty()) {
       const auto& sl = lane.stop_line_m;
       if (sl.size() != 2)
@@ -190,9 +190,9 @@ std::optional<SiteProblem> FindLaneGraphProblem(const SiteGeometry& site) {
     }
   }
   for (size_t i = 0; i < site.crosswalks.size(); ++i) {
-    if (const auto p = group_problem(site.crosswalks[i].signal_group,
-                                     "crosswalks[" + std::to_string(i) + "].signal_group",
-                                     site.crosswalks[i].id)) {
+    if (auto p = group_problem(site.crosswalks[i].signal_group,
+                               "crosswalks[" + std::to_string(i) + "].signal_group",
+                               site.crosswalks[i].id)) {
       return p;
     }
   }
