@@ -206,7 +206,7 @@ TEST(Cameras, ErrorsNameTheFileKeyAndCamera) {
   // Crosswalks of a multi-camera site are in metres: a pixel key is unknown there.
   const std::string e =
       ErrorOf(cam + "crosswalks:\n  - {id: c, polygon_px: [[0, 0], [1, 0], [1, 1]]}\n");
-  EXPECT_NE(e.find("crosswalks[0].polygon_px: unknown key (known: entrance_m, id, polygon_m)"),
+  EXPECT_NE(e.find("crosswalks[0].polygon_px: unknown key (known: entrance_m, id, polygon_m, signal_group)"),
             std::string::npos)
       << e;
   EXPECT_NE(ErrorOf("cameras: []\n").find("cameras: needs at least one camera"), std::string::npos);
