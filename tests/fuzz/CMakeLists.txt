@@ -49,7 +49,7 @@ p2cws_add_fuzzer(site_json CORPUS site_json MAX_LEN 65536
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_site_json.cpp
           ${CMAKE_SOURCE_DIR}/src/service/site_json.cpp ${CMAKE_SOURCE_DIR}/src/site/site.cpp
           ${CMAKE_SOURCE_DIR}/src/core/geometry2d.cpp ${CMAKE_SOURCE_DIR}/src/core/geo.cpp
-          ${CMAKE_SOURCE_DIR}/src/core/yaml_file.cpp
+          ${CMAKE_SOURCE_DIR}/src/core/yaml_file.cpp ${CMAKE_SOURCE_DIR}/src/core/lane_graph.cpp
   HEADERS ${CMAKE_CURRENT_SOURCE_DIR}/site_json_entry.h
           ${CMAKE_SOURCE_DIR}/src/service/site_json.h ${CMAKE_SOURCE_DIR}/src/site/site.h
   LIBS -lyaml-cpp -lopencv_core -lopencv_imgproc -lopencv_calib3d)
