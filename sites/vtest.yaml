@@ -83,7 +83,9 @@ schedule:
 tracker:
   algorithm: default         # sort | default
   high_score: 0.35           # first association pass
-  new_track_score: 0.4       # a detection needs this to start a track
+  new_track_score: 0.4       # ... and a track needs one such detection to be confirmed
+  tentative_start_score: 0.35 # a tentative track starts here: people walking in score 0.35-0.4
+                             # for 1-3 frames first (docs/WARNINGS.md, "Tentative pedestrians")
   low_score: 0.2             # second pass (occluded / partial people) down to here
 
 features:

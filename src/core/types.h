@@ -76,6 +76,10 @@ struct Track {
   int hits = 0;                     // total associated detections
   int age_frames = 0;               // frames since creation
   int frames_since_update = 0;
+  // Set by the pipeline, not the tracker: a "person" that has not moved for a long time and has
+  // never given a confident pose (a bin, a bollard; track::StaticFilter). Kept in the tracker,
+  // left out of the scene and warning stages.
+  bool is_static = false;
 };
 
 // BlazePose GHUM 3D landmark topology: 33 body landmarks (MediaPipe order).
@@ -159,6 +163,7 @@ struct PedestrianResult {
   std::optional<double> body_deg, head_deg;  // track-smoothed orientation, paper convention
   std::optional<double> body_deg_frame, head_deg_frame;  // from this frame's pose alone
   cv::Point2d velocity_pxps;       // the track's image velocity (box centre), pixels per second
+  bool tentative = false;          // the track is not confirmed yet (near a road or crosswalk)
   std::vector<float> p_cross;      // P(crossing) per horizon (FrameResult::horizons_s), smoothed;
                                    // empty until the track covers the model's context
   std::vector<float> p_cross_raw;  // the same, before smoothing

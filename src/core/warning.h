@@ -46,6 +46,9 @@ struct WarningEvent {
   Level level = Level::kNone;  // kNone only on cancel events
   std::string reason;          // cancel: "cleared", "pedestrian lost", "vehicle lost"
   std::string vehicle_label;   // an OBU vehicle's station id ("" for a camera track)
+  // The pedestrian's track was unconfirmed (tentative) at the decision: the level is then at
+  // most kWarning (docs/WARNINGS.md, "Tentative pedestrians").
+  bool tentative = false;
 };
 
 }  // namespace p2cws::core

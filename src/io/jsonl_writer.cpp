@@ -31,7 +31,8 @@ json ToJson(const core::Track& t) {
           {"velocity_pxps", json::array({R(t.vx_pxps, 0.01), R(t.vy_pxps, 0.01)})},
           {"score", R(t.score, 1e-4)},
           {"hits", t.hits},
-          {"frames_since_update", t.frames_since_update}};
+          {"frames_since_update", t.frames_since_update},
+          {"static", t.is_static}};
 }
 
 json ToJson(const core::Pose3D& p) {
@@ -81,7 +82,7 @@ json ToJson(const core::PedestrianResult& p) {
               {"undefined", undefined},   {"pose_features", pose},
               {"pose_held", p.pose_held}, {"in_road", p.in_road},
               {"p_cross", p.p_cross},     {"p_cross_raw", p.p_cross_raw},
-              {"crossing", p.crossing}};
+              {"crossing", p.crossing},   {"tentative", p.tentative}};
   out["body_deg"] = p.body_deg ? json(*p.body_deg) : json(nullptr);
   out["head_deg"] = p.head_deg ? json(*p.head_deg) : json(nullptr);
   out["ground_m"] = p.ground_m ? json::array({p.ground_m->x, p.ground_m->y}) : json(nullptr);

@@ -49,8 +49,10 @@ const char* StageName(int s) {
 // R-CNN detections it was tuned on). CenterNet's person scores are lower — clearly visible
 // walkers score 0.55-0.65 (docs/MODELS.md) — so without a `tracker:` section the pipeline
 // shifts the score gates down to match; a `tracker:` section replaces this whole default.
+// Tentative tracks start at high_score (people walking into view score 0.35-0.4 for 1-3
+// frames first; docs/WARNINGS.md, "Tentative pedestrians") and are confirmed at 0.4.
 constexpr const char* kDefaultTrackerYaml =
-    "{high_score: 0.35, new_track_score: 0.4, low_score: 0.2}";
+    "{high_score: 0.35, new_track_score: 0.4, tentative_start_score: 0.35, low_score: 0.2}";
 
 struct Pipeline::TrackingImpl {
   std::unique_ptr<track::MultiClassTracker> tracker;
@@ -67,6 +69,7 @@ std::unique_ptr<Pipeline> Pipeline::Create(const PipelineConfig& config,
   std::unique_ptr<Pipeline> p(new Pipeline());
   p->config_ = config;
   p->pose_work_ = std::make_unique<PoseWork>();
+  p->static_filter_ = track::StaticFilter(config.scene.static_objects);
   p->detect_interval_ = config.schedule.detect_every_n_frames;
   p->stats_.detect_interval = p->stats_.detect_interval_max_seen =
       config.schedule.detect_every_n_frames;
@@ -193,7 +196,44 @@ void Pipeline::TrackStep(const core::Frame& frame, bool detected, core::FrameRes
   ++stats_.calls[kStageTrack];
 }
 
-bool Pipeline::SceneTrack(const core::Track& t) const { return track::IsReported(t); }
+bool Pipeline::SceneTrack(const core::Track& t) const {
+  if (t.is_static) return false;
+  return track::IsReported(t) || TentativeNearRoad(t);
+}
+
+bool Pipeline::TentativeNearRoad(const core::Track& t) const {
+  const double near_m = config_.scene.tentative_near_road_m;
+  if (t.state != core::TrackState::kTentative || t.frames_since_update != 0 ||
+      t.cls != core::ObjectClass::kPerson || near_m < 0 || !config_.site)
+    return false;
+  const site::Site& s = *config_.site;
+  const cv::Point2d foot_px = features::FootPointPx(t.box);
+  if (s.InRoadPx(foot_px)) return true;
+  if (!s.ground) return false;  // no metres: inside only
+  const cv::Point2d foot = s.ground->ToM(foot_px);
+  for (const auto& c : s.crosswalks)
+    if (c.polygon_m.size() >= 3 && core::DistancePointPolygon(foot, c.polygon_m) <= near_m)
+      return true;
+  for (const auto& rd : s.roads)
+    if (rd.polygon_m.size() >= 3 && core::DistancePointPolygon(foot, rd.polygon_m) <= near_m)
+      return true;
+  return false;
+}
+
+void Pipeline::StaticStep(const core::Frame& frame, core::FrameResult* r) {
+  if (!config_.scene.static_objects.enabled) return;
+  for (auto& t : r->tracks) {
+    if (t.cls != core::ObjectClass::kPerson) continue;
+    if (t.state != core::TrackState::kRemoved && t.frames_since_update == 0) {
+      const auto it = pose_outcome_.find(t.id);
+      static_filter_.Update(t.id, frame.t_us, t.box, it != pose_outcome_.end(),
+                            it != pose_outcome_.end() && it->second);
+    }
+    t.is_static = static_filter_.IsStatic(t.id);
+    stats_.static_track_frames += t.is_static;
+  }
+  pose_outcome_.clear();
+}
 
 // The crops of the frame being finished: Finish() opens the list, it and the helper thread
 // (HelpPose) take jobs from it under `mu`, Finish() closes it when every job has returned.
@@ -336,8 +376,12 @@ void Pipeline::PoseStep(const core::Frame& frame, bool tracked, core::FrameResul
     w.passed_sequence = sequence;
     w.cv.notify_all();
   }
+  pose_outcome_.clear();
   for (PoseJob& job : jobs) {
     if (job.track_id >= 0 && job.error.empty()) last_pose_t_us_[job.track_id] = frame.t_us;
+    if (job.track_id >= 0 && job.error.empty())
+      pose_outcome_[job.track_id] =
+          job.pose && job.pose->pose_score >= config_.scene.static_confident_pose_score;
     if (!job.error.empty()) {
       ++stats_.failures[kStagePose];
       spdlog::warn("frame {}: pose failed: {}", frame.index, job.error);
@@ -375,6 +419,8 @@ void Pipeline::SceneStep(const core::Frame& frame, core::FrameResult* r) {
       p.track_id = t.id;
       p.t_us = frame.t_us;
       p.box = t.box;
+      p.tentative = t.state == core::TrackState::kTentative;
+      stats_.tentative_rows += p.tentative;
       p.features = features::NanFeatureValues();
       TrackMemory& mem = memory_[t.id];
       mem.last_seen_us = frame.t_us;
@@ -513,6 +559,7 @@ void Pipeline::WarnStep(core::FrameResult* r) {
       o.t_us = r->t_us;
       o.position_m = *p.ground_m;
       o.sigma_m = wc.pedestrian_sigma_m;
+      o.tentative = p.tentative;
       for (size_t h = 0; h < p.p_cross.size() && h < r->horizons_s.size(); ++h)
         o.p_cross.push_back({r->horizons_s[h], p.p_cross[h]});
       tick.pedestrians.push_back(std::move(o));
@@ -610,8 +657,11 @@ void Pipeline::Forget(int id) {
 }
 
 void Pipeline::RetireTracks(const core::FrameResult& r) {
-  for (const auto& t : r.tracks)
-    if (t.state == core::TrackState::kRemoved) Forget(t.id);
+  for (const auto& t : r.tracks) {
+    if (t.state != core::TrackState::kRemoved) continue;
+    Forget(t.id);
+    static_filter_.Forget(t.id);
+  }
   // Ids that vanished without a removal (a tracker reset) must not hold memory forever.
   if (frame_counter_ % 64 == 0) {
     const int64_t stale_us = static_cast<int64_t>(config_.scene.stale_track_s * 1e6);
@@ -621,6 +671,9 @@ void Pipeline::RetireTracks(const core::FrameResult& r) {
     for (const auto& [id, t] : last_pose_t_us_)
       if ((r.t_us - t > stale_us || r.t_us < t) && !memory_.count(id)) stale.push_back(id);
     for (int id : stale) Forget(id);
+    // A static track is in no scene stage (its memory_ goes stale) but the tracker still has it:
+    // its static state goes only with the track, or when it has not been seen for as long.
+    static_filter_.ForgetUnseenSince(r.t_us - stale_us);
   }
 }
 
@@ -652,6 +705,7 @@ core::FrameResult Pipeline::Finish(const core::Frame& frame, DetectOutcome detec
   TrackStep(frame, detected.ran && detected.ok, &r);
   const bool tracked = tracking_ != nullptr;
   PoseStep(frame, tracked, &r);
+  StaticStep(frame, &r);
   SceneStep(frame, &r);
   IntentStep(&r);
   WarnStep(&r);

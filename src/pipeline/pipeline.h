@@ -97,6 +97,8 @@ struct PipelineStats {
   int64_t warn_ticks = 0;             // frames the warning engine decided on
   int64_t obu_vehicles = 0;           // OBU vehicle observations given to the engine
   int64_t obu_fused = 0;              // ... of which replaced a camera vehicle track
+  int64_t tentative_rows = 0;         // pedestrian rows of unconfirmed tracks (near a road)
+  int64_t static_track_frames = 0;    // person tracks x frames left out as static
   int detect_interval = 1;            // the detector's interval now (adaptive when live)
   int detect_interval_max_seen = 1;
 };
@@ -180,6 +182,10 @@ class Pipeline {
   void RetireTracks(const core::FrameResult& r);
   void Forget(int track_id);
   bool SceneTrack(const core::Track& t) const;
+  // A tentative person track within scene.tentative_near_road_m of a road or crosswalk.
+  bool TentativeNearRoad(const core::Track& t) const;
+  // Static "persons" (track::StaticFilter), after the pose step: marks Track::is_static.
+  void StaticStep(const core::Frame& frame, core::FrameResult* r);
 
   PipelineConfig config_;
   std::unique_ptr<detect::Detector> detector_;
@@ -202,6 +208,9 @@ class Pipeline {
   int64_t frame_counter_ = 0;                    // frames given to Process()
   std::map<int, int64_t> last_pose_t_us_;        // track id -> time of its last pose
   std::unordered_map<int, TrackMemory> memory_;  // per pedestrian track
+  track::StaticFilter static_filter_;
+  // This frame's pose outcome per track id: true = a confident pose (PoseStep -> StaticStep).
+  std::unordered_map<int, bool> pose_outcome_;
 };
 
 }  // namespace p2cws::pipeline

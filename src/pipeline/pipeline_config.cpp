@@ -98,6 +98,27 @@ void LoadScene(const YAML::Node& node, const std::string& where, SceneConfig* s)
       s->orientation.motion_weight = v.as<double>();
       if (!(s->orientation.motion_weight >= 0 && s->orientation.motion_weight <= 1))
         throw core::Error(at + ": must be in [0, 1]");
+    } else if (key == "tentative_near_road_m") {
+      s->tentative_near_road_m = v.as<double>();
+      if (!(s->tentative_near_road_m <= 50)) throw core::Error(at + ": must be <= 50 m");
+    } else if (key == "static_objects") {
+      s->static_objects.enabled = v.as<bool>();
+    } else if (key == "static_still_s") {
+      s->static_objects.min_still_s = v.as<double>();
+      if (!(s->static_objects.min_still_s > 0 && s->static_objects.min_still_s <= 3600))
+        throw core::Error(at + ": must be in (0, 3600] s");
+    } else if (key == "static_max_drift_box_h") {
+      s->static_objects.max_drift_box_h = v.as<double>();
+      if (!(s->static_objects.max_drift_box_h > 0 && s->static_objects.max_drift_box_h <= 5))
+        throw core::Error(at + ": must be in (0, 5] box heights");
+    } else if (key == "static_min_pose_attempts") {
+      s->static_objects.min_pose_attempts = v.as<int>();
+      if (s->static_objects.min_pose_attempts < 1 || s->static_objects.min_pose_attempts > 100000)
+        throw core::Error(at + ": must be an integer in [1, 100000]");
+    } else if (key == "static_confident_pose_score") {
+      s->static_confident_pose_score = v.as<float>();
+      if (!(s->static_confident_pose_score >= 0 && s->static_confident_pose_score <= 1))
+        throw core::Error(at + ": must be in [0, 1]");
     } else if (key == "stale_track_s") {
       s->stale_track_s = v.as<double>();
       if (!(s->stale_track_s > 0)) throw core::Error(at + ": must be > 0");

@@ -24,6 +24,7 @@
 #include "orientation/track_orientation.h"
 #include "pose/pose_estimator.h"
 #include "site/site.h"
+#include "track/static_filter.h"
 #include "warn/config.h"
 
 namespace p2cws::pipeline {
@@ -54,6 +55,13 @@ struct SceneConfig {
   features::MetricConfig metric;
   orientation::OrientationTrackConfig orientation;
   double stale_track_s = 5.0;  // per-track state of ids not seen for this long is freed
+  // A tentative (unconfirmed) person track whose foot point is inside or within this distance of
+  // a road or crosswalk takes part in the scene and warning stages (marked `tentative`); < 0:
+  // only confirmed tracks do (docs/WARNINGS.md, "Tentative pedestrians").
+  double tentative_near_road_m = 2.0;
+  // Static "persons" (bins, bollards): track::StaticFilter (docs/TRACKING.md, "Static objects").
+  track::StaticFilterConfig static_objects;
+  float static_confident_pose_score = 0.5f;  // a pose at or above this is a person's
 };
 
 struct IntentStageConfig {

@@ -467,6 +467,8 @@ nlohmann::json Runner::Summary() const {
                   {"detect_interval", st.detect_interval},
                   {"detect_interval_max_seen", st.detect_interval_max_seen},
                   {"tracks_freed", st.tracks_freed},
+                  {"pedestrian_rows_tentative", st.tentative_rows},
+                  {"static_track_frames", st.static_track_frames},
                   {"decode_failures", SourceStats().decode_failures},
                   {"frames_wrong_size", wrong_size_frames_.load()},
                   {"warnings", warnings},

@@ -72,7 +72,8 @@ void V2xPublisher::Tick(int64_t t_us, const std::vector<core::WarningEvent>& eve
   }
   std::vector<v2x::PerceivedObject> objs;
   for (const auto& p : pedestrians) {
-    if (!p.ground_m) continue;
+    // An unconfirmed track is not announced as a perceived object until it is confirmed.
+    if (!p.ground_m || p.tentative) continue;
     v2x::PerceivedObject o;
     o.id = static_cast<uint64_t>(p.track_id);
     o.object_class = v2x::PerceivedObject::Class::kPedestrian;

@@ -7,6 +7,7 @@ add_library(p2cws_track
   mot_format.cpp
   mot_metrics.cpp
   sort_tracker.cpp
+  static_filter.cpp
   track_internal.cpp
   tracker_config.cpp
 )

@@ -10,7 +10,9 @@
 //   5. update matched tracks: a lost track that is matched is confirmed again with its old id,
 //      a tentative one is confirmed after min_hits consecutive matches;
 //   6. unmatched: confirmed -> lost; tentative -> removed; lost for > max_age -> removed;
-//   7. spawn tentative tracks from the remaining detections with score >= new_track_score.
+//   7. spawn tentative tracks from the remaining detections with score >= StartScore()
+//      (tentative_start_score, default new_track_score); confirmation (step 5) counts min_hits
+//      from the track's first detection >= new_track_score.
 // Every pass is an optimal assignment (max pairs, then min total 1 - IoU) over the gated pairs.
 #include <algorithm>
 #include <limits>
@@ -82,10 +84,18 @@ void DefaultTracker::MatchPass(const std::vector<int>& dets, const std::vector<i
     ++s.hits;
     ++s.hit_streak;
     s.score = d.score;
+    if (s.since_confident >= 0) {
+      ++s.since_confident;
+    } else if (d.score >= config_.new_track_score) {
+      s.since_confident = 0;
+    }
     s.Vote(d);
-    // A lost track is confirmed again at once; a tentative one after min_hits matches.
+    // A lost track is confirmed again at once; a tentative one after min_hits matches counted
+    // from its first detection >= new_track_score (so a track started earlier, from a lower
+    // score, is confirmed exactly when one started by that detection would be).
     if (s.state == TrackState::kLost ||
-        (s.state == TrackState::kTentative && s.hit_streak >= config_.min_hits)) {
+        (s.state == TrackState::kTentative && s.hit_streak >= config_.min_hits &&
+         s.since_confident >= config_.min_hits)) {
       s.state = TrackState::kConfirmed;
     }
     det_used_[free_dets[a]] = 1;
@@ -176,11 +186,13 @@ std::vector<core::Track> DefaultTracker::Update(const std::vector<core::Detectio
 
   // 7. New tracks.
   for (int i : high) {
-    if (det_used_[i] || dets_[i].score < config_.new_track_score) continue;
+    if (det_used_[i] || dets_[i].score < config_.StartScore()) continue;
     slots_.emplace_back(ids_->Next(), dets_[i], config_.kalman);
     ++stats_.tracks_created;
     TrackSlot& s = slots_.back();
-    if ((first_update_ && config_.confirm_first_update) || config_.min_hits <= 0) {
+    if (dets_[i].score >= config_.new_track_score) s.since_confident = 0;
+    if (((first_update_ && config_.confirm_first_update) || config_.min_hits <= 0) &&
+        s.since_confident == 0) {
       s.state = TrackState::kConfirmed;
     }
     out.push_back(s.ToTrack(s.kf.Box(), config_.frame_rate_hz));

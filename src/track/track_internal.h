@@ -21,7 +21,10 @@ struct TrackSlot {
   int id;
   KalmanBoxFilter kf;
   core::TrackState state = core::TrackState::kTentative;
-  float score;                // of the last matched detection
+  float score;  // of the last matched detection
+  // Default tracker: matches since its first detection >= new_track_score (0 at that one), -1
+  // before one; a tentative track is confirmed when this reaches min_hits.
+  int since_confident = -1;
   int hits = 1;               // matched detections, the creating one included
   int hit_streak = 0;         // consecutive matched updates after creation (SORT's hit_streak)
   int age = 0;                // updates since creation

@@ -71,6 +71,15 @@ struct TrackerConfig {
   float low_score = 0.1f;
   // A detection needs this score (>= high_score) to start a track: fewer tracks from clutter.
   float new_track_score = 0.7f;
+  // A detection needs this score (in [high_score, new_track_score]) to start a *tentative* track;
+  // the track is confirmed min_hits matches after its first detection >= new_track_score — when
+  // a track started by that detection would be. A person walking into view scores low at first:
+  // the track (its id, its history for the scene stage) then starts with the first usable box
+  // instead of the first confident one. < 0: new_track_score (the behaviour before this key).
+  float tentative_start_score = -1.0f;
+  float StartScore() const {
+    return tentative_start_score < 0 ? new_track_score : tentative_start_score;
+  }
   // Minimum IoU in the second (low-score) pass; stricter than the first because low-score boxes
   // are the ambiguous ones.
   float low_iou_threshold = 0.5f;

@@ -74,6 +74,7 @@ const char* kTopKeys[] = {"algorithm",
                           "high_score",
                           "low_score",
                           "new_track_score",
+                          "tentative_start_score",
                           "low_iou_threshold",
                           "tentative_iou_threshold",
                           "confirm_first_update",
@@ -167,6 +168,7 @@ TrackerConfig FromEntries(const Entries& entries, const std::string& path) {
       if (key == "high_score") c.high_score = v;
       if (key == "low_score") c.low_score = v;
       if (key == "new_track_score") c.new_track_score = v;
+      if (key == "tentative_start_score") c.tentative_start_score = v;
     }
   }
   ValidateTrackerConfig(c, path);
@@ -194,6 +196,10 @@ void ValidateTrackerConfig(const TrackerConfig& c, const std::string& path) {
   if (c.low_score > c.high_score) fail("low_score", "must not exceed high_score");
   if (c.new_track_score < c.high_score) {
     fail("new_track_score", "must be >= high_score (only high-score detections start tracks)");
+  }
+  if (c.tentative_start_score >= 0 &&
+      (c.tentative_start_score < c.high_score || c.tentative_start_score > c.new_track_score)) {
+    fail("tentative_start_score", "must be in [high_score, new_track_score] (or < 0: off)");
   }
   const double k[] = {c.kalman.init_var,
                       c.kalman.init_rate_var,

@@ -200,6 +200,7 @@ void WarningEngine::Ingest(const PedestrianObservation& o, int64_t tick_us) {
     it->second.filter.UpdatePosition(o.position_m, R);
   }
   it->second.last_t_us = o.t_us;
+  it->second.tentative = o.tentative;
   if (!o.p_cross.empty()) it->second.p_cross = SelectPCross(o.p_cross, config_.p_cross_horizon_s);
 }
 
@@ -510,6 +511,7 @@ std::map<WarningEngine::PairKey, WarningEngine::Decision> WarningEngine::AssessP
       best.ped = pe;
       best.veh = vp.est;
       best.p_cross = ped.p_cross;
+      best.tentative = ped.tentative;
       best.speed_mps = vp.speed_mps;
       decisions.emplace(std::make_pair(pid, vid), best);
     }
@@ -527,8 +529,11 @@ void WarningEngine::Decide(const PairKey& key, const Decision* d, int64_t t,
   const int64_t lower_us = static_cast<int64_t>(std::llround(c.level_down_hold_s * 1e6));
   const bool conflict = d && d->a.conflict;
   const bool holding = d && d->a.hold && d->a.has_candidate;
-  const Level raw =
+  Level raw =
       d && d->a.has_candidate ? LevelFor(d->a.conflict_time_s, d->speed_mps, c) : Level::kNone;
+  // An unconfirmed pedestrian track is never imminent on its own (docs/WARNINGS.md, "Tentative
+  // pedestrians"); the level escalates at once when the track is confirmed.
+  if (d && d->tentative) raw = std::min(raw, Level::kWarning);
   auto st_it = pairs_.find(key);
   if (st_it == pairs_.end()) {
     if (!(conflict && raw >= Level::kAdvisory)) return;
@@ -553,6 +558,7 @@ void WarningEngine::Decide(const PairKey& key, const Decision* d, int64_t t,
       e.lane_id = v != vehicles_.end() && v->second.lane >= 0 ? site_.lanes[v->second.lane].id : "";
       e.p_cross = d->p_cross;
       e.hypothesis = d->hypothesis;
+      e.tentative = d->tentative;
       e.min_distance_m = d->a.min_distance_m;
       e.pet_s = d->a.pet_s;
       if (d->a.has_candidate) {

@@ -70,6 +70,7 @@ class WarningEngine {
     KinematicFilter filter;
     int64_t last_t_us = 0;
     std::optional<double> p_cross;
+    bool tentative = false;  // the latest observation's
   };
   struct Vehicle {
     KinematicFilter filter;
@@ -102,6 +103,7 @@ class WarningEngine {
     PedestrianHypothesis hypothesis = PedestrianHypothesis::kMoving;
     KinematicFilter::Estimate ped, veh;
     std::optional<double> p_cross;
+    bool tentative = false;  // the pedestrian's track is unconfirmed
     double speed_mps = 0;
   };
   // One prediction hypothesis of a pedestrian.

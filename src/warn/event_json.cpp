@@ -27,6 +27,7 @@ nlohmann::json EventToJson(const WarningEvent& e) {
                    {"pet_s", e.pet_s ? nlohmann::json(*e.pet_s) : nlohmann::json(nullptr)}};
   j["p_cross"] = e.p_cross ? nlohmann::json(*e.p_cross) : nlohmann::json(nullptr);
   j["hypothesis"] = HypothesisName(e.hypothesis);
+  j["tentative"] = e.tentative;
   if (e.kind == EventKind::kCancel) j["reason"] = e.reason;
   if (!e.vehicle_label.empty()) j["vehicle"]["label"] = e.vehicle_label;
   return j;

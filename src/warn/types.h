@@ -57,6 +57,8 @@ struct PedestrianObservation {
   double sigma_m = 0.3;
   std::optional<cv::Matx22d> covariance_m2;
   std::vector<CrossingProbability> p_cross;  // empty: intention unknown
+  // An unconfirmed detection track: its conflicts are issued at most at level `warning`.
+  bool tentative = false;
 };
 
 struct VehicleObservation {

@@ -28,6 +28,60 @@ std::vector<nlohmann::json> ReadJsonl(const std::string& path) {
   return out;
 }
 
+cv::Point2d FootPx(const nlohmann::json& box) {
+  return {box[0].get<double>() + 0.5 * box[2].get<double>(),
+          box[1].get<double>() + box[3].get<double>()};
+}
+
+// The person track whose foot point is within 12 px of `px` in frame `frame` (-1: none).
+int64_t TrackAt(const std::vector<nlohmann::json>& frames, size_t frame, const cv::Point2d& px) {
+  for (const auto& t : frames.at(frame)["tracks"])
+    if (t["class"] == "person" && cv::norm(FootPx(t["box"]) - px) < 12) return t["id"];
+  return -1;
+}
+
+// Static objects (docs/TRACKING.md, "Static objects") on the real video: the litter bin at about
+// (177, 277) px never gives a confident pose and does not move — static from 5 s (50 frames at
+// 10 fps) after its track starts, and from then on in no `pedestrians` entry; the person who
+// stands at about (390, 260) px from frame 30 to 150 and then walks away is a pedestrian in every
+// frame it is matched.
+void ExpectBinStaticAndStandingPersonNot(const std::vector<nlohmann::json>& frames) {
+  const int64_t bin = TrackAt(frames, 20, {177, 277});
+  ASSERT_GE(bin, 0) << "no track at the bin";
+  int64_t first = -1, first_static = -1;
+  for (const auto& f : frames) {
+    const int64_t n = f["frame"];
+    for (const auto& t : f["tracks"]) {
+      if (t["id"] != bin) continue;
+      if (first < 0) first = n;
+      if (t["static"].get<bool>() && first_static < 0) first_static = n;
+      if (first_static >= 0 && t["state"] != "removed") EXPECT_TRUE(t["static"].get<bool>()) << n;
+    }
+    for (const auto& p : f["pedestrians"])
+      if (p["track_id"] == bin) EXPECT_TRUE(first_static < 0 || n < first_static) << n;
+  }
+  EXPECT_EQ(first_static, first + 50) << "bin track " << bin << " from frame " << first;
+  const int64_t person = TrackAt(frames, 90, {390, 260});
+  ASSERT_GE(person, 0) << "no track at the standing person";
+  int matched = 0;
+  for (size_t n = 30; n < 200; ++n) {
+    for (const auto& t : frames[n]["tracks"]) {
+      if (t["id"] != person || t["frames_since_update"] != 0) continue;
+      ++matched;
+      EXPECT_FALSE(t["static"].get<bool>()) << n;
+      bool in_scene = false;
+      for (const auto& p : frames[n]["pedestrians"]) in_scene = in_scene || p["track_id"] == person;
+      EXPECT_TRUE(in_scene) << n;
+    }
+  }
+  EXPECT_GE(matched, 150);  // standing (30-150) and walking away (151-199)
+  // It walks: the foot point at frame 199 is far from where it stood.
+  bool walked = false;
+  for (const auto& t : frames[199]["tracks"])
+    if (t["id"] == person) walked = cv::norm(FootPx(t["box"]) - cv::Point2d(390, 260)) > 100;
+  EXPECT_TRUE(walked);
+}
+
 TEST(WarningsRun, ScriptedObuCarIsWarnedAboutRealPeopleOnTheCrosswalk) {
   if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
   P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
@@ -45,6 +99,7 @@ TEST(WarningsRun, ScriptedObuCarIsWarnedAboutRealPeopleOnTheCrosswalk) {
   const auto events = ReadJsonl(out + "/events.jsonl");
   const auto frames = ReadJsonl(out + "/frames.jsonl");
   ASSERT_EQ(frames.size(), 230u);
+  ExpectBinStaticAndStandingPersonNot(frames);
   // When each pedestrian id was tracked (frame times).
   std::map<int64_t, std::set<int64_t>> tracked_at;
   for (const auto& f : frames)
@@ -66,6 +121,22 @@ TEST(WarningsRun, ScriptedObuCarIsWarnedAboutRealPeopleOnTheCrosswalk) {
       d = std::min(d, core::DistancePointPolygon(p, c.polygon_m));
     return d;
   };
+  // Tentative pedestrians reach the scene stage only near a road or crosswalk (2 m), and they
+  // are tentative tracks of that frame.
+  int tentative_rows = 0;
+  for (const auto& f : frames) {
+    std::map<int64_t, std::string> state;
+    for (const auto& t : f["tracks"]) state[t["id"].get<int64_t>()] = t["state"];
+    for (const auto& p : f["pedestrians"]) {
+      const int64_t id = p["track_id"];
+      EXPECT_EQ(p["tentative"].get<bool>(), state[id] == "tentative") << f["frame"] << " " << id;
+      if (!p["tentative"].get<bool>()) continue;
+      ++tentative_rows;
+      const cv::Point2d g(p["ground_m"][0].get<double>(), p["ground_m"][1].get<double>());
+      EXPECT_LE(near_road(g), 2.0 + 1e-9) << f["frame"] << " " << id;
+    }
+  }
+  EXPECT_GE(tentative_rows, 10);
   int on_crosswalk_warnings = 0;
   std::map<uint64_t, std::vector<std::string>> kinds;
   for (const auto& e : events) {
@@ -74,6 +145,8 @@ TEST(WarningsRun, ScriptedObuCarIsWarnedAboutRealPeopleOnTheCrosswalk) {
     // vtest has only parked vans: nothing before the OBU car's first report at 4 s.
     EXPECT_GE(t, 4000000) << e.dump();
     const std::string level = e["level"];
+    // An unconfirmed pedestrian is never imminent (docs/WARNINGS.md, "Tentative pedestrians").
+    if (e["tentative"].get<bool>()) EXPECT_NE(level, "imminent") << e.dump();
     if (level != "warning" && level != "imminent") continue;
     const cv::Point2d ped(e["pedestrian"]["position_m"][0].get<double>(),
                           e["pedestrian"]["position_m"][1].get<double>());

@@ -4,5 +4,6 @@
 p2cws_add_test(test_warn
   SOURCES test_kinematics.cpp test_conflict.cpp test_engine.cpp test_config.cpp
           test_scenario.cpp test_scenario_bench.cpp test_scenarios_cli.cpp
+          test_engine_tentative.cpp
   LIBS p2cws_warn yaml-cpp nlohmann_json::nlohmann_json)
 add_dependencies(test_warn p2cws)
