@@ -15,6 +15,16 @@
 //     last digits only — the same 162 events and 300 frames, key for key; the largest change
 //     5.7e-14 (a body_deg), 3.6e-15 in events.jsonl, 4.4e-16 in features.csv. The previous
 //     hashes were reproduced first with std::hypot put back (the conflict store changes nothing).
+//   * tentative pedestrians near roads, tracks started at high_score, static "persons" (issue 22
+//     item 4, issue 26 item 4): detections identical in all 300 frames; the same 4 conflicts with
+//     the same highest level (imminent), 165 events instead of 162 (3 more imminent updates:
+//     conflict 2 first issued at 12.5 s instead of 12.6 s, conflict 3 at 14.0 s instead of 14.2
+//     s); pedestrian rows 2044 -> 1835 (the litter bin static from 5 s after its track starts:
+//     250 static track entries; 31 tentative rows); new keys `static` (tracks), `tentative`
+//     (pedestrians, events). Recorded on a 2-vCPU AMD EPYC whose CPU reports AVX-512F
+//     (`p2cws info`: avx512 selected), where the previous hashes did not reproduce before this
+//     change either (frames.jsonl 80aaba8b… instead of 90e8d734…, events 07f77cc0…,
+//     features 627cc230…, from the unchanged parent commit): these are that machine's.
 //
 //   build/p2cws run --input /usr/share/doc/opencv-doc/examples/data/vtest.avi \
 //     --site sites/vtest.yaml --vehicle-reports sites/vtest-obu.jsonl --max-frames 300 \
@@ -43,11 +53,11 @@
 namespace {
 
 constexpr const char* kFramesSha =
-    "90e8d734d554aac3f065cc308258a14e929efcc1d0f7121476e4aca951c1aaec";
+    "886934b42ed351033fd830d76e8b79d16bab30d435be13b9a3fc642619c103eb";
 constexpr const char* kEventsSha =
-    "75d0c6b0faaf5e36ba323fc67b95f95e02f51ba19ad8d3488dc49f8838008993";
+    "563c1f69b65b2a251c108c37f95684b49cc83e8a19c2715da19822d9c6146e63";
 constexpr const char* kFeaturesSha =
-    "1e6b2ba3fc19bedaddea274a0543eb7014d35732b2983f1385978d37f95c8f40";
+    "7acb2bb983a024e62f2b6bf569b9f082d372423346813f3448d7150516bc4f2c";
 
 std::string Sha256(const std::string& path) {
   const std::string cmd = "sha256sum '" + path + "' 2>/dev/null";
