@@ -5,7 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "track/static_filter.h"
 
@@ -115,6 +120,54 @@ TEST(StaticFilter, DisabledNeverStatic) {
   c.enabled = false;
   StaticFilter f(c);
   EXPECT_EQ(FirstStatic(&f, 300, [](int) { return Box(100, 300); }), -1);
+}
+
+// Recorded from vtest.avi (tests/data/static/vtest_tracks.csv: the matched boxes of frames
+// 0-299 and whether the pose stage gave a pose): the first frame and the end (exclusive, -1:
+// still static at frame 299) of each static span.
+std::vector<std::pair<int, int>> StaticSpans(const StaticFilterConfig& c, const std::string& object,
+                                             bool ignore_poses) {
+  std::ifstream in(std::string(P2CWS_SOURCE_DIR) + "/tests/data/static/vtest_tracks.csv");
+  EXPECT_TRUE(in.good());
+  StaticFilter f(c);
+  std::vector<std::pair<int, int>> spans;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line[0] == 'f') continue;
+    std::stringstream ss(line);
+    std::string cell[7];
+    for (auto& x : cell) std::getline(ss, x, ',');
+    if (cell[1] != object) continue;
+    const int frame = std::stoi(cell[0]);
+    const core::BoxTlwhPx box{std::stod(cell[2]), std::stod(cell[3]), std::stod(cell[4]),
+                              std::stod(cell[5])};
+    const bool pose = cell[6] == "1" && !ignore_poses;
+    const bool now = f.Update(1, frame * kFrameUs, box, true, pose);
+    if (now && (spans.empty() || spans.back().second >= 0)) spans.emplace_back(frame, -1);
+    if (!now && !spans.empty() && spans.back().second < 0) spans.back().second = frame;
+  }
+  return spans;
+}
+
+TEST(StaticFilter, VtestBinIsStaticFiveSecondsAfterItsTrackStartsAndStays) {
+  const auto spans = StaticSpans({}, "bin", false);
+  ASSERT_EQ(spans.size(), 1u);
+  EXPECT_EQ(spans[0], std::make_pair(50, -1));  // its track starts at frame 0
+}
+
+TEST(StaticFilter, VtestStandingPersonWhoWalksIsNeverStatic) {
+  // It stands at about (390, 260) px from frame 30 to 150 and walks away from 151; its poses
+  // are confident, and even without them its sway (0.15-0.2 box heights) keeps it moving at 0.1.
+  EXPECT_TRUE(StaticSpans({}, "person", false).empty());
+  EXPECT_TRUE(StaticSpans({}, "person", true).empty());
+  // Without poses and with a 0.25 box-height radius it is static while it waits, 5 s after it
+  // last moved that far (frame 73), and a pedestrian again at frame 155, the first frame its
+  // foot point is 0.25 box heights from where it stood: "the moment it moves".
+  StaticFilterConfig wide;
+  wide.max_drift_box_h = 0.25;
+  const auto spans = StaticSpans(wide, "person", true);
+  ASSERT_EQ(spans.size(), 1u);
+  EXPECT_EQ(spans[0], std::make_pair(73, 155));
 }
 
 }  // namespace
