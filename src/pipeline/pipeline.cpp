@@ -665,11 +665,18 @@ void Pipeline::RetireTracks(const core::FrameResult& r) {
   // Ids that vanished without a removal (a tracker reset) must not hold memory forever.
   if (frame_counter_ % 64 == 0) {
     const int64_t stale_us = static_cast<int64_t>(config_.scene.stale_track_s * 1e6);
+    // A track the tracker still has is not stale, even when no stage used it for a while (a
+    // static "person" is posed but in no scene stage).
+    std::set<int> alive;
+    for (const auto& t : r.tracks)
+      if (t.state != core::TrackState::kRemoved) alive.insert(t.id);
     std::vector<int> stale;
     for (const auto& [id, m] : memory_)
-      if (r.t_us - m.last_seen_us > stale_us || r.t_us < m.last_seen_us) stale.push_back(id);
+      if ((r.t_us - m.last_seen_us > stale_us || r.t_us < m.last_seen_us) && !alive.count(id))
+        stale.push_back(id);
     for (const auto& [id, t] : last_pose_t_us_)
-      if ((r.t_us - t > stale_us || r.t_us < t) && !memory_.count(id)) stale.push_back(id);
+      if ((r.t_us - t > stale_us || r.t_us < t) && !memory_.count(id) && !alive.count(id))
+        stale.push_back(id);
     for (int id : stale) Forget(id);
     // A static track is in no scene stage (its memory_ goes stale) but the tracker still has it:
     // its static state goes only with the track, or when it has not been seen for as long.

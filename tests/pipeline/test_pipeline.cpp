@@ -123,9 +123,15 @@ TEST(Pipeline, PoseRateIsLowerAwayFromTheCrosswalk) {
     std::set<int> posed;
     for (const auto& pose : r.poses) posed.insert(pose.track_id);
     for (const auto& t : r.tracks) {
-      if (!track::IsReported(t) || t.cls != core::ObjectClass::kPerson || t.box.h < 24) continue;
+      // Reported tracks, and tentative ones (posed when near a road: docs/WARNINGS.md,
+      // "Tentative pedestrians"), whose near-crosswalk skips are not checked.
+      const bool tentative = t.state == core::TrackState::kTentative && t.frames_since_update == 0;
+      if (!(track::IsReported(t) || tentative) || t.cls != core::ObjectClass::kPerson ||
+          t.box.h < 24)
+        continue;
       const cv::Point2d foot_px(t.box.x + t.box.w / 2, t.box.y + t.box.h);
       const double d = core::DistancePointPolygon(c.site->ground->ToM(foot_px), cw);
+      if (d <= 3 && tentative) continue;
       if (d <= 3) {
         if (posed.count(t.id))
           ++near_poses;

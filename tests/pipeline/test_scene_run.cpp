@@ -46,10 +46,21 @@ TEST(SceneRun, VtestPedestriansGetFeaturesAndCrossingProbabilities) {
     const std::string peds = j["pedestrians"].dump();
     EXPECT_EQ(peds.find("NaN"), std::string::npos);
     EXPECT_EQ(peds.find("nan"), std::string::npos);
-    std::set<int> reported, got;
-    for (const auto& t : j["tracks"])
-      if (t["class"] == "person" && t["state"] == "confirmed" && t["frames_since_update"] == 0)
-        reported.insert(t["id"].get<int>());
+    // The scene stage's pedestrians: every matched confirmed person track that is not static
+    // (docs/TRACKING.md, "Static objects"), and the matched tentative ones near a road or
+    // crosswalk (docs/WARNINGS.md, "Tentative pedestrians"), marked tentative.
+    std::set<int> reported, got, tentative;
+    for (const auto& t : j["tracks"]) {
+      if (t["class"] != "person" || t["frames_since_update"] != 0 || t["static"].get<bool>())
+        continue;
+      if (t["state"] == "confirmed") reported.insert(t["id"].get<int>());
+      if (t["state"] == "tentative") tentative.insert(t["id"].get<int>());
+    }
+    for (const auto& p : j["pedestrians"])
+      if (p["tentative"].get<bool>()) {
+        EXPECT_TRUE(tentative.count(p["track_id"].get<int>())) << "frame " << frames;
+        reported.insert(p["track_id"].get<int>());
+      }
     std::map<int, int> next_run;
     for (const auto& p : j["pedestrians"]) {
       const int id = p["track_id"].get<int>();
