@@ -277,6 +277,7 @@ void WarningEngine::Ingest(const PedestrianObservation& o, int64_t tick_us) {
     it->second.filter.UpdatePosition(o.position_m, R);
   }
   it->second.last_t_us = o.t_us;
+  it->second.tentative = o.tentative;
   if (!o.p_cross.empty()) it->second.p_cross = SelectPCross(o.p_cross, config_.p_cross_horizon_s);
 }
 
@@ -787,6 +788,7 @@ std::map<WarningEngine::PairKey, WarningEngine::Decision> WarningEngine::AssessP
       best.ped = pe;
       best.veh = vp.est;
       best.p_cross = ped.p_cross;
+      best.tentative = ped.tentative;
       decisions.emplace(std::make_pair(pid, vid), best);
     }
   }
@@ -808,6 +810,9 @@ void WarningEngine::Decide(const PairKey& key, const Decision* d, int64_t t,
   // A red-light runner's conflict with pedestrians on their green is warned at once.
   const bool at_once = conflict && d->runner_on_green;
   if (at_once) raw = std::max(raw, Level::kWarning);
+  // An unconfirmed pedestrian track is never imminent on its own (docs/WARNINGS.md, "Tentative
+  // pedestrians"); the level escalates at once when the track is confirmed.
+  if (d && d->tentative) raw = std::min(raw, Level::kWarning);
   auto st_it = pairs_.find(key);
   if (st_it == pairs_.end()) {
     if (!(conflict && raw >= Level::kAdvisory)) return;
@@ -837,6 +842,7 @@ void WarningEngine::Decide(const PairKey& key, const Decision* d, int64_t t,
         e.maneuver_p = d->maneuver_p;
         e.red_light_runner = d->runner;
       }
+      e.tentative = d->tentative;
       e.min_distance_m = d->a.min_distance_m;
       e.pet_s = d->a.pet_s;
       if (d->a.has_candidate) {

@@ -80,6 +80,7 @@ class WarningEngine {
     KinematicFilter filter;
     int64_t last_t_us = 0;
     std::optional<double> p_cross;
+    bool tentative = false;  // the latest observation's
   };
   struct Vehicle {
     KinematicFilter filter;
@@ -121,6 +122,7 @@ class WarningEngine {
     PedestrianHypothesis hypothesis = PedestrianHypothesis::kMoving;
     KinematicFilter::Estimate ped, veh;
     std::optional<double> p_cross;
+    bool tentative = false;  // the pedestrian's track is unconfirmed
     double speed_mps = 0;
     Maneuver maneuver = Maneuver::kStraight;
     double maneuver_p = 1;

@@ -30,6 +30,7 @@ nlohmann::json EventToJson(const WarningEvent& e) {
   j["maneuver"] = ManeuverName(e.maneuver);
   j["maneuver_p"] = e.maneuver_p;
   if (e.red_light_runner) j["red_light_runner"] = true;
+  j["tentative"] = e.tentative;
   if (e.kind == EventKind::kCancel) j["reason"] = e.reason;
   if (!e.vehicle_label.empty()) j["vehicle"]["label"] = e.vehicle_label;
   return j;
