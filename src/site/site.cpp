@@ -768,11 +768,11 @@ Site ParseSite(const YAML::Node& root, const std::string& path) {
     }
   }
   if (cameras) {
+    s.multi_camera = true;
     std::set<std::string> camera_ids;
     ForEachItem(path, cameras, "cameras", [&](const YAML::Node& n, const std::string& k) {
       s.cameras.push_back(ParseCamera(s, path, n, k, &camera_ids));
     });
-    if (s.cameras.empty()) Fail(path, cameras, "cameras", "needs at least one camera");
   } else {
     s.label_map = RenderLabelMap(s);
   }

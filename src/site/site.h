@@ -156,13 +156,16 @@ struct Site {
   ObjectHeights heights;
   Normalisers norm;
   cv::Mat label_map;  // CV_16S, width x height: RenderLabelMap(*this), built by ParseSite
-  // A multi-camera site: its cameras (>= 1); the site itself then has no image (width_px,
+  // A multi-camera site: its cameras; the site itself then has no image (width_px,
   // height_px 0, no regions, no ground plane) and its geometry is in metres only. Empty for a
   // single-camera site, which is its own and only view.
   std::vector<Camera> cameras;
+  // The file has `cameras:` (maybe empty: a map of the intersection whose cameras are still to
+  // be added, as `p2cws site from-mapem` writes it).
+  bool multi_camera = false;
 
   bool HasGround() const { return ground.has_value(); }
-  bool MultiCamera() const { return !cameras.empty(); }
+  bool MultiCamera() const { return multi_camera; }
   // The camera with this id; nullptr when there is none.
   const Camera* FindCamera(const std::string& id) const;
   // ADE20K class at an image pixel (regions, later over earlier; default_ade20k elsewhere);

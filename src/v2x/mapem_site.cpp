@@ -358,11 +358,9 @@ std::string SiteYamlFromMapem(const SiteFromMapem& s, const std::string& source,
   if (s.region) y << " (region " << *s.region << ")";
   y << ", revision " << s.revision << ".\n";
   y << "# Metres: x east, y north of the intersection's refPoint (reference_position).\n";
-  y << "# For a camera add image_size_px, the crosswalks' entrance_px and a ground_plane\n";
-  y << "# (docs/SITE.md).\n";
+  y << "# A map of the intersection: add each camera under `cameras:` (id, image_size_px and a\n";
+  y << "# ground_plane; docs/SITE.md, \"Several cameras\"), then `p2cws site check` it.\n";
   y << "name: " << Quoted(s.name) << "\n";
-  if (image_size)
-    y << "image_size_px: [" << image_size->first << ", " << image_size->second << "]\n";
   char ref[160];
   std::snprintf(ref, sizeof ref, "reference_position: {lat_deg: %.7f, lon_deg: %.7f",
                 s.reference.lat_deg, s.reference.lon_deg);
@@ -389,9 +387,24 @@ std::string SiteYamlFromMapem(const SiteFromMapem& s, const std::string& source,
     for (const SiteCrosswalkFromMapem& c : s.crosswalks) {
       y << "  - id: " << c.id << "\n";
       y << "    polygon_m: " << Points(c.polygon_m) << "\n";
+      // The kerb ends of the widened crosswalk (left[0], right[0]) and (left[n-1], right[n-1]):
+      // the polygon is the left side, then the right side reversed.
+      const size_t n = c.polygon_m.size() / 2;
+      if (n >= 2 && c.polygon_m.size() == 2 * n) {
+        y << "    entrance_m: [" << Points({c.polygon_m[0], c.polygon_m[2 * n - 1]}) << ", "
+          << Points({c.polygon_m[n - 1], c.polygon_m[n]}) << "]\n";
+      }
       if (c.signal_group) y << "    signal_group: " << *c.signal_group << "\n";
     }
   }
+  if (image_size) {
+    y << "# A camera of " << image_size->first << "x" << image_size->second
+      << " px, to calibrate (>= 4 ground points):\n";
+    y << "# cameras:\n#   - id: cam1\n#     image_size_px: [" << image_size->first << ", "
+      << image_size->second << "]\n";
+    y << "#     ground_plane: {points: [{px: [u, v], m: [x, y]}, ...]}\n";
+  }
+  y << "cameras: []\n";
   return y.str();
 }
 

@@ -206,10 +206,18 @@ TEST(Cameras, ErrorsNameTheFileKeyAndCamera) {
   // Crosswalks of a multi-camera site are in metres: a pixel key is unknown there.
   const std::string e =
       ErrorOf(cam + "crosswalks:\n  - {id: c, polygon_px: [[0, 0], [1, 0], [1, 1]]}\n");
-  EXPECT_NE(e.find("crosswalks[0].polygon_px: unknown key (known: entrance_m, id, polygon_m, signal_group)"),
-            std::string::npos)
+  EXPECT_NE(
+      e.find(
+          "crosswalks[0].polygon_px: unknown key (known: entrance_m, id, polygon_m, signal_group)"),
+      std::string::npos)
       << e;
-  EXPECT_NE(ErrorOf("cameras: []\n").find("cameras: needs at least one camera"), std::string::npos);
+  // `cameras: []` is a map of the intersection whose cameras are still to be added.
+  const Site map =
+      LoadSite(Write("map.yaml", "cameras: []\n" + std::string(kTwoCams).substr(
+                                                       0, std::string(kTwoCams).find("cameras:"))));
+  EXPECT_TRUE(map.MultiCamera());
+  EXPECT_TRUE(map.cameras.empty());
+  EXPECT_EQ(map.crosswalks.size(), 1u);
   // Every message starts with the file and line.
   EXPECT_EQ(ErrorOf(cam + cam.substr(9)).rfind(::testing::TempDir() + "/bad-cams.yaml:", 0), 0u);
 }

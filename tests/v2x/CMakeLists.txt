@@ -49,7 +49,7 @@ target_link_libraries(v2x_make_security_corpus PRIVATE p2cws_v2x_security)
 # reads the written site back); the tshark interop test skips without tshark like test_v2x_tshark.
 p2cws_add_test(test_v2x_mapem
   SOURCES test_mapem.cpp
-  LIBS p2cws_v2x yaml-cpp)
+  LIBS p2cws_v2x p2cws_site yaml-cpp)
 add_dependencies(test_v2x_mapem p2cws)  # `p2cws site from-mapem` end to end
 p2cws_add_test(test_v2x_mapem_tshark
   SOURCES test_mapem_tshark.cpp

@@ -7,10 +7,12 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "common/run_cli.h"
 #include "common/test_paths.h"
 #include "mapem_samples.h"
+#include "site/site.h"
 #include "v2x/geonet.h"
 #include "v2x/mapem_site.h"
 #include "v2x/pcap.h"
@@ -429,8 +431,24 @@ TEST(SiteFromMapem, WritesLanesConnectorsStopLinesAndCrosswalksFromAUperFile) {
   const SiteFromMapem s = WriteSiteFromMapem(in, out, std::nullopt, std::make_pair(1280, 720));
   EXPECT_EQ(s.skipped_lanes, 1);  // the bike lane
   const YAML::Node y = YAML::LoadFile(out);
-  EXPECT_EQ(y["image_size_px"][0].as<int>(), 1280);
+  EXPECT_FALSE(y["image_size_px"]);  // a map in metres: the camera is a commented template
+  std::ifstream text(out);
+  const std::string all((std::istreambuf_iterator<char>(text)), std::istreambuf_iterator<char>());
+  EXPECT_NE(all.find("#     image_size_px: [1280, 720]"), std::string::npos) << all;
   CheckSampleSite(y);
+  // What it writes is a site file: a map (cameras to add) the site loader takes as it is, the
+  // crosswalk's entrances at its two kerb ends.
+  const site::Site loaded = site::LoadSite(out);
+  EXPECT_TRUE(loaded.MultiCamera());
+  EXPECT_TRUE(loaded.cameras.empty());
+  ASSERT_EQ(loaded.crosswalks.size(), 1u);
+  ASSERT_EQ(loaded.crosswalks[0].entrances_m.size(), 2u);
+  EXPECT_EQ(loaded.crosswalks[0].entrances_m[0].p1_m, cv::Point2d(-7, 13));
+  EXPECT_EQ(loaded.crosswalks[0].entrances_m[0].p2_m, cv::Point2d(-7, 10));
+  EXPECT_EQ(loaded.crosswalks[0].entrances_m[1].p1_m, cv::Point2d(7, 13));
+  EXPECT_EQ(loaded.crosswalks[0].entrances_m[1].p2_m, cv::Point2d(7, 10));
+  EXPECT_EQ(loaded.crosswalks[0].signal_group, 3);
+  EXPECT_EQ(loaded.lanes.size(), 8u);
 }
 
 TEST(SiteFromMapem, ReadsTheMapemFromOneGnBtpPacket) {
@@ -554,7 +572,7 @@ TEST(SiteFromMapem, TheCommandWritesTheSiteAndNamesTheFileOnError) {
             std::string::npos)
       << r.out;
   const YAML::Node y = YAML::LoadFile(out);
-  EXPECT_EQ(y["image_size_px"][1].as<int>(), 1080);
+  EXPECT_TRUE(y["cameras"].IsSequence());
   CheckSampleSite(y);
   const std::string spat = OutDir() + "/cli-spat.bin";
   WriteBytes(spat, EncodeSpatem(SampleSpatem()));
