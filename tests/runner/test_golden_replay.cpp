@@ -25,6 +25,9 @@
 //     (`p2cws info`: avx512 selected), where the previous hashes did not reproduce before this
 //     change either (frames.jsonl 80aaba8b… instead of 90e8d734…, events 07f77cc0…,
 //     features 627cc230…, from the unchanged parent commit): these are that machine's.
+//   * the vehicle's lane hypothesis in every event (issue 22: `maneuver`, `maneuver_p`): events.jsonl
+//     only — the same 165 events, byte-identical with the two keys removed (vtest's one lane has
+//     no successor: every event is straight, p 1); frames.jsonl and features.csv unchanged.
 //
 //   build/p2cws run --input /usr/share/doc/opencv-doc/examples/data/vtest.avi \
 //     --site sites/vtest.yaml --vehicle-reports sites/vtest-obu.jsonl --max-frames 300 \
@@ -33,8 +36,9 @@
 //
 // The numbers come from the models' float arithmetic on this project's kernels (docs/MODELS.md:
 // ours and XNNPACK's, bit-identical, chosen per CPU): a CPU whose XNNPACK kernels differ (no
-// AVX-512 on the CPU these were recorded on, AMD EPYC with AVX2 + FMA) may give other last
-// digits: the hashes are of that machine class, the CI's.
+// AVX-512 on the CPU the hashes before 2026-12-25 were recorded on, AMD EPYC with AVX2 + FMA)
+// gives other last digits: the hashes are of the machine class CI runs on, now AMD EPYC with
+// AVX-512F (`p2cws info`: avx512 selected).
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
@@ -55,7 +59,7 @@ namespace {
 constexpr const char* kFramesSha =
     "886934b42ed351033fd830d76e8b79d16bab30d435be13b9a3fc642619c103eb";
 constexpr const char* kEventsSha =
-    "563c1f69b65b2a251c108c37f95684b49cc83e8a19c2715da19822d9c6146e63";
+    "0ad8cbe941c53c95020db98f626b2e5130ffa49d35f9f8b05497adfb86d3c267";
 constexpr const char* kFeaturesSha =
     "7acb2bb983a024e62f2b6bf569b9f082d372423346813f3448d7150516bc4f2c";
 
@@ -70,6 +74,7 @@ std::string Sha256(const std::string& path) {
 }
 
 void ExpectGolden(const std::string& dir) {
+  // (Recorded on an AVX-512 CPU, see above: another XNNPACK kernel set differs in last digits.)
   EXPECT_EQ(Sha256(dir + "/frames.jsonl"), kFramesSha) << dir << "/frames.jsonl";
   EXPECT_EQ(Sha256(dir + "/events.jsonl"), kEventsSha) << dir << "/events.jsonl";
   EXPECT_EQ(Sha256(dir + "/features.csv"), kFeaturesSha) << dir << "/features.csv";
