@@ -25,7 +25,8 @@
 //     (`p2cws info`: avx512 selected), where the previous hashes did not reproduce before this
 //     change either (frames.jsonl 80aaba8b… instead of 90e8d734…, events 07f77cc0…,
 //     features 627cc230…, from the unchanged parent commit): these are that machine's.
-//   * the vehicle's lane hypothesis in every event (issue 22: `maneuver`, `maneuver_p`): events.jsonl
+//   * the vehicle's lane hypothesis in every event (issue 22: `maneuver`, `maneuver_p`):
+//   events.jsonl
 //     only — the same 165 events, byte-identical with the two keys removed (vtest's one lane has
 //     no successor: every event is straight, p 1); frames.jsonl and features.csv unchanged.
 //
