@@ -342,15 +342,7 @@ void WarningEngine::Ingest(const VehicleObservation& o, int64_t tick_us) {
 
 std::optional<cv::Point2d> WarningEngine::StartDirection(const cv::Point2d& p) const {
   // At a crosswalk: along its axis, into it.
-  int cw = -1;
-  double best = std::numeric_limits<double>::infinity();
-  for (size_t i = 0; i < site_.crosswalks.size(); ++i) {
-    const double d = core::DistancePointPolygon(p, site_.crosswalks[i].polygon_m);
-    if (d <= config_.crosswalk_near_m && d < best) {
-      best = d;
-      cw = static_cast<int>(i);
-    }
-  }
+  const int cw = NearestCrosswalk(p);
   if (cw >= 0) {
     const cv::Point2d axis = crosswalk_axis_[cw];
     const cv::Point2d to_centre = core::VertexMean(site_.crosswalks[cw].polygon_m) - p;
@@ -358,7 +350,7 @@ std::optional<cv::Point2d> WarningEngine::StartDirection(const cv::Point2d& p) c
   }
   // Otherwise straight into the road: towards its nearest edge point ...
   int road = -1;
-  best = std::numeric_limits<double>::infinity();
+  double best = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < site_.roads.size(); ++i) {
     const double d = core::DistancePointPolygon(p, site_.roads[i].polygon_m);
     if (d < best) {
