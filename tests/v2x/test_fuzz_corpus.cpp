@@ -4,33 +4,14 @@
 // and without violating a property (fuzz_entries.cpp aborts on a violation).
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
-#include <iterator>
-
+#include "fuzz/corpus_replay.h"
 #include "fuzz/fuzz_entries.h"
 
 namespace p2cws::v2x::fuzz {
 namespace {
 
-namespace fs = std::filesystem;
-
 size_t Replay(const std::string& target, void (*entry)(const uint8_t*, size_t)) {
-  size_t n = 0;
-  for (const char* kind : {"corpus", "regressions"}) {
-    const fs::path dir = fs::path(P2CWS_SOURCE_DIR) / "tests/v2x/fuzz" / kind / target;
-    if (!fs::is_directory(dir)) continue;
-    for (const auto& f : fs::directory_iterator(dir)) {
-      std::ifstream in(f.path(), std::ios::binary);
-      const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                       std::istreambuf_iterator<char>());
-      entry(bytes.data(), bytes.size());
-      // Every prefix too: truncation is the commonest defect on a radio link.
-      for (size_t len = 0; len < bytes.size(); len += 7) entry(bytes.data(), len);
-      ++n;
-    }
-  }
-  return n;
+  return ReplayCorpus(target, entry, /*flip_bits=*/false);
 }
 
 TEST(FuzzCorpus, CamDecoder) { EXPECT_GT(Replay("cam_decoder", FuzzCamDecoder), 5u); }

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "fuzz/corpus_replay.h"
 #include "fuzz/fuzz_security_entries.h"
 #include "v2x/security/ieee1609.h"
 
@@ -17,25 +18,7 @@ namespace {
 namespace fs = std::filesystem;
 
 size_t Replay(const std::string& target, void (*entry)(const uint8_t*, size_t)) {
-  size_t n = 0;
-  for (const char* kind : {"corpus", "regressions"}) {
-    const fs::path dir = fs::path(P2CWS_SOURCE_DIR) / "tests/v2x/fuzz" / kind / target;
-    if (!fs::is_directory(dir)) continue;
-    for (const auto& f : fs::directory_iterator(dir)) {
-      std::ifstream in(f.path(), std::ios::binary);
-      std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                 std::istreambuf_iterator<char>());
-      entry(bytes.data(), bytes.size());
-      for (size_t len = 0; len < bytes.size(); len += 7) entry(bytes.data(), len);
-      for (size_t i = 0; i < bytes.size(); i += 13) {
-        bytes[i] ^= 0x10;
-        entry(bytes.data(), bytes.size());
-        bytes[i] ^= 0x10;
-      }
-      ++n;
-    }
-  }
-  return n;
+  return ReplayCorpus(target, entry, /*flip_bits=*/true);
 }
 
 TEST(FuzzSecurityCorpus, Certificate) {
