@@ -239,6 +239,12 @@ if grep -qF "$ROOT/" "$build/strings.txt"; then
   grep -F "$ROOT/" "$build/strings.txt" | head -3 >&2
   bad=1
 fi
+# The same leak in a ccache build with CCACHE_BASEDIR set, where __FILE__ is relative.
+if grep -qE '(^|/)src/[A-Za-z0-9_/]+[.](cpp|h)$' "$build/strings.txt"; then
+  echo "package: the binary names a project source file (__FILE__ in a macro):" >&2
+  grep -E '(^|/)src/[A-Za-z0-9_/]+[.](cpp|h)$' "$build/strings.txt" | head -3 >&2
+  bad=1
+fi
 depends=$(dpkg-deb -f "$out" Depends)
 case "$depends" in *libtorch*|*libopencv*|*libxnnpack*|*libyaml-cpp*) ;; *)
   echo "package: Depends lacks a library the binary links: $depends" >&2; bad=1 ;; esac

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <cstring>
@@ -42,6 +43,13 @@ inline bool DataRequired() {
 inline std::string BinaryPath() {
   const char* v = std::getenv("P2CWS_BIN");
   return v != nullptr ? std::string(v) : std::string();
+}
+
+// A file name in the temporary directory that no other test process uses: CTest runs each
+// TEST as its own process, two at a time (-j2), so two tests of one file writing
+// TempDir()/"bad.yaml" race (a CI run read one test's file while another rewrote it).
+inline std::string TempPath(const std::string& name) {
+  return ::testing::TempDir() + "/p2cws-" + std::to_string(getpid()) + "-" + name;
 }
 
 }  // namespace p2cws::testing

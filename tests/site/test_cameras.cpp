@@ -7,6 +7,7 @@
 #include <fstream>
 #include <opencv2/imgproc.hpp>
 
+#include "common/test_paths.h"
 #include "core/error.h"
 #include "pipeline/pipeline_config.h"
 #include "site/site.h"
@@ -17,7 +18,7 @@ namespace {
 std::string Src(const std::string& rel) { return std::string(P2CWS_SOURCE_DIR) + "/" + rel; }
 
 std::string Write(const std::string& name, const std::string& text) {
-  std::string path = ::testing::TempDir() + "/" + name;
+  std::string path = testing::TempPath(name);
   std::ofstream(path) << text;
   return path;
 }
@@ -219,7 +220,7 @@ TEST(Cameras, ErrorsNameTheFileKeyAndCamera) {
   EXPECT_TRUE(map.cameras.empty());
   EXPECT_EQ(map.crosswalks.size(), 1u);
   // Every message starts with the file and line.
-  EXPECT_EQ(ErrorOf(cam + cam.substr(9)).rfind(::testing::TempDir() + "/bad-cams.yaml:", 0), 0u);
+  EXPECT_EQ(ErrorOf(cam + cam.substr(9)).rfind(testing::TempPath("bad-cams.yaml") + ":", 0), 0u);
 }
 
 TEST(Cameras, RunRefusesAMultiCameraSiteNamingSiteCheck) {

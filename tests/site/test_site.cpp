@@ -4,6 +4,7 @@
 
 #include <fstream>
 
+#include "common/test_paths.h"
 #include "core/error.h"
 #include "site/site.h"
 
@@ -11,7 +12,7 @@ namespace p2cws::site {
 namespace {
 
 std::string Write(const std::string& name, const std::string& text) {
-  std::string path = ::testing::TempDir() + "/" + name;
+  std::string path = testing::TempPath(name);
   std::ofstream(path) << text;
   return path;
 }

@@ -10,3 +10,6 @@ add_library(p2cws_v2x_security
   secured.cpp
 )
 target_link_libraries(p2cws_v2x_security PUBLIC p2cws_v2x PRIVATE OpenSSL::Crypto)
+# OPENSSL_free and friends pass __FILE__ to libcrypto: without this the installed binary would
+# carry the build tree's path (scripts/package.sh refuses such a binary).
+target_compile_definitions(p2cws_v2x_security PRIVATE OPENSSL_NO_FILENAMES)
