@@ -554,7 +554,14 @@ void Pipeline::WarnStep(core::FrameResult* r) {
     const WarnStageConfig& wc = config_.warn;
     warn::TickInput tick;
     tick.t_us = r->t_us;
-    if (wc.signals) tick.signals = wc.signals->StatesAt(static_cast<double>(r->t_us) * 1e-6);
+    // The reports' and signals' clock: the source's, or UNIX time (config_.reports_unix_time).
+    const int64_t report_clock_us = config_.reports_unix_time ? r->unix_us - r->t_us : 0;
+    if (wc.signals) {
+      tick.signals = wc.signals->StatesAt(static_cast<double>(r->t_us + report_clock_us) * 1e-6);
+      for (auto& kv : tick.signals) {  // next_change_us to the engine's clock
+        if (kv.second.next_change_us) *kv.second.next_change_us -= report_clock_us;
+      }
+    }
     for (const auto& p : r->pedestrians) {
       if (!p.ground_m) continue;
       warn::PedestrianObservation o;
@@ -578,8 +585,6 @@ void Pipeline::WarnStep(core::FrameResult* r) {
       camera_m.push_back(config_.site->ground->ToM(features::FootPointPx(t.box)));
     }
     std::vector<io::VehicleReport> obu;
-    // The reports' clock: the source's, or UNIX time (config_.reports_unix_time).
-    const int64_t report_clock_us = config_.reports_unix_time ? r->unix_us - r->t_us : 0;
     if (reports_) obu = reports_->Vehicles(static_cast<double>(r->t_us + report_clock_us) * 1e-6);
     for (const auto& rep : obu) obu_m.push_back(rep.position_m);
     for (const VehiclePair& pair : PairVehicles(camera_m, obu_m, wc.fuse_radius_m)) {

@@ -82,8 +82,9 @@ struct WarnStageConfig {
   double vehicle_sigma_m = 0.5;     // camera vehicle foot point (the box's bottom centre)
   double obu_sigma_m = 0.5;         // GNSS position of an OBU report
   double fuse_radius_m = 3.0;       // an OBU vehicle and a camera vehicle track this close are one
-  // Signal states in source time (`p2cws run --signals`, warn/signals.h); null: none.
-  std::shared_ptr<const warn::SignalPlan> signals;
+  // Signal states (warn/signals.h): the `p2cws run --signals` replay in source time, or live the
+  // received SPATEMs in UNIX time (read on the vehicle reports' clock); null: none.
+  std::shared_ptr<const warn::SignalSource> signals;
 };
 
 // <model dir>/intent-best-nostate.p2int: the `best-nostate` preset that scripts/setup.sh

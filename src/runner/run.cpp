@@ -36,7 +36,8 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
     if (!cfg.site || !cfg.site->ground || !cfg.warn.enabled)
       throw core::Error(a.signals +
                         ": signal states need the warning stage (a site with a ground_plane)");
-    cfg.warn.signals = std::make_shared<const warn::SignalPlan>(warn::LoadSignalReplay(a.signals));
+    auto plan = std::make_shared<const warn::SignalPlan>(warn::LoadSignalReplay(a.signals));
+    cfg.warn.signals = plan;
     // A group the site names but the replay never sets stays unknown: say so (the replay may be
     // for a part of the intersection only, so it is not an error).
     std::set<int> used;
@@ -45,7 +46,7 @@ nlohmann::json RunVideo(const RunOptions& a, const RunProgress& progress) {
     for (const auto& c : cfg.site->crosswalks)
       if (c.signal_group) used.insert(*c.signal_group);
     for (int g : used)
-      if (!cfg.warn.signals->phases.count(g))
+      if (!plan->phases.count(g))
         spdlog::warn("{}: signal group {} of the site {} has no state in the replay", a.signals, g,
                      cfg.site->path);
   }

@@ -137,18 +137,18 @@ std::string MetricsText(const runner::RuntimeStats& rt, const io::VideoSourceSta
 
 namespace p2cws::service {
 
-std::string SecurityMetricsText(const v2x::sec::SecurityStats& s) {
+std::string SecurityMetricsText(const v2x::sec::SecurityStats& s, const std::string& family) {
+  const std::string total = family + "_total", rejected = family + "_rejected_total";
   std::ostringstream o;
-  o << "# HELP p2cws_v2x_security_total Received V2X packets through the signature check\n"
-       "# TYPE p2cws_v2x_security_total counter\n"
-    << "p2cws_v2x_security_total{outcome=\"verified\"} " << s.verified << "\n"
-    << "p2cws_v2x_security_total{outcome=\"unsigned_passed\"} " << s.unsigned_passed << "\n"
-    << "p2cws_v2x_security_total{outcome=\"certificates_learnt\"} " << s.certificates_learnt
-    << "\n";
-  o << "# HELP p2cws_v2x_security_rejected_total Received V2X packets refused, by reason\n"
-       "# TYPE p2cws_v2x_security_rejected_total counter\n";
+  o << "# HELP " << total << " Received V2X packets through the signature check\n"
+    << "# TYPE " << total << " counter\n"
+    << total << "{outcome=\"verified\"} " << s.verified << "\n"
+    << total << "{outcome=\"unsigned_passed\"} " << s.unsigned_passed << "\n"
+    << total << "{outcome=\"certificates_learnt\"} " << s.certificates_learnt << "\n";
+  o << "# HELP " << rejected << " Received V2X packets refused, by reason\n"
+    << "# TYPE " << rejected << " counter\n";
   for (size_t i = 1; i < s.rejected.size(); ++i) {
-    o << "p2cws_v2x_security_rejected_total{reason=\""
+    o << rejected << "{reason=\""
       << v2x::sec::SecurityRejectName(static_cast<v2x::sec::SecurityReject>(i)) << "\"} "
       << s.rejected[i] << "\n";
   }

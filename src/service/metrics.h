@@ -30,8 +30,10 @@ std::string MetricsText(const runner::RuntimeStats& rt, const io::VideoSourceSta
 // by reason, vehicle reports the validator accepted from CAMs.
 std::string CamMetricsText(const v2x::CamReceiverStats& s, int64_t reports_accepted);
 // Received V2X packets through the IEEE 1609.2 verifier: verified / unsigned let through, and
-// each reject reason (p2cws_v2x_security_rejected_total{reason=...}).
-std::string SecurityMetricsText(const v2x::sec::SecurityStats& s);
+// each reject reason (p2cws_v2x_security_rejected_total{reason=...}). `family`: the metric
+// names' stem (the CAM input's is the default; MAPEM / SPATEM use p2cws_mapem_spatem_security).
+std::string SecurityMetricsText(const v2x::sec::SecurityStats& s,
+                                const std::string& family = "p2cws_v2x_security");
 
 // The pipeline's counters (stage times, failures, skipped pedestrians).
 std::string PipelineMetricsText(const pipeline::PipelineStats& p);

@@ -256,13 +256,13 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
   // V2X out (DENM per conflict, CPM of the camera's objects) and CAMs in.
   std::optional<runner::V2xSink> v2x;
   std::unique_ptr<CamInput> cams;
-  std::unique_ptr<SignalInput> signals;  // latest SignalGroupState per group (lead: to the engine)
+  std::shared_ptr<SignalInput> signals;  // the SPATEM states: to the engine, on /metrics
   if (c.v2x_enabled) {
     if (!site || !site->reference)
       throw core::Error(c.path + ": v2x: needs `site:` with a reference_position (docs/SITE.md)");
     runner::V2xOutOptions o = c.v2x;
     o.clock_synchronised = c.v2x_clock_synchronised;
-    std::unique_ptr<v2x::sec::SecuredReceiver> verifier;
+    std::unique_ptr<v2x::sec::SecuredReceiver> verifier, signal_verifier;
     if (o.security.enabled()) {
       // Checked now, before anything starts: a bad file is a start-up error (exit 2).
       const v2x::sec::Credentials cred = v2x::sec::Credentials::Load(
@@ -272,6 +272,7 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
       v2x::sec::SecuredReceiverConfig vc;
       vc.require_signed = c.v2x_require_signed;
       verifier = std::make_unique<v2x::sec::SecuredReceiver>(cred.trust, vc);
+      signal_verifier = std::make_unique<v2x::sec::SecuredReceiver>(cred.trust, vc);
       o.security.certificate_request = std::make_shared<std::atomic<bool>>(false);
     } else {
       spdlog::info("serve: v2x: unsigned (no v2x.security)");
@@ -285,9 +286,13 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
           [request = o.security.certificate_request] {
             if (request) *request = true;  // a newcomer: our next CPM carries the certificate
           });
-    if (c.mapem_listen_port > 0 || c.spatem_listen_port > 0)
-      signals =
-          std::make_unique<SignalInput>(c.cam_bind, c.mapem_listen_port, c.spatem_listen_port);
+    if (c.mapem_listen_port > 0 || c.spatem_listen_port > 0) {
+      SignalInputConfig sc;
+      sc.intersection_id = c.intersection_id;
+      signals = std::make_shared<SignalInput>(c.cam_bind, c.mapem_listen_port, c.spatem_listen_port,
+                                              std::move(signal_verifier), sc);
+      rc.pipeline.warn.signals = signals;  // the engine reads the fresh states at each frame
+    }
   }
   std::unique_ptr<MqttLink> link;
   if (c.mqtt_enabled) {
@@ -387,6 +392,13 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
                                {"spatem_accepted", ss.spatem_accepted},
                                {"rejected", ss.rejected_total()},
                                {"signal_groups", signals->Latest().size()}};
+    if (signals->secured()) {
+      const v2x::sec::SecurityStats s = signals->SecurityStats();
+      int64_t refused = 0;
+      for (int64_t n : s.rejected) refused += n;
+      summary["mapem_spatem"]["signature_verified"] = s.verified;
+      summary["mapem_spatem"]["security_rejected"] = refused;
+    }
   }
   summary["wall_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   AddServiceSummary(*runner, mqtt_stats, reports.Stats(), live.Emitted(), &summary);

@@ -61,8 +61,8 @@ struct ServeConfig {
   bool v2x_enabled = false;
   runner::V2xOutOptions v2x;            // forward host/port, station id, pcap (origin: the site's)
   bool v2x_clock_synchronised = false;  // `clock: synchronised` only on a disciplined clock
-  // Received CAMs must be signed and verify against v2x.security's trust list (default: true
-  // when v2x.security is given; false without it).
+  // Received CAMs, MAPEMs and SPATEMs must be signed and verify against v2x.security's trust
+  // list (default: true when v2x.security is given; false without it).
   bool v2x_require_signed = false;
   int cam_listen_port = 0;  // 0: no CAM input
   std::string cam_bind = "127.0.0.1";
@@ -70,6 +70,9 @@ struct ServeConfig {
   // one socket, the BTP destination port (2003 / 2004) tells them apart.
   int mapem_listen_port = 0;
   int spatem_listen_port = 0;
+  // `v2x.intersection_id`: only this intersection's SPATEM states reach the warning engine
+  // (unset: every intersection heard, the newest state of a group number winning).
+  std::optional<int> intersection_id;
   // `record:` the files of `p2cws run` (runner/sinks.h: frames.jsonl, features.csv,
   // events.jsonl, summary.json; annotated.mp4 with video: true), written by the same sinks.
   std::string record_dir;  // "": none

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <set>
 
 #include "core/error.h"
@@ -222,7 +223,7 @@ void LoadV2x(const Section& top, const std::string& path, ServeConfig* cp) {
   const Section v2 = top.Sub("v2x");
   v2.CheckKeys({"enabled", "forward_host", "forward_port", "station_id", "clock", "pcap",
                 "cam_listen_port", "cam_bind", "security", "require_signed", "mapem_listen_port",
-                "spatem_listen_port"});
+                "spatem_listen_port", "intersection_id"});
   c.v2x_enabled = static_cast<bool>(top.node["v2x"]);
   v2.Get("enabled", &c.v2x_enabled);
   v2.Get("forward_host", &c.v2x.udp_host);
@@ -248,6 +249,14 @@ void LoadV2x(const Section& top, const std::string& path, ServeConfig* cp) {
   v2.Get("spatem_listen_port", &c.spatem_listen_port);
   if (c.spatem_listen_port < 0 || c.spatem_listen_port > 65535)
     v2.Fail("spatem_listen_port", "must be in [0, 65535]");
+  constexpr int kUnset = std::numeric_limits<int>::min();
+  int intersection_id = kUnset;
+  v2.Get("intersection_id", &intersection_id);
+  if (intersection_id != kUnset) {
+    if (intersection_id < 0 || intersection_id > 65535)
+      v2.Fail("intersection_id", "must be in [0, 65535]");
+    c.intersection_id = intersection_id;
+  }
   if (c.v2x_enabled && c.v2x.udp_host.empty() && c.v2x.pcap.empty())
     v2.Fail("forward_host", "give forward_host/forward_port or pcap (where the messages go)");
   // Signing and verification (docs/V2X.md, "Security"): {certificate, key, trust: [...]} or

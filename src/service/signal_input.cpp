@@ -1,13 +1,18 @@
 #include "service/signal_input.h"
 
+#include <cmath>
 #include <sstream>
 
 #include "core/system.h"
+#include "service/metrics.h"
 #include "v2x/udp.h"
 
 namespace p2cws::service {
 
-SignalInput::SignalInput(const std::string& bind, int mapem_port, int spatem_port) {
+SignalInput::SignalInput(const std::string& bind, int mapem_port, int spatem_port,
+                         std::unique_ptr<v2x::sec::SecuredReceiver> security,
+                         SignalInputConfig config)
+    : config_(config), security_(std::move(security)) {
   if (mapem_port > 0) {
     sockets_.push_back(std::make_unique<v2x::UdpReceiver>(bind, static_cast<uint16_t>(mapem_port)));
   }
@@ -35,8 +40,16 @@ void SignalInput::Loop() {
       if (!d) continue;
       const int64_t now_us = core::UnixMicros();
       std::lock_guard<std::mutex> lock(mu_);
-      receiver_.Receive(d->bytes.data(), d->bytes.size(), now_us,
-                        static_cast<double>(now_us) / 1e6);
+      const uint8_t* bytes = d->bytes.data();
+      size_t size = d->bytes.size();
+      v2x::sec::SecuredReceiver::Result verified;
+      if (security_) {  // signature, chain, validity, region, ITS-AID before the decoder
+        verified = security_->Receive(bytes, size, now_us);
+        if (verified.reject != v2x::sec::SecurityReject::kNone) continue;
+        bytes = verified.packet.data();
+        size = verified.packet.size();
+      }
+      receiver_.Receive(bytes, size, now_us, static_cast<double>(now_us) / 1e6);
     }
   }
 }
@@ -44,6 +57,32 @@ void SignalInput::Loop() {
 std::vector<v2x::SignalGroupState> SignalInput::Latest() const {
   std::lock_guard<std::mutex> lock(mu_);
   return receiver_.Latest();
+}
+
+std::map<int, warn::SignalInput> SignalInput::StatesAt(double t_s) const {
+  std::map<int, warn::SignalInput> out;
+  std::map<int, double> observed_s;  // per group, when its state was seen (the newest wins)
+  for (const v2x::SignalGroupState& g : Latest()) {
+    if (config_.intersection_id && g.intersection_id != *config_.intersection_id) continue;
+    if (!(t_s - g.t_s <= config_.max_age_s) || g.t_s > t_s + 1.0) continue;  // stale / future
+    const std::optional<warn::SignalState> state = warn::ParseSignalState(g.state);
+    if (!state) continue;  // "unknown" (dark, flashing): no signal rule
+    const auto seen = observed_s.find(g.group);
+    if (seen != observed_s.end() && seen->second >= g.t_s) continue;
+    observed_s[g.group] = g.t_s;
+    warn::SignalInput in;
+    in.state = *state;
+    const std::optional<double> end_s = g.likely_end_s ? g.likely_end_s : g.min_end_s;
+    if (end_s && std::isfinite(*end_s))
+      in.next_change_us = static_cast<int64_t>(std::llround(*end_s * 1e6));
+    out[g.group] = in;
+  }
+  return out;
+}
+
+v2x::sec::SecurityStats SignalInput::SecurityStats() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return security_ ? security_->stats() : v2x::sec::SecurityStats{};
 }
 
 std::optional<v2x::Mapem> SignalInput::LatestMap() const {
@@ -78,6 +117,7 @@ std::string SignalInput::MetricsText() const {
       << v2x::SignalRejectReasonName(static_cast<v2x::SignalRejectReason>(i)) << "\"} "
       << s.rejected[i] << "\n";
   }
+  if (secured()) o << SecurityMetricsText(SecurityStats(), "p2cws_mapem_spatem_security");
   return o.str();
 }
 

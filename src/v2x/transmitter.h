@@ -36,7 +36,8 @@ namespace p2cws::v2x {
 // thread that calls V2xTransmitter::Tick. Throws core::Error when it cannot sign (counted).
 class PacketSigner {
  public:
-  enum class Message { kCam, kDenm, kCpm };
+  // kMapem / kSpatem: what a traffic-light controller sends (tests and labs sign them too).
+  enum class Message { kCam, kDenm, kCpm, kMapem, kSpatem };
   virtual ~PacketSigner() = default;
   virtual std::vector<uint8_t> Secure(Message message, int64_t utc_us,
                                       const std::vector<uint8_t>& unsecured_packet) = 0;

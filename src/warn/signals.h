@@ -22,11 +22,23 @@
 
 namespace p2cws::warn {
 
+// Where the warning stage's signal states come from: a plan (a scenario's `signals:`, the
+// `run --signals` replay) or, in `serve`, the SPATEMs received (service/signal_input.h). Called
+// once per frame from the pipeline thread; implementations must be thread-safe.
+class SignalSource {
+ public:
+  virtual ~SignalSource() = default;
+  // The state of every group known at t_s, on the source's clock (video time for a replay, UNIX
+  // seconds live); next_change_us in microseconds on that clock. A group without a (fresh) state
+  // is absent: the engine then applies no signal rule to it.
+  virtual std::map<int, SignalInput> StatesAt(double t_s) const = 0;
+};
+
 // Per group, its states from each time on (seconds, increasing).
-struct SignalPlan {
+struct SignalPlan : SignalSource {
   std::map<int, std::vector<std::pair<double, SignalState>>> phases;
   // The state of every group at t_s (a group whose first phase starts after t_s is absent).
-  std::map<int, SignalInput> StatesAt(double t_s) const;
+  std::map<int, SignalInput> StatesAt(double t_s) const override;
   std::vector<int> Groups() const;
 };
 

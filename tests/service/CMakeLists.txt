@@ -33,4 +33,5 @@ add_dependencies(test_serve_record p2cws)
 # with the documented schema (tests/report/report_test_db.h).
 p2cws_add_test(test_history SOURCES test_history.cpp LIBS p2cws_service SQLite::SQLite3)
 # MAPEM / SPATEM in over UDP loopback (service/signal_input.h).
-p2cws_add_test(test_signal_input SOURCES test_signal_input.cpp LIBS p2cws_service p2cws_v2x)
+p2cws_add_test(test_signal_input SOURCES test_signal_input.cpp LIBS p2cws_service p2cws_v2x
+  p2cws_v2x_security)

@@ -36,7 +36,7 @@ p2cws_add_test(test_v2x_security
   LIBS p2cws_v2x_security)
 p2cws_add_test(test_v2x_security_interop
   SOURCES test_security_interop.cpp
-  LIBS p2cws_v2x_security)
+  LIBS p2cws_v2x_security nlohmann_json::nlohmann_json)
 add_dependencies(test_v2x_security_interop p2cws)
 # Security fuzz entry points (certificate, secured_data): corpus + regressions replayed here;
 # tools/fuzz.sh runs the libFuzzer targets. v2x_make_security_corpus writes the seeds.

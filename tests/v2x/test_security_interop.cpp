@@ -15,11 +15,16 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "common/test_paths.h"
 #include "common/tshark.h"
+#include "core/paths.h"
+#include "mapem_samples.h"
 #include "v2x/geonet.h"
+#include "v2x/mapem.h"
 #include "v2x/pcap.h"
 #include "v2x/security/ieee1609.h"
 #include "v2x/security/pki.h"
@@ -176,6 +181,115 @@ TEST(SecurityInterop, PythonCryptographyVerifiesEverySignatureAndCatchesOneBit) 
     }
   }
   EXPECT_EQ(rejected, 1);
+}
+
+// `p2cws run --pcap --security` on the demo video (the golden replay's site and OBU car, whose
+// first 120 frames hold conflicts): every DENM and CPM is signed (psid 37 / 639, DENMs with the
+// certificate), python3-cryptography verifies all of them against at.cert, and so does ours.
+TEST(SecurityInterop, RunSignsEveryDenmAndCpmOfTheVideo) {
+  REQUIRE_TOOLS();
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
+  P2CWS_REQUIRE_MODEL(p2cws::testing::Model("centernet.onnx"));
+  const std::string d = Dir("run");
+  const std::string bin = p2cws::testing::BinaryPath();
+  const std::string src = P2CWS_SOURCE_DIR;
+  ASSERT_EQ(Exit(bin + " pki init --out " + d + "/pki > /dev/null"), 0);
+  const std::string pcap = d + "/run.pcap";
+  ASSERT_EQ(Exit(bin + " run --site " + src + "/sites/vtest.yaml --vehicle-reports " + src +
+                 "/sites/vtest-obu.jsonl --pcap " + pcap + " --security " + d +
+                 "/pki --max-frames 120 --no-video --out " + d + "/out > " + d + "/run.txt 2>&1"),
+            0);
+  std::ifstream sf(d + "/out/summary.json");
+  const nlohmann::json v = nlohmann::json::parse(sf).at("v2x");
+  EXPECT_EQ(v.at("sign_failures"), 0) << v.dump();
+  EXPECT_EQ(v.at("cpm_sent"), 120) << v.dump();  // one per frame at the video's 10 Hz
+  EXPECT_GT(v.at("denm_sent").get<int>(), 0) << v.dump();
+  EXPECT_EQ(v.at("signed").get<int>(), v.at("cpm_sent").get<int>() + v.at("denm_sent").get<int>())
+      << v.dump();
+  EXPECT_EQ(v.at("security").get<std::string>().rfind("signed (AT ", 0), 0u) << v.dump();
+
+  const std::vector<PcapRecord> records = ReadPcap(pcap);
+  ASSERT_EQ(static_cast<int>(records.size()), v.at("signed").get<int>());
+  const std::string n = std::to_string(records.size());
+  const std::string out =
+      RunCommand("python3 " + kVerifier + " " + pcap + " " + d + "/pki/at.cert 2>&1");
+  EXPECT_NE(out.find("verified " + n + " of " + n + ","), std::string::npos)
+      << out.substr(out.size() > 400 ? out.size() - 400 : 0);
+  std::map<std::string, int> per_port;  // BTP port : psid : signer kind
+  auto first = [](const std::string& s) { return s.substr(0, s.find(',')); };
+  for (const auto& r : TsharkFields(
+           pcap, {"btpb.dstport", "ieee1609dot2.psid", "ieee1609dot2.signer", "_ws.malformed"})) {
+    EXPECT_EQ(r.at("_ws.malformed"), "");
+    ++per_port[r.at("btpb.dstport") + ":" + first(r.at("ieee1609dot2.psid")) + ":" +
+               r.at("ieee1609dot2.signer")];
+  }
+  EXPECT_EQ(per_port["2002:37:1"], v.at("denm_sent").get<int>());  // DENM: the certificate
+  EXPECT_EQ(per_port["2009:639:0"] + per_port["2009:639:1"], 120);
+  EXPECT_GE(per_port["2009:639:1"], 12);  // the certificate at least once per second (12 s)
+  const SecurityFiles files = SecurityFilesInDir(d + "/pki");
+  std::vector<Certificate> trust;
+  for (const auto& t : files.trust) trust.push_back(LoadCertificateFile(t));
+  SecuredReceiver rx(trust, {});
+  for (const PcapRecord& r : records) {
+    const auto res = rx.Receive(r.frame.data() + 14, r.frame.size() - 14, r.utc_us);
+    EXPECT_EQ(res.reject, SecurityReject::kNone) << res.detail;
+  }
+}
+
+// A traffic-light controller's AT (`pki init --its-aids 137,138`) signs MAPEM / SPATEM: tshark
+// dissects them as secured MAPEM / SPATEM with psid 138 / 137, and python3-cryptography verifies
+// both against that AT.
+TEST(SecurityInterop, SignedMapemAndSpatemDissectAndVerify) {
+  REQUIRE_TOOLS();
+  const std::string d = Dir("tlc");
+  const std::string bin = p2cws::testing::BinaryPath();
+  ASSERT_EQ(Exit(bin + " pki init --out " + d + "/pki --its-aids 137,138 > /dev/null"), 0);
+  const Certificate at = LoadCertificateFile(d + "/pki/at.cert");
+  EXPECT_NE(at.Permission(kPsidSpatem), nullptr);
+  EXPECT_NE(at.Permission(kPsidMapem), nullptr);
+  EXPECT_EQ(at.Permission(kPsidCam), nullptr);
+  EXPECT_EQ(at.Permission(kPsidDenm), nullptr);
+  const int64_t now_us = std::chrono::duration_cast<std::chrono::microseconds>(
+                             std::chrono::system_clock::now().time_since_epoch())
+                             .count();
+  auto cred = std::make_shared<const Credentials>(
+      Credentials::Load(SecurityFilesInDir(d + "/pki"), now_us, {kPsidSpatem, kPsidMapem}));
+  Its1609Signer signer(cred, {});
+  GnConfig gn;
+  GnPositionVector pv;
+  pv.latitude = 481371540;
+  pv.longitude = 115761240;
+  const std::string pcap = d + "/tlc.pcap";
+  {
+    PcapWriter w(pcap);
+    const auto framed = [&](uint16_t port, const std::vector<uint8_t>& pdu) {
+      return BuildShbBtpB(gn, pv, 0, port, pdu, kTrafficClassMapSpat, 1000);
+    };
+    w.Write(now_us,
+            WrapEthernet(
+                gn, signer.Secure(PacketSigner::Message::kMapem, now_us,
+                                  framed(kBtpPortMapem,
+                                         EncodeMapem(v2x::testing::SampleIntersectionMapem())))));
+    w.Write(now_us + 100000,
+            WrapEthernet(gn, signer.Secure(PacketSigner::Message::kSpatem, now_us + 100000,
+                                           framed(kBtpPortSpatem,
+                                                  EncodeSpatem(v2x::testing::SampleSpatem())))));
+  }
+  const auto rows = TsharkFields(
+      pcap, {"geonw.bh.nh", "ieee1609dot2.psid", "btpb.dstport", "its.messageID", "_ws.malformed"});
+  ASSERT_EQ(rows.size(), 2u);
+  auto first = [](const std::string& s) { return s.substr(0, s.find(',')); };
+  EXPECT_EQ(rows[0].at("geonw.bh.nh"), "2");
+  EXPECT_EQ(first(rows[0].at("ieee1609dot2.psid")), "138");
+  EXPECT_EQ(rows[0].at("its.messageID"), "5");  // MAPEM
+  EXPECT_EQ(first(rows[1].at("ieee1609dot2.psid")), "137");
+  EXPECT_EQ(rows[1].at("its.messageID"), "4");  // SPATEM
+  for (const auto& r : rows) EXPECT_EQ(r.at("_ws.malformed"), "");
+  const std::string out =
+      RunCommand("python3 " + kVerifier + " " + pcap + " " + d + "/pki/at.cert 2>&1");
+  EXPECT_NE(out.find("verified 2 of 2,"), std::string::npos) << out;
+  // --its-aids takes only the five ITS-AIDs this unit knows.
+  EXPECT_EQ(Exit(bin + " pki init --out " + d + "/p3 --its-aids 36,40 > /dev/null 2>&1"), 2);
 }
 
 TEST(SecurityInterop, BadCredentialsExitTwoNamingTheFile) {

@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -92,8 +93,29 @@ TestPkiRegion ParseTestPkiRegion(const std::string& text) {
   return r;
 }
 
+std::vector<uint64_t> ParseItsAids(const std::string& text) {
+  std::vector<uint64_t> out;
+  std::istringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    uint64_t v = 0;
+    std::istringstream one(item);
+    if (!(one >> v) || !(one >> std::ws).eof())
+      throw core::Error("--its-aids '" + text + "': '" + item + "' is not a number");
+    if (v != kPsidCam && v != kPsidDenm && v != kPsidCpm && v != kPsidSpatem && v != kPsidMapem)
+      throw core::Error("--its-aids '" + text + "': " + item +
+                        " is none of 36 (CA), 37 (DEN), 639 (CP), 137 (TLM), 138 (GLI)");
+    if (std::find(out.begin(), out.end(), v) != out.end())
+      throw core::Error("--its-aids '" + text + "': " + item + " is given twice");
+    out.push_back(v);
+  }
+  if (out.empty()) throw core::Error("--its-aids '" + text + "': no ITS-AID");
+  return out;
+}
+
 TestPkiResult CreateTestPki(const TestPkiOptions& o) {
   if (o.out_dir.empty()) throw core::Error("pki init: --out is required");
+  if (o.at_its_aids.empty()) throw core::Error("pki init: the AT needs at least one ITS-AID");
   if (o.valid_days < 1 || o.valid_days > 2730)
     throw core::Error("pki init: --valid-days must be 1..2730");
   std::error_code ec;
@@ -136,7 +158,7 @@ TestPkiResult CreateTestPki(const TestPkiOptions& o) {
   aa.region = region;
   aa.app_permissions = {Perm(kPsidCertRequest)};
   aa.has_issue_permissions = true;
-  aa.issue_psids = {kPsidCam, kPsidDenm, kPsidCpm};
+  aa.issue_psids = {kPsidCam, kPsidDenm, kPsidCpm, kPsidSpatem, kPsidMapem};
   aa.verification_key = aa_key.PublicPoint();
   Sign(aa, root_key, &root.encoding);
 
@@ -146,9 +168,17 @@ TestPkiResult CreateTestPki(const TestPkiOptions& o) {
   SetDuration(at, at_hours);
   at.region = region;
   // SSPs: version 1, then the permission bitmap. CA (EN 302 637-2): no special-vehicle
-  // containers; DEN (EN 302 637-3): every cause code; CP (TS 103 324): version only.
-  at.app_permissions = {Perm(kPsidCam, {0x01, 0x00, 0x00}),
-                        Perm(kPsidDenm, {0x01, 0xFF, 0xFF, 0xFF}), Perm(kPsidCpm, {0x01})};
+  // containers; DEN (EN 302 637-3): every cause code; CP (TS 103 324), TLM and GLI
+  // (TS 103 301): version only (their SSP bits are not interpreted here).
+  for (const uint64_t aid : o.at_its_aids) {
+    if (aid == kPsidCam) {
+      at.app_permissions.push_back(Perm(kPsidCam, {0x01, 0x00, 0x00}));
+    } else if (aid == kPsidDenm) {
+      at.app_permissions.push_back(Perm(kPsidDenm, {0x01, 0xFF, 0xFF, 0xFF}));
+    } else {
+      at.app_permissions.push_back(Perm(aid, {0x01}));
+    }
+  }
   at.verification_key = at_key.PublicPoint();
   Sign(at, aa_key, &aa.encoding);
 

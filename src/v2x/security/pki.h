@@ -34,7 +34,12 @@ struct TestPkiOptions {
   int valid_days = 365;                 // of the AT; the AA gets 2x, the root 4x (1..2730 days)
   std::optional<TestPkiRegion> region;  // the AT's (and AA's) circular region
   int64_t now_utc_us = 0;               // validity starts here (0: the system clock)
+  // The AT's ITS-AIDs: the RSU's (CA, DEN, CP) by default; {137, 138} make a traffic-light
+  // controller's AT (SPATEM, MAPEM) for a lab. Each must be one of 36, 37, 639, 137, 138.
+  std::vector<uint64_t> at_its_aids = {kPsidCam, kPsidDenm, kPsidCpm};
 };
+// "36,37,639" -> {36, 37, 639}; only the five ITS-AIDs above. Throws core::Error.
+std::vector<uint64_t> ParseItsAids(const std::string& text);
 
 struct TestPkiResult {
   std::string dir;

@@ -23,6 +23,10 @@ uint64_t PsidOf(PacketSigner::Message m) {
       return kPsidDenm;
     case PacketSigner::Message::kCpm:
       return kPsidCpm;
+    case PacketSigner::Message::kMapem:
+      return kPsidMapem;
+    case PacketSigner::Message::kSpatem:
+      return kPsidSpatem;
   }
   return 0;
 }
@@ -36,10 +40,10 @@ uint64_t PsidOfPort(uint16_t port) {
       return kPsidDenm;
     case kBtpPortCpm:
       return kPsidCpm;
-    case 2003:
-      return 138;  // MAPEM (GLI)
-    case 2004:
-      return 137;  // SPATEM (TLM)
+    case kBtpPortMapem:
+      return kPsidMapem;
+    case kBtpPortSpatem:
+      return kPsidSpatem;
     default:
       return 0;
   }
