@@ -29,6 +29,10 @@ add_dependencies(test_serve_http p2cws)
 p2cws_add_test(test_serve_record SOURCES test_serve_record.cpp LIBS p2cws_core PkgConfig::MOSQUITTO_TEST
   SQLite::SQLite3 nlohmann_json::nlohmann_json)
 add_dependencies(test_serve_record p2cws)
+# SPATEM -> the warning engine in `p2cws serve`, signed (docs/V2X.md "MAPEM / SPATEM in").
+p2cws_add_test(test_serve_signals SOURCES test_serve_signals.cpp LIBS p2cws_core p2cws_site
+  p2cws_v2x p2cws_v2x_security PkgConfig::MOSQUITTO_TEST nlohmann_json::nlohmann_json)
+add_dependencies(test_serve_signals p2cws)
 # The dashboard's conflict history in-process (/api/conflicts, /clips/, /report) on databases
 # with the documented schema (tests/report/report_test_db.h).
 p2cws_add_test(test_history SOURCES test_history.cpp LIBS p2cws_service SQLite::SQLite3)
