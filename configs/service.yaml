@@ -75,6 +75,7 @@ v2x:                              # ETSI DENM/CPM out, CAM in (docs/V2X.md); nee
   cam_listen_port: 0              # > 0: receive CAMs here (they join the vehicle reports)
   mapem_listen_port: 0            # > 0: receive MAPEMs here (BTP port 2003)
   spatem_listen_port: 0           # > 0: SPATEMs (BTP 2004); = mapem_listen_port: one socket
+  # intersection_id: 12           # only this intersection's SPATEM states reach the engine
   cam_bind: 127.0.0.1
 
 vehicle_reports:                  # OBU reports on p2cws/<rsu_id>/vehicle_reports (docs/MQTT.md)
