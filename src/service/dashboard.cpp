@@ -15,6 +15,7 @@
 #include "service/http_router.h"
 #include "service/site_edit.h"
 #include "service/site_json.h"
+#include "site/site.h"
 
 namespace p2cws::service {
 namespace {
@@ -31,15 +32,10 @@ std::string EncodeJpeg(const cv::Mat& img, int quality) {
   return std::string(buf.begin(), buf.end());
 }
 
-json PedestrianJson(const PedestrianObject& p) {
-  return {
-      {"id", p.id},
-      {"box_px", {p.box_px.x, p.box_px.y, p.box_px.w, p.box_px.h}},
-      {"position_m", std::isfinite(p.position_m.x) ? json::array({p.position_m.x, p.position_m.y})
-                                                   : json(nullptr)},
-      {"p_crossing", NumberOrNull(p.p_crossing)},
-      {"speed_mps", NumberOrNull(p.speed_mps)},
-      {"crosswalk_id", p.crosswalk_id.empty() ? json(nullptr) : json(p.crosswalk_id)}};
+json PointsJson(const std::vector<cv::Point2d>& pts) {
+  json a = json::array();
+  for (const auto& p : pts) a.push_back({p.x, p.y});
+  return a;
 }
 
 const char* RejectName(Dashboard::Reject r) {
@@ -215,6 +211,13 @@ void Dashboard::AddApiRoutes() {
   srv.Get("/api/state", [self](const httplib::Request&, httplib::Response& res) {
     SendJson(res, self->StateJson());
   });
+  // The bird's-eye map's fixed part: the site's geometry in metres (SiteMapJson).
+  srv.Get("/api/map", [self](const httplib::Request&, httplib::Response& res) {
+    SendJson(res,
+             self->config_.map.is_null() ? json{{"error", "no site with a ground plane"}}
+                                         : self->config_.map,
+             self->config_.map.is_null() ? 404 : 200);
+  });
   srv.Get("/healthz", [self](const httplib::Request&, httplib::Response& res) {
     const json h = self->health_ ? self->health_() : json{{"healthy", true}};
     const bool ok = h.value("healthy", false);
@@ -303,6 +306,30 @@ void Dashboard::HandleSitePost(const httplib::Request& req, httplib::Response& r
   SendJson(res, r.ToJson(), r.ok ? 200 : 422);
 }
 
+json SiteMapJson(const site::Site& s) {
+  if (!s.HasGround() && !s.MultiCamera()) return nullptr;
+  json cws = json::array(), roads = json::array(), lanes = json::array(), cams = json::array();
+  for (const auto& c : s.crosswalks) {
+    json entrances = json::array();
+    for (const auto& e : c.entrances_m) entrances.push_back(PointsJson({e.p1_m, e.p2_m}));
+    cws.push_back(
+        {{"id", c.id}, {"polygon_m", PointsJson(c.polygon_m)}, {"entrances_m", entrances}});
+  }
+  for (const auto& r : s.roads)
+    roads.push_back({{"id", r.id}, {"polygon_m", PointsJson(r.polygon_m)}});
+  for (const auto& l : s.lanes) {
+    lanes.push_back({{"id", l.id},
+                     {"centerline_m", PointsJson(l.centerline_m)},
+                     {"width_m", l.width_m},
+                     {"next", l.next},
+                     {"signal_group", l.signal_group ? json(*l.signal_group) : json(nullptr)}});
+  }
+  for (const auto& c : s.cameras)
+    cams.push_back({{"id", c.id}, {"footprint_m", PointsJson(c.footprint_m)}});
+  return {
+      {"name", s.name}, {"crosswalks", cws}, {"roads", roads}, {"lanes", lanes}, {"cameras", cams}};
+}
+
 Dashboard::~Dashboard() { Stop(); }
 
 void Dashboard::Stop() {
@@ -311,12 +338,14 @@ void Dashboard::Stop() {
 }
 
 void Dashboard::UpdateFrame(const cv::Mat& raw_bgr, const cv::Mat& annotated_bgr,
-                            std::vector<PedestrianObject> pedestrians, int64_t frame_index) {
+                            std::vector<PedestrianObject> pedestrians,
+                            std::vector<VehicleObject> vehicles, int64_t frame_index) {
   const int64_t now = core::SteadyMicros();
   bool encode;
   {
     std::lock_guard<std::mutex> lock(mu_);
     pedestrians_ = std::move(pedestrians);
+    vehicles_ = std::move(vehicles);
     frame_index_ = frame_index;
     encode = now - jpeg_steady_us_ >= static_cast<int64_t>(1e6 / config_.jpeg_rate_hz);
     if (encode) jpeg_steady_us_ = now;
@@ -359,17 +388,19 @@ json Dashboard::ActiveWarnings() const {
 }
 
 json Dashboard::StateJson() const {
-  json peds = json::array();
+  json peds = json::array(), vehs = json::array();
   int64_t index;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    for (const auto& p : pedestrians_) peds.push_back(PedestrianJson(p));
+    for (const auto& p : pedestrians_) peds.push_back(ToJson(p));
+    for (const auto& v : vehicles_) vehs.push_back(ToJson(v));
     index = frame_index_;
   }
   return {{"frame_index", index},
           {"unix_ms", core::UnixMillis()},
           {"health", health_ ? health_() : json::object()},
           {"pedestrians", peds},
+          {"vehicles", vehs},
           {"warnings", ActiveWarnings()},
           {"site_editable", !config_.site_path.empty()}};
 }

@@ -64,12 +64,20 @@ namespace p2cws::service {
 
 class HttpRouter;
 
+// The bird's-eye map's fixed part (GET /api/map): the site's crosswalks (polygon, kerb
+// entrances), roads, lanes (centre-line, width, successors, signal group) and, for a
+// multi-camera site, each camera's ground footprint, all in site metres; null without metres (a
+// single-camera site without a ground plane).
+nlohmann::json SiteMapJson(const site::Site& site);
+
 struct DashboardConfig {
   std::string bind_address = "127.0.0.1";  // loopback unless an operator opens it up
   int port = 8080;                         // 0: any free port (tests); see Port()
   double jpeg_rate_hz = 5;                 // annotated frames encoded at most this often
   int jpeg_quality = 75;
   std::string site_path;  // the site file the editor edits ("" : read-only)
+  // GET /api/map: the site in metres for the bird's-eye map (SiteMapJson); null: no map.
+  nlohmann::json map;
   size_t max_body_bytes = 1 << 20;
   int max_mjpeg_clients = 2;  // each holds a server thread
   // Host names besides the bind address, localhost, 127.0.0.1 and [::1] ("name" or
@@ -103,7 +111,8 @@ class Dashboard {
   // The newest frame: the camera image and its annotated rendering (encoded here at most
   // jpeg_rate_hz), with the frame's pedestrians.
   void UpdateFrame(const cv::Mat& raw_bgr, const cv::Mat& annotated_bgr,
-                   std::vector<PedestrianObject> pedestrians, int64_t frame_index);
+                   std::vector<PedestrianObject> pedestrians, std::vector<VehicleObject> vehicles,
+                   int64_t frame_index);
   // Keeps the active warnings (cancel or expiry removes one).
   void OnWarning(const WarningMessage& w);
   nlohmann::json ActiveWarnings() const;
@@ -142,6 +151,7 @@ class Dashboard {
   int64_t jpeg_steady_us_ = 0;
   int64_t frame_index_ = -1;
   std::vector<PedestrianObject> pedestrians_;
+  std::vector<VehicleObject> vehicles_;
   std::map<std::string, WarningMessage> warnings_;  // conflict id -> newest
   std::mutex site_mu_;                              // one save at a time
   std::atomic<int> mjpeg_clients_{0};

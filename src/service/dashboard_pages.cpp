@@ -17,12 +17,22 @@ section{min-width:420px;flex:1} table{border-collapse:collapse;width:100%;font-s
 td,th{border-bottom:1px solid #333;padding:3px 6px;text-align:left}
 .ok{color:#6d6}.bad{color:#f66}.advisory{color:#fd6}.warning{color:#f93}.imminent{color:#f44;font-weight:bold}
 #health span{margin-right:12px}
+#map{background:#1a1a1a;border:1px solid #333}
+#map .road{fill:#3a3a3a;stroke:none}#map .crosswalk{fill:#ddd;fill-opacity:.35;stroke:#eee;stroke-width:1}
+#map .lane{fill:none;stroke:#777;stroke-opacity:.5}#map .lane-centre{fill:none;stroke:#bbb;stroke-dasharray:6 5;stroke-width:1}
+#map .footprint{fill:none;stroke:#4af;stroke-dasharray:3 3;stroke-width:1}
+#map .ped{fill:#6cf;stroke:#000;stroke-width:1}#map .veh{fill:#fc6;stroke:#000;stroke-width:1}
+#map .heading{stroke:#6cf;stroke-width:2}#map text{fill:#eee;font-size:11px}
+#map .conflict{stroke-width:3;fill:none}#map .conflict.advisory{stroke:#fd6}#map .conflict.warning{stroke:#f93}
+#map .conflict.imminent{stroke:#f44}#map .link{stroke-dasharray:4 3;stroke-width:1.5}
 </style></head><body>
 <header><b>P2CWS</b><span id="rsu"></span><span id="status" class="bad">connecting…</span>
 <a href="/editor">site editor</a><a href="/history">history</a><a href="/report">report</a>
 <a href="/metrics">metrics</a></header>
 <main>
 <div><img id="view" alt="annotated camera view"><div id="health"></div></div>
+<section id="mapbox" hidden><h3>Bird's-eye map <small id="mapinfo"></small></h3>
+<svg id="map" width="480" height="360" xmlns="http://www.w3.org/2000/svg"><g id="map-static"></g><g id="map-objects"></g></svg></section>
 <section><h3>Active warnings</h3>
 <table id="warnings"><thead><tr><th>conflict</th><th>level</th><th>ped</th><th>vehicle</th>
 <th>TTC s</th><th>P(cross)</th><th>crosswalk</th></tr></thead><tbody></tbody></table>
@@ -57,6 +67,7 @@ async function tick() {
       wb.appendChild(row([w.conflict_id, w.level, w.pedestrian.id, w.vehicle.id,
         f(w.time_to_conflict_s, 1), f(w.p_crossing), w.crosswalk_id || '–'], w.level));
     }
+    drawObjects(s);
     const pb = document.querySelector('#pedestrians tbody'); pb.innerHTML = '';
     for (const p of s.pedestrians) {
       pb.appendChild(row([p.id, f(p.p_crossing), p.position_m ? p.position_m.map(x => f(x, 1)).join(', ') : '–',
@@ -66,6 +77,92 @@ async function tick() {
     const st = document.getElementById('status'); st.textContent = 'no connection'; st.className = 'bad';
   }
 }
+// The bird's-eye map (GET /api/map, site metres): x right, y (north) up; k pixels per metre so
+// that the site's geometry, plus a 10 m margin, fits the SVG; objects come from /api/state.
+const NS = 'http://www.w3.org/2000/svg', PAD_M = 10;
+let siteMap = null, mapView = null, lastState = null;
+function svgEl(tag, attrs, parent) {
+  const e = document.createElementNS(NS, tag);
+  for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
+  parent.appendChild(e); return e;
+}
+function toMap(p) { return [(p[0] - mapView.x0) * mapView.k, (mapView.y1 - p[1]) * mapView.k]; }
+function pts(list) { return list.map(p => toMap(p).map(v => v.toFixed(1)).join(',')).join(' '); }
+async function loadMap() {
+  try {
+    const r = await fetch('/api/map', {cache: 'no-store'});
+    if (!r.ok) return;  // no metres: no map
+    siteMap = await r.json();
+  } catch (e) { return; }
+  const all = [];
+  for (const c of siteMap.crosswalks) all.push(...c.polygon_m);
+  for (const r of siteMap.roads) all.push(...r.polygon_m);
+  for (const l of siteMap.lanes) all.push(...l.centerline_m);
+  for (const c of siteMap.cameras) all.push(...c.footprint_m);
+  if (!all.length) return;
+  const svg = document.getElementById('map');
+  const W = +svg.getAttribute('width'), H = +svg.getAttribute('height');
+  const xs = all.map(p => p[0]), ys = all.map(p => p[1]);
+  const x0 = Math.min(...xs) - PAD_M, x1 = Math.max(...xs) + PAD_M;
+  const y0 = Math.min(...ys) - PAD_M, y1 = Math.max(...ys) + PAD_M;
+  mapView = {x0, x1, y0, y1, k: Math.min(W / (x1 - x0), H / (y1 - y0))};
+  const g = document.getElementById('map-static');
+  for (const r of siteMap.roads) svgEl('polygon', {class: 'road', 'data-id': r.id, points: pts(r.polygon_m)}, g);
+  for (const c of siteMap.cameras) svgEl('polygon', {class: 'footprint', 'data-id': c.id, points: pts(c.footprint_m)}, g);
+  for (const l of siteMap.lanes) {
+    svgEl('polyline', {class: 'lane', 'data-id': l.id, points: pts(l.centerline_m),
+                       'stroke-width': (l.width_m * mapView.k).toFixed(1)}, g);
+    svgEl('polyline', {class: 'lane-centre', points: pts(l.centerline_m)}, g);
+  }
+  for (const c of siteMap.crosswalks) {
+    svgEl('polygon', {class: 'crosswalk', 'data-id': c.id, points: pts(c.polygon_m)}, g);
+    const [u, v] = toMap(c.polygon_m[0]);
+    svgEl('text', {x: u + 3, y: v - 3}, g).textContent = c.id;
+  }
+  document.getElementById('mapinfo').textContent = `(${siteMap.name || 'site'}, metres, north up, ` +
+      `${(x1 - x0).toFixed(0)} x ${(y1 - y0).toFixed(0)} m)`;
+  document.getElementById('mapbox').hidden = false;
+}
+function inView(p) {
+  return p && p[0] >= mapView.x0 && p[0] <= mapView.x1 && p[1] >= mapView.y0 && p[1] <= mapView.y1;
+}
+function drawObjects(s) {
+  lastState = s;
+  if (!mapView) return;
+  const g = document.getElementById('map-objects'); g.innerHTML = '';
+  for (const w of s.warnings) {
+    const pp = w.pedestrian && w.pedestrian.position_m, vp = w.vehicle && w.vehicle.position_m;
+    const cp = w.conflict && w.conflict.point_m;
+    if (inView(pp) && inView(vp)) {
+      const [a, b] = toMap(pp), [c, d] = toMap(vp);
+      svgEl('line', {class: 'conflict link ' + w.level, x1: a, y1: b, x2: c, y2: d}, g);
+    }
+    if (inView(cp)) {
+      const [u, v] = toMap(cp);
+      svgEl('path', {class: 'conflict ' + w.level, 'data-id': w.conflict_id,
+                     d: `M${u - 6},${v - 6}L${u + 6},${v + 6}M${u - 6},${v + 6}L${u + 6},${v - 6}`}, g);
+    }
+  }
+  for (const v of s.vehicles || []) {
+    if (!inView(v.position_m)) continue;
+    const [u, w] = toMap(v.position_m);
+    const L = 4.5 * mapView.k, B = 1.8 * mapView.k;  // a car's outline, pointing along its heading
+    const rot = v.heading_deg === null ? 0 : v.heading_deg;  // compass: clockwise from north = up
+    svgEl('rect', {class: 'veh', 'data-id': v.id, x: -B / 2, y: -L / 2, width: B, height: L,
+                   transform: `translate(${u.toFixed(1)},${w.toFixed(1)}) rotate(${rot})`}, g);
+    svgEl('text', {x: u + B, y: w}, g).textContent = v.id;
+  }
+  for (const p of s.pedestrians) {
+    if (!inView(p.position_m)) continue;
+    const [u, v] = toMap(p.position_m);
+    if (p.heading_deg !== null && p.heading_deg !== undefined) {
+      const r = p.heading_deg * Math.PI / 180, n = 1.5 * mapView.k;  // 1.5 m arrow
+      svgEl('line', {class: 'heading', x1: u, y1: v, x2: u + n * Math.sin(r), y2: v - n * Math.cos(r)}, g);
+    }
+    svgEl('circle', {class: 'ped', 'data-id': p.id, cx: u.toFixed(1), cy: v.toFixed(1), r: 4}, g);
+    svgEl('text', {x: u + 5, y: v - 5}, g).textContent = p.id;
+  }
+}
 function refreshImage() {
   const img = document.getElementById('view');
   const next = new Image();
@@ -73,7 +170,7 @@ function refreshImage() {
   next.onerror = () => setTimeout(refreshImage, 1000);
   next.src = '/frame.jpg?t=' + Date.now();
 }
-setInterval(tick, 500); tick(); refreshImage();
+loadMap().then(tick); setInterval(tick, 500); refreshImage();
 </script></body></html>
 )HTML";
 }

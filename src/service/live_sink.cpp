@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/geo.h"
 #include "core/geometry2d.h"
 #include "core/system.h"
 #include "io/privacy.h"
@@ -42,7 +43,12 @@ std::vector<PedestrianObject> Pedestrians(const core::FrameResult& r,
       p.id = pr.track_id;
       p.box_px = pr.box;
       p.position_m = pr.ground_m ? *pr.ground_m : GroundOf(site, pr.box);
-      if (pr.ground_m) p.speed_mps = core::Hypot(pr.velocity_mps.x, pr.velocity_mps.y);
+      if (pr.ground_m) {
+        p.speed_mps = core::Hypot(pr.velocity_mps.x, pr.velocity_mps.y);
+        // Below 0.3 m/s the direction is the foot point's noise (0.03-0.08 m RMS on real tracks).
+        if (p.speed_mps >= 0.3)
+          p.heading_compass_deg = core::HeadingDegFromDirection(pr.velocity_mps);
+      }
       p.p_crossing = PCrossing(pr, r.horizons_s);
       out.push_back(p);
     }
@@ -113,17 +119,11 @@ void LiveSink::Emit(WarningMessage w, const runner::ProcessedFrame& p) {
   ++emitted_;
 }
 
-void LiveSink::PublishObjects(const runner::ProcessedFrame& p, std::vector<PedestrianObject> peds) {
-  ObjectList o;
-  o.frame_index = p.frame.index;
-  o.observation_t_us = p.frame.t_us;
-  o.unix_ms = core::UnixMillis();
-  o.pedestrians = std::move(peds);
+std::vector<VehicleObject> LiveSink::Vehicles(const runner::ProcessedFrame& p) const {
   // With a ground plane the pipeline's warning stage already fused the vehicles it decided on:
   // publish exactly those (one rule, one answer); otherwise pair the camera's tracks here.
-  if (!p.result.vehicles.empty()) {
-    o.vehicles = VehicleObjects(p.result);
-  } else {
+  if (!p.result.vehicles.empty()) return VehicleObjects(p.result);
+  {
     std::vector<VehicleObject> camera;
     for (const auto& t : p.result.tracks) {
       if (!core::IsVehicle(t.cls) || t.state != core::TrackState::kConfirmed) continue;
@@ -136,10 +136,20 @@ void LiveSink::PublishObjects(const runner::ProcessedFrame& p, std::vector<Pedes
       camera.push_back(v);
     }
     const double now_s = static_cast<double>(core::UnixMillis()) / 1000.0;
-    o.vehicles = FuseVehicles(
-        camera, reports_ ? reports_->Vehicles(now_s) : std::vector<io::VehicleReport>{},
-        kFusionGateM);
+    return FuseVehicles(camera,
+                        reports_ ? reports_->Vehicles(now_s) : std::vector<io::VehicleReport>{},
+                        kFusionGateM);
   }
+}
+
+void LiveSink::PublishObjects(const runner::ProcessedFrame& p, std::vector<PedestrianObject> peds,
+                              std::vector<VehicleObject> vehicles) {
+  ObjectList o;
+  o.frame_index = p.frame.index;
+  o.observation_t_us = p.frame.t_us;
+  o.unix_ms = core::UnixMillis();
+  o.pedestrians = std::move(peds);
+  o.vehicles = std::move(vehicles);
   link_->PublishObjects(o);
 }
 
@@ -154,9 +164,12 @@ void LiveSink::Write(const runner::ProcessedFrame& p) {
     for (auto& w : options_.producer(p)) Emit(std::move(w), p);
   }
   std::vector<PedestrianObject> peds = Pedestrians(p.result, site_);
-  if (link_) PublishObjects(p, peds);
-  if (dash_ &&
-      p.done_steady_us - last_dash_us_ >= static_cast<int64_t>(1e6 / options_.jpeg_rate_hz)) {
+  const bool dash_due = dash_ && p.done_steady_us - last_dash_us_ >=
+                                     static_cast<int64_t>(1e6 / options_.jpeg_rate_hz);
+  std::vector<VehicleObject> vehicles;
+  if (link_ || dash_due) vehicles = Vehicles(p);
+  if (link_) PublishObjects(p, peds, vehicles);
+  if (dash_due) {
     last_dash_us_ = p.done_steady_us;
     // Both views leave the unit (the raw one for calibration): faces blurred in both.
     cv::Mat raw = p.frame.image_bgr;
@@ -166,7 +179,7 @@ void LiveSink::Write(const runner::ProcessedFrame& p) {
     }
     cv::Mat canvas = raw.clone();
     annotator_.Draw(p.result, "frame " + std::to_string(p.frame.index), &canvas);
-    dash_->UpdateFrame(raw, canvas, std::move(peds), p.frame.index);
+    dash_->UpdateFrame(raw, canvas, std::move(peds), std::move(vehicles), p.frame.index);
   }
 }
 

@@ -59,7 +59,10 @@ class LiveSink : public runner::Sink {
 
  private:
   void Emit(WarningMessage w, const runner::ProcessedFrame& p);
-  void PublishObjects(const runner::ProcessedFrame& p, std::vector<PedestrianObject> peds);
+  // The frame's vehicles: the warning stage's fused ones, else camera tracks paired with reports.
+  std::vector<VehicleObject> Vehicles(const runner::ProcessedFrame& p) const;
+  void PublishObjects(const runner::ProcessedFrame& p, std::vector<PedestrianObject> peds,
+                      std::vector<VehicleObject> vehicles);
 
   Options options_;
   MqttLink* link_;

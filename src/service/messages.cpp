@@ -59,27 +59,30 @@ json ToJson(const WarningMessage& w) {
           {"expires_unix_ms", w.expires_unix_ms}};
 }
 
+json ToJson(const PedestrianObject& p) {
+  return {{"id", p.id},
+          {"box_px", {p.box_px.x, p.box_px.y, p.box_px.w, p.box_px.h}},
+          {"position_m", PointOrNull(p.position_m)},
+          {"speed_mps", NumberOrNull(p.speed_mps)},
+          {"heading_deg", NumberOrNull(p.heading_compass_deg)},
+          {"p_crossing", NumberOrNull(p.p_crossing)},
+          {"crosswalk_id", p.crosswalk_id.empty() ? json(nullptr) : json(p.crosswalk_id)}};
+}
+
+json ToJson(const VehicleObject& v) {
+  return {{"id", v.id},
+          {"source", v.source},
+          {"class", core::ObjectClassName(v.cls)},
+          {"position_m", PointOrNull(v.position_m)},
+          {"speed_mps", NumberOrNull(v.speed_mps)},
+          {"heading_deg", NumberOrNull(v.heading_compass_deg)},
+          {"camera_track_id", v.camera_track_id >= 0 ? json(v.camera_track_id) : json(nullptr)}};
+}
+
 json ToJson(const ObjectList& o) {
   json peds = json::array(), vehs = json::array();
-  for (const auto& p : o.pedestrians) {
-    peds.push_back(
-        {{"id", p.id},
-         {"box_px", {p.box_px.x, p.box_px.y, p.box_px.w, p.box_px.h}},
-         {"position_m", PointOrNull(p.position_m)},
-         {"speed_mps", NumberOrNull(p.speed_mps)},
-         {"p_crossing", NumberOrNull(p.p_crossing)},
-         {"crosswalk_id", p.crosswalk_id.empty() ? json(nullptr) : json(p.crosswalk_id)}});
-  }
-  for (const auto& v : o.vehicles) {
-    vehs.push_back(
-        {{"id", v.id},
-         {"source", v.source},
-         {"class", core::ObjectClassName(v.cls)},
-         {"position_m", PointOrNull(v.position_m)},
-         {"speed_mps", NumberOrNull(v.speed_mps)},
-         {"heading_deg", NumberOrNull(v.heading_compass_deg)},
-         {"camera_track_id", v.camera_track_id >= 0 ? json(v.camera_track_id) : json(nullptr)}});
-  }
+  for (const auto& p : o.pedestrians) peds.push_back(ToJson(p));
+  for (const auto& v : o.vehicles) vehs.push_back(ToJson(v));
   return {{"type", "objects"},
           {"frame_index", o.frame_index},
           {"observation_t_us", o.observation_t_us},

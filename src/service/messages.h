@@ -69,6 +69,7 @@ struct PedestrianObject {
   core::BoxTlwhPx box_px;
   cv::Point2d position_m{kUnknown, kUnknown};  // ground plane, when the site has a homography
   double speed_mps = kUnknown;
+  double heading_compass_deg = kUnknown;  // walking direction (compass), when moving >= 0.3 m/s
   double p_crossing = kUnknown;
   std::string crosswalk_id;  // nearest crosswalk, "" if none
 };
@@ -89,6 +90,9 @@ struct ObjectList {
   std::vector<VehicleObject> vehicles;
 };
 nlohmann::json ToJson(const ObjectList& o);
+// One object as in the object list (also the dashboard's /api/state).
+nlohmann::json ToJson(const PedestrianObject& p);
+nlohmann::json ToJson(const VehicleObject& v);
 
 // JSON number or null for NaN / inf.
 nlohmann::json NumberOrNull(double v);

@@ -326,6 +326,7 @@ json RunService(const ServeConfig& c, std::atomic<bool>* stop, WarningProducer p
     // The history pages read the conflict store; the report is written under the state dir.
     if (c.analytics_enabled) http.analytics_db = c.analytics_db;
     http.state_dir = c.state_dir;
+    if (site) http.map = SiteMapJson(*site);  // the bird's-eye map (GET /api/map)
     http.validate_site = [&rt_ptr](const site::Site& s) {
       runner::Runner* r = rt_ptr.load();
       return CheckSiteForCamera(s, r ? r->CameraSize() : std::nullopt);

@@ -15,6 +15,15 @@ add_test(NAME dashboard_ui
 # P2CWS_REQUIRE_DATA is not set (e.g. the sanitizer build, which points it at an absent path).
 set_tests_properties(dashboard_ui PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77)
 
+# The bird's-eye map in headless Chromium (tests/dashboard/map_test.mjs): `p2cws serve` on the
+# demo live with its site, pipeline and OBU car; /api/map and the drawn map against the state.
+add_test(NAME dashboard_map
+  COMMAND ${CMAKE_COMMAND} -E env P2CWS_BIN=${CMAKE_BINARY_DIR}/p2cws
+          P2CWS_SOURCE_DIR=${CMAKE_SOURCE_DIR} P2CWS_MODEL_PATH=${P2CWS_MODEL_DIR}/centernet.onnx
+          NODE_PATH=${P2CWS_UI_NODE_MODULES} P2CWS_DEMO_VIDEO_PATH=${P2CWS_DEMO_VIDEO}
+          ${P2CWS_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/map_test.mjs)
+set_tests_properties(dashboard_map PROPERTIES TIMEOUT 180 SKIP_RETURN_CODE 77)
+
 # The conflict history in headless Chromium (tests/dashboard/history_test.mjs): `p2cws serve`
 # records the demo's conflicts with their clips (H.264 `avc1` in MP4: the pair Debian's Chromium
 # plays, docs/ANALYTICS.md "Dashboard history"), and a second `serve` shows them on /history

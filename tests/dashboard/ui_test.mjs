@@ -114,6 +114,9 @@ try {
   await page.waitForFunction(() => document.getElementById('view').naturalWidth === 768, null, {timeout: 10000});
   check(true, 'annotated view loaded (768 px wide)');
   if (shots) await page.screenshot({path: path.join(shots, 'dashboard.png')});
+  // A site without a ground plane has no metres: no map (/api/map 404, the section hidden).
+  check((await fetch(base + '/api/map')).status === 404 && !(await page.locator('#mapbox').isVisible()),
+        'no bird\'s-eye map without a ground plane');
 
   // 2. Draw a region polygon in the editor and save it.
   await page.goto(base + '/editor');
