@@ -44,7 +44,7 @@ class SignalInput : public warn::SignalSource {
   SignalInput(const std::string& bind, int mapem_port, int spatem_port,
               std::unique_ptr<v2x::sec::SecuredReceiver> security = nullptr,
               SignalInputConfig config = {});
-  ~SignalInput();  // stops and joins the thread
+  ~SignalInput() override;  // stops and joins the thread
   SignalInput(const SignalInput&) = delete;
   SignalInput& operator=(const SignalInput&) = delete;
   void Stop();
