@@ -14,31 +14,14 @@
 // Usage: P2CWS_BIN=build/p2cws P2CWS_SOURCE_DIR=. NODE_PATH=... node tests/dashboard/history_test.mjs [screenshot-dir]
 import {spawn, spawnSync} from 'node:child_process';
 import fs from 'node:fs';
-import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
-import {createRequire} from 'node:module';
+import {check, failures, finish, freePort, launchChromium, requireInputs, sleep} from './harness.mjs';
 
 const bin = process.env.P2CWS_BIN;
 const src = process.env.P2CWS_SOURCE_DIR;
 if (!bin || !src) { console.error('P2CWS_BIN, P2CWS_SOURCE_DIR must be set'); process.exit(2); }
-// The one skip/fail policy of the C++ tests (tests/common/test_paths.h).
-for (const [what, p] of [['demo video', process.env.P2CWS_DEMO_VIDEO_PATH], ['model', process.env.P2CWS_MODEL_PATH]]) {
-  if (p && !fs.existsSync(p)) {
-    const why = `${what} missing: ${p} (scripts/setup.sh)`;
-    if (process.env.P2CWS_REQUIRE_DATA === '1') { console.error('FAIL ' + why); process.exit(1); }
-    console.log('SKIP ' + why); process.exit(77);
-  }
-}
-const require = createRequire(import.meta.url);
-const {chromium} = require('playwright-core');
-
-let failures = 0, passes = 0;
-function check(cond, what) {
-  if (cond) { passes++; console.log('ok   ' + what); } else { failures++; console.log('FAIL ' + what); }
-}
-const freePort = () => new Promise(res => { const s = net.createServer(); s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => res(p)); }); });
-const sleep = ms => new Promise(r => setTimeout(r, ms));
+requireInputs([['demo video', process.env.P2CWS_DEMO_VIDEO_PATH], ['model', process.env.P2CWS_MODEL_PATH]]);
 
 const shots = process.argv[2] || null;
 const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'p2cws-history-'));
@@ -77,10 +60,7 @@ const earliest = withClip.reduce((a, c) => (a && a.start_unix_ms <= c.start_unix
 const clipName = path.basename(earliest.clip || 'none.mp4');
 const clipRow = `${earliest.rsu_id}/${earliest.conflict_id}`;
 
-const browser = await chromium.launch({executablePath: '/usr/bin/chromium', headless: true,
-  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-         '--disable-background-networking', '--disable-component-update', '--disable-sync',
-         '--autoplay-policy=no-user-gesture-required']});
+const browser = await launchChromium(['--autoplay-policy=no-user-gesture-required']);
 try {
   const page = await browser.newPage({viewport: {width: 1400, height: 900}});
   const errors = [];
@@ -150,6 +130,5 @@ try {
 }
 const code = await Promise.race([exited, sleep(15000).then(() => 'timeout')]);
 check(code === 0, `SIGTERM: serve exited ${code}`);
-if (failures === 0) fs.rmSync(dir, {recursive: true, force: true});
-console.log(`${passes} passed, ${failures} failed${failures ? ' (files in ' + dir + ')' : ''}`);
-process.exit(failures ? 1 : 0);
+if (failures() === 0) fs.rmSync(dir, {recursive: true, force: true});
+finish(failures() ? ' (files in ' + dir + ')' : '');

@@ -13,32 +13,15 @@
 // Usage: P2CWS_BIN=build/p2cws P2CWS_SOURCE_DIR=. NODE_PATH=... node tests/dashboard/map_test.mjs [screenshot-dir]
 import {spawn} from 'node:child_process';
 import fs from 'node:fs';
-import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
-import {createRequire} from 'node:module';
+import {check, finish, freePort, launchChromium, requireInputs, sleep} from './harness.mjs';
 
 const bin = process.env.P2CWS_BIN;
 const src = process.env.P2CWS_SOURCE_DIR;
 if (!bin || !src) { console.error('P2CWS_BIN, P2CWS_SOURCE_DIR must be set'); process.exit(2); }
-// The one skip/fail policy of the C++ tests (tests/common/test_paths.h).
-for (const [what, p] of [['demo video', process.env.P2CWS_DEMO_VIDEO_PATH], ['model', process.env.P2CWS_MODEL_PATH]]) {
-  if (p && !fs.existsSync(p)) {
-    const why = `${what} missing: ${p} (scripts/setup.sh)`;
-    if (process.env.P2CWS_REQUIRE_DATA === '1') { console.error('FAIL ' + why); process.exit(1); }
-    console.log('SKIP ' + why); process.exit(77);
-  }
-}
-const require = createRequire(import.meta.url);
-const {chromium} = require('playwright-core');
-
-let failures = 0, passes = 0;
-function check(cond, what) {
-  if (cond) { passes++; console.log('ok   ' + what); } else { failures++; console.log('FAIL ' + what); }
-}
+requireInputs([['demo video', process.env.P2CWS_DEMO_VIDEO_PATH], ['model', process.env.P2CWS_MODEL_PATH]]);
 const near = (a, b, tol = 0.6) => Math.abs(a - b) <= tol;
-const freePort = () => new Promise(res => { const s = net.createServer(); s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => res(p)); }); });
-const sleep = ms => new Promise(r => setTimeout(r, ms));
 
 const shots = process.argv[2] || null;
 const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'p2cws-map-'));
@@ -74,9 +57,7 @@ const y0 = Math.min(...all.map(p => p[1])) - 10, y1 = Math.max(...all.map(p => p
 const k = Math.min(480 / (x1 - x0), 360 / (y1 - y0));
 const toMap = p => [(p[0] - x0) * k, (y1 - p[1]) * k];
 
-const browser = await chromium.launch({executablePath: '/usr/bin/chromium', headless: true,
-  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-         '--disable-background-networking', '--disable-component-update', '--disable-sync']});
+const browser = await launchChromium();
 try {
   const page = await browser.newPage({viewport: {width: 1400, height: 1000}});
   await page.goto(base + '/');
@@ -155,5 +136,4 @@ serve.kill('SIGTERM');
 const code = await Promise.race([exited, sleep(20000).then(() => 'timeout')]);
 check(code === 0, 'serve exited 0 on SIGTERM (got ' + code + ')');
 fs.rmSync(dir, {recursive: true, force: true});
-console.log(`${passes} passed, ${failures} failed`);
-process.exit(failures ? 1 : 0);
+finish();

@@ -16,30 +16,14 @@
 import {spawn} from 'node:child_process';
 import fs from 'node:fs';
 import http from 'node:http';
-import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
-import {createRequire} from 'node:module';
+import {check, finish, freePort, launchChromium, requireInputs, sleep} from './harness.mjs';
 
 const bin = process.env.P2CWS_BIN;
 if (!bin) { console.error('P2CWS_BIN not set'); process.exit(2); }
-// The camera is the demo video (`uri: demo`): the one skip/fail policy of the C++ tests.
-const demo = process.env.P2CWS_DEMO_VIDEO_PATH;
-if (demo && !fs.existsSync(demo)) {
-  const why = `demo video missing: ${demo} (scripts/setup.sh installs opencv-doc)`;
-  if (process.env.P2CWS_REQUIRE_DATA === '1') { console.error('FAIL ' + why); process.exit(1); }
-  console.log('SKIP ' + why); process.exit(77);
-}
-
-const require = createRequire(import.meta.url);
-const {chromium} = require('playwright-core');
-
-let failures = 0, passes = 0;
-function check(cond, what) {
-  if (cond) { passes++; console.log('ok   ' + what); } else { failures++; console.log('FAIL ' + what); }
-}
-const freePort = () => new Promise(res => { const s = net.createServer(); s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => res(p)); }); });
-const sleep = ms => new Promise(r => setTimeout(r, ms));
+// The camera is the demo video (`uri: demo`).
+requireInputs([['demo video', process.env.P2CWS_DEMO_VIDEO_PATH]]);
 
 const shots = process.argv[2] || null;
 const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'p2cws-ui-'));
@@ -95,11 +79,8 @@ const evil = http.createServer((req, res) => {
 });
 await new Promise(r => evil.listen(evilPort, '127.0.0.1', r));
 
-const browser = await chromium.launch({executablePath: '/usr/bin/chromium', headless: true,
-  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-         '--disable-background-networking', '--disable-component-update', '--disable-sync',
-         // DNS rebinding without DNS: these names resolve to the unit.
-         '--host-resolver-rules=MAP evil.test 127.0.0.1, MAP attacker.test 127.0.0.1']});
+// DNS rebinding without DNS: these names resolve to the unit.
+const browser = await launchChromium(['--host-resolver-rules=MAP evil.test 127.0.0.1, MAP attacker.test 127.0.0.1']);
 try {
   const page = await browser.newPage({viewport: {width: 1400, height: 900}});
   // 1. The live page shows the scripted warning.
@@ -193,5 +174,4 @@ check(code === 0, 'serve exited 0 on SIGTERM (got ' + code + ')');
 try { check(JSON.parse(serveOut).stop_reason === 'signal', 'summary says stopped by signal'); }
 catch { check(false, 'serve printed a JSON summary'); }
 fs.rmSync(dir, {recursive: true, force: true});
-console.log(`${passes} passed, ${failures} failed`);
-process.exit(failures ? 1 : 0);
+finish();
