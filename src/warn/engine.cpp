@@ -475,6 +475,11 @@ void WarningEngine::UpdateSignals(const TickInput& tick) {
       green_since_us_[group] = tick.t_us;
     }
     if (in.state != SignalState::kGreen) green_since_us_.erase(group);
+    if (in.state == SignalState::kAmber && prev != signals_.end() &&
+        prev->second.state != SignalState::kAmber) {
+      amber_since_us_[group] = tick.t_us;
+    }
+    if (in.state != SignalState::kAmber) amber_since_us_.erase(group);
   }
   signals_ = tick.signals;
 }
@@ -590,19 +595,29 @@ std::vector<WarningEngine::VehicleHypothesis> WarningEngine::LaneHypotheses(
       const double d = stop_front - (s + half_length);  // front bumper to the stop line
       if (d < -0.5) continue;                           // already across it
       const auto state = SignalOf(lane.signal_group);
-      if (state == SignalState::kRed) {
+      if (state == SignalState::kRed || state == SignalState::kAmber) {
         // ITE kinematics: stopping needs v t_r + v^2 / (2 a) before the line; a vehicle already
-        // braking has reacted: it needs v^2 / (2 d) <= a.
+        // braking has reacted: it needs v^2 / (2 d) <= a. On amber the reaction runs from the
+        // onset (when the engine saw it): after tau seconds only t_r - tau of it is left.
+        double t_r = c.signal_reaction_s;
+        if (state == SignalState::kAmber) {
+          const auto since = amber_since_us_.find(*lane.signal_group);
+          if (since != amber_since_us_.end()) {
+            t_r = std::clamp(t_r - (last_tick_us_ - since->second) * 1e-6, 0.0, t_r);
+          }
+        }
         const double vv = mr.speed_mps;
         const bool braking_to_stop =
             mr.accel_mps2 < 0 && vv * vv / (2 * std::max(d, 0.1)) <= c.signal_decel_mps2;
         const bool can_stop = vv < c.min_vehicle_speed_mps || braking_to_stop ||
-                              d >= vv * c.signal_reaction_s + vv * vv / (2 * c.signal_decel_mps2);
+                              d >= vv * t_r + vv * vv / (2 * c.signal_decel_mps2);
         if (can_stop) {
           stop_s = std::max(s, stop_front - half_length);
-        } else {
+        } else if (state == SignalState::kRed) {
           h.runner = true;
         }
+        // Amber, and it cannot stop: the dilemma zone's "go" side. ITE's change interval lets
+        // such a vehicle clear legally: predicted through, not a red-light runner.
       }
       break;
     }

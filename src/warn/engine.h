@@ -169,6 +169,7 @@ class WarningEngine {
   std::vector<std::vector<int>> predecessors_;  // per lane, the lanes whose `next` names it
   std::map<int, SignalInput> signals_;          // this tick's signal states
   std::map<int, int64_t> green_since_us_;       // when a group last turned green (seen change)
+  std::map<int, int64_t> amber_since_us_;       // when a group last turned amber (seen change)
   std::map<int64_t, Pedestrian> pedestrians_;
   std::map<int64_t, Vehicle> vehicles_;
   std::map<PairKey, PairState> pairs_;

@@ -838,6 +838,69 @@ there (v^2 / (2 d) <= 3 m/s^2). It stops 1.7 m short of the pedestrian's path: n
     s.expect = {"warn": False}
     out.append(s)
 
+    # Amber (ITE dilemma zone): a car that can stop comfortably is predicted to stop; one that
+    # cannot goes on legally (not a red-light runner). Amber 3 s: ITE's change interval
+    # t_r + v / (2 a) = 1 + 11.11 / 6.1 = 2.8 s at 40 km/h, rounded up.
+    t_a, y_imp = 3.8, -1.75
+    d_a = v * (tc - t_a) - 2.0  # front to the stop line at the amber onset (x = -6 at tc)
+    t_b = t_a + 1.0  # the driver reacts in 1.0 s ...
+    d_b = d_a - v * 1.0
+    a_b = v * v / (2 * d_b)  # ... and brakes to stop with the front at the line
+
+    def s_amber_stop(t):
+        if t <= t_b:
+            return s_stop_c - d_b - v * (t_b - t)
+        u = min(t - t_b, v / a_b)
+        return s_stop_c - d_b + v * u - a_b * u * u / 2
+    amber = [(1, [(0, "green"), (t_a, "amber"), (t_a + 3, "red")]),
+             (2, [(0, "red"), (t_a + 4, "green")]), (3, [(0, "red")]), (4, [(0, "red")])]
+    s = Scenario("amber_stop_40kmh.yaml",
+                 "Amber, car far enough to stop, pedestrian beyond the stop line", "",
+                 site=inter_site(True))
+    s.signals = amber
+    s.veh(1, drive(line, s_amber_stop, 0.0, 14.0))
+    s.ped(1, walker((-6.0, y_imp), tc, (0, -vp), 2.5, tc + 4))
+    s.description = f"""
+Group 1 turns amber at t = {t_a:g} s (red 3 s later) when the eastbound car, at 40 km/h
+({v:.3f} m/s), has its front {d_a:.2f} m before the stop line x = -8: more than ITE's stopping
+distance 1.0 s x v + v^2 / (2 x 3.0) = {d_run:.2f} m, so it can stop comfortably and is predicted
+to stop at the line. The driver reacts in 1.0 s and brakes at {a_b:.2f} m/s^2 from {d_b:.2f} m,
+stopping with the front at the line at t = {t_b + v / a_b:.2f} s (once it brakes, v^2 / (2 d) <=
+3 m/s^2 keeps it a stopping car). An adult crosses cw-west southwards from the far (north) kerb at
+5 km/h, just beyond the stop line, where the car undisturbed would hit them (x = -6, y = {y_imp:g}) at
+t = {tc:g} s: T_warn({v:.3f}) = {t_warn(v):.3f} s would be due at {tc - t_warn(v):.3f} s, before
+the braking starts ({t_b:g} s; facing green it is warned then). Predicted to stop 2 m short of
+their path: no warning.
+"""
+    s.expect = {"warn": False}
+    out.append(s)
+
+    t_a, x_imp = 4.0, 12.0
+    d_a = v * (tc - t_a) - (x_imp + 8)  # front to the stop line at the amber onset
+    s = Scenario("amber_too_close_to_stop_40kmh.yaml",
+                 "Amber, car too close to stop, goes on, pedestrian past the junction", "",
+                 site=inter_site(True))
+    s.signals = [(1, [(0, "green"), (t_a, "amber"), (t_a + 3, "red")]),
+                 (2, [(0, "red"), (t_a + 4, "green")]), (3, [(0, "red")]), (4, [(0, "red")])]
+    s.veh(1, drive(line, lambda t: APP_LEN + x_imp + 8 - L / 2 + v * (t - tc), 0.0, tc + 3))
+    s.ped(1, walker((x_imp, y_imp), tc, (0, -vp), 2.5, tc + 4))
+    due = tc - t_warn(v)
+    s.description = f"""
+Group 1 turns amber at t = {t_a:g} s (red 3 s later) when the eastbound car, at 40 km/h
+({v:.3f} m/s) and not braking, has its front {d_a:.2f} m before the stop line: less than ITE's
+stopping distance {d_run:.2f} m, so it cannot stop comfortably (the dilemma zone's "go" side). It
+goes on and crosses the line at t = {t_a + d_a / v:.2f} s, on amber: it entered legally and is not a
+red-light runner (red_light_runner false in every event). An adult crosses the main road
+southwards from the far (north) pavement at x = {x_imp:g}, past the junction, and would be hit at
+y = {y_imp:g} at t = {tc:g} s. Predicted through (a car predicted to stop at amber would not be
+warned before it passed the line), it is warned by the common rule: T_warn({v:.3f}) =
+{t_warn(v):.3f} s due at {due:.3f} s (front {d_a - v * (due - t_a):.2f} m before the line, amber);
+by_s = {due:.3f} + {ALLOW:.3f} = {due + ALLOW:.2f} s.
+"""
+    s.expect = {"warn": True, "pedestrian": 1, "vehicle": 1, "by_s": round(due + ALLOW, 2),
+                "conflict_s": tc}
+    out.append(s)
+
     # A pedestrian at a red pedestrian signal: P(crossing) 0.6 is not enough to start (0.8 is).
     green_car = [(1, [(0, "green")]), (2, [(0, "red")]), (3, [(0, "red")]), (4, [(0, "red")])]
     t_s, y_wait = 5.0, -4.0

@@ -404,6 +404,42 @@ TEST(IntersectionScenarios, ACarStoppingAtRedIsNoConflict) {
   for (const auto& e : r.events) EXPECT_FALSE(e.red_light_runner);
 }
 
+TEST(IntersectionScenarios, ACarThatCanStopAtAmberIsPredictedToStop) {
+  const ScenarioResult r = RunFile("amber_stop_40kmh.yaml");
+  EXPECT_TRUE(r.pass) << r.outcome;
+  EXPECT_LT(r.max_level, Level::kWarning);
+  for (const auto& e : r.events) EXPECT_FALSE(e.red_light_runner);
+  // Facing green the same car is warned (T_warn due 4.566 s, before its braking at 4.8 s).
+  Scenario s = LoadScenario(kDir + "amber_stop_40kmh.yaml");
+  Scenario green = s;
+  green.signals.phases[1] = {{0.0, SignalState::kGreen}};
+  EXPECT_GE(RunScenario(green).max_level, Level::kWarning);
+  // Amber from the start (an onset the engine did not see): the full 1.0 s reaction at every
+  // tick; the driver's own reaction then outlasts it (its brake is seen after the front passed
+  // 31.69 m) and it is warned: the reaction counted from the seen onset is what prevents it.
+  Scenario unseen = s;
+  unseen.signals.phases[1] = {{0.0, SignalState::kAmber}};
+  EXPECT_GE(RunScenario(unseen).max_level, Level::kWarning);
+}
+
+TEST(IntersectionScenarios, ACarTooCloseToStopAtAmberGoesOnAndIsNoRunner) {
+  const ScenarioResult r = RunFile("amber_too_close_to_stop_40kmh.yaml");
+  EXPECT_TRUE(r.pass) << r.outcome;
+  ASSERT_FALSE(r.events.empty());
+  EXPECT_GE(r.max_level, Level::kWarning);
+  for (const auto& e : r.events) {
+    EXPECT_FALSE(e.red_light_runner);
+    EXPECT_EQ(e.maneuver, Maneuver::kStraight);
+  }
+  // The same car facing red at that moment cannot stop either: a red-light runner.
+  Scenario s = LoadScenario(kDir + "amber_too_close_to_stop_40kmh.yaml");
+  s.signals.phases[1] = {{0.0, SignalState::kGreen}, {4.0, SignalState::kRed}};
+  const ScenarioResult red = RunScenario(s);
+  bool runner = false;
+  for (const auto& e : red.events) runner = runner || e.red_light_runner;
+  EXPECT_TRUE(runner);
+}
+
 TEST(IntersectionScenarios, ARedPedestrianSignalLowersTheStartingPrior) {
   Scenario s = LoadScenario(kDir + "waiting_at_red_p06_40kmh.yaml");
   EXPECT_TRUE(RunScenario(s).events.empty());
