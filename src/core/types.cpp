@@ -54,6 +54,25 @@ bool IsVehicle(ObjectClass c) {
   return c == ObjectClass::kCar || c == ObjectClass::kBus || c == ObjectClass::kTruck;
 }
 
+const char* IndicatorName(Indicator i) {
+  switch (i) {
+    case Indicator::kLeft:
+      return "left";
+    case Indicator::kRight:
+      return "right";
+    case Indicator::kNone:
+      break;
+  }
+  return "none";
+}
+
+std::optional<Indicator> ParseIndicator(const std::string& text) {
+  for (const Indicator i : {Indicator::kNone, Indicator::kLeft, Indicator::kRight}) {
+    if (text == IndicatorName(i)) return i;
+  }
+  return std::nullopt;
+}
+
 const char* TrackStateName(TrackState s) {
   switch (s) {
     case TrackState::kTentative:

@@ -46,6 +46,12 @@ const char* ObjectClassName(ObjectClass c);
 std::optional<ObjectClass> ObjectClassFromName(const std::string& name);
 bool IsVehicle(ObjectClass c);
 
+// A vehicle's turn indicator, as a CAM's exteriorLights (v2x::IndicatorFromExteriorLights) or an
+// OBU report's "indicator" key gives it; kNone also for hazard lights (both sides on).
+enum class Indicator { kNone, kLeft, kRight };
+const char* IndicatorName(Indicator i);                            // "none", "left", "right"
+std::optional<Indicator> ParseIndicator(const std::string& text);  // nullopt for anything else
+
 // One decoded video frame. `image_bgr` is 8-bit BGR as OpenCV decodes it.
 struct Frame {
   cv::Mat image_bgr;
@@ -183,7 +189,8 @@ struct GroundVehicle {
   double heading_compass_deg =
       0;  // OBU only: compass, degrees clockwise from north (y) towards east (x)
   double length_m = 4.5, width_m = 1.8;
-  int fused_track_id = -1;  // OBU: the camera track it replaced, -1 when none
+  int fused_track_id = -1;             // OBU: the camera track it replaced, -1 when none
+  std::optional<Indicator> indicator;  // OBU / CAM: the reported turn indicator, when reported
 };
 constexpr int64_t kObuIdBase = 1000000000;
 

@@ -13,8 +13,9 @@ namespace {
 
 using nlohmann::json;
 
-constexpr const char* kKnownKeys[] = {"id",  "t_s",       "x_m",         "y_m",      "lat",
-                                      "lon", "speed_mps", "heading_deg", "length_m", "width_m"};
+constexpr const char* kKnownKeys[] = {"id",       "t_s",     "x_m",       "y_m",
+                                      "lat",      "lon",     "speed_mps", "heading_deg",
+                                      "length_m", "width_m", "indicator"};
 
 ReportOutcome Accepted() {
   ReportOutcome o;
@@ -195,6 +196,22 @@ ReportOutcome ParseVehicleReport(std::string_view message, const VehicleReportCo
                 "'width_m' " + Fmt(r.width_m) + " outside (0, " + Fmt(config.max_width_m) + "]");
   }
   r.has_size = has_len || has_wid;
+
+  if (const auto ind = j.find("indicator"); ind != j.end()) {
+    if (!ind->is_string()) {
+      return Fail(ReportReject::kWrongType,
+                  std::string("'indicator' must be a string (\"left\", \"right\" or \"none\"), "
+                              "got ") +
+                      ind->type_name());
+    }
+    const std::string text = ind->get<std::string>();
+    r.indicator = core::ParseIndicator(text);
+    if (!r.indicator) {
+      const bool show = text.size() <= 16 && PrintableAscii(text);
+      return Fail(ReportReject::kBadValue, "'indicator' " + (show ? "'" + text + "' " : "") +
+                                               "is not \"left\", \"right\" or \"none\"");
+    }
+  }
 
   // Stateless plausibility.
   if (r.speed_mps > config.max_speed_mps) {

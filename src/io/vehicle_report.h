@@ -9,7 +9,8 @@
 //               "x_m": 4.1, "y_m": -2.0,                     // site metres (x east, y north) OR
 //               "lat": 48.1372, "lon": 11.5762,              // WGS84, needs the site's reference
 //               "speed_mps": 8.3, "heading_deg": 92.5,       // compass: clockwise from north
-//               "length_m": 4.5, "width_m": 1.8}             // optional
+//               "length_m": 4.5, "width_m": 1.8,             // optional
+//               "indicator": "left" | "right" | "none"}      // optional: the turn indicator
 //            Unknown keys are tolerated (vendors add fields; a newer OBU must not be dropped by
 //            an older RSU) and counted in Stats().with_unknown_keys.
 //   Outputs: VehicleReport in site metres with its velocity; VehicleReportValidator keeps the
@@ -44,6 +45,7 @@
 #include <vector>
 
 #include "core/geo.h"
+#include "core/types.h"
 
 namespace p2cws::io {
 
@@ -57,6 +59,8 @@ struct VehicleReport {
   double length_m = 4.5;           // footprint (defaults: a passenger car)
   double width_m = 1.8;
   bool has_size = false;  // length_m / width_m were in the message
+  // The turn indicator ("indicator", or a CAM's exteriorLights); nullopt when not reported.
+  std::optional<core::Indicator> indicator;
   bool from_geo = false;  // position came as lat/lon
   double received_s = 0;  // receiver time (`now` of Submit) of the accepted report
 };

@@ -602,6 +602,7 @@ void Pipeline::WarnStep(core::FrameResult* r) {
         g.heading_compass_deg = rep.heading_compass_deg;
         g.length_m = rep.length_m;
         g.width_m = rep.width_m;
+        g.indicator = rep.indicator;
         g.fused_track_id = pair.camera >= 0 ? camera[pair.camera]->id : -1;
         if (pair.camera >= 0) ++stats_.obu_fused;
       }
@@ -618,6 +619,7 @@ void Pipeline::WarnStep(core::FrameResult* r) {
         o.width_m = g.width_m;
         o.speed_mps = g.speed_mps;
         o.heading_compass_deg = g.heading_compass_deg;
+        o.indicator = g.indicator;
         ++stats_.obu_vehicles;
       } else {
         o.sigma_m = wc.vehicle_sigma_m;

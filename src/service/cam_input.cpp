@@ -4,11 +4,29 @@
 
 #include "core/system.h"
 #include "service/metrics.h"
+#include "v2x/cam.h"
 #include "v2x/cam_receiver.h"
 #include "v2x/security/secured.h"
 #include "v2x/udp.h"
 
 namespace p2cws::service {
+
+io::VehicleReport VehicleReportFromCam(const v2x::VehicleReport& v) {
+  io::VehicleReport r;
+  r.id = "its-" + std::to_string(v.station_id);
+  r.t_s = static_cast<double>(v.t_us) / 1e6;
+  r.position_m = v.position_m;
+  r.speed_mps = std::isfinite(v.speed_mps) ? v.speed_mps : 0.0;
+  r.heading_compass_deg = std::isfinite(v.heading_compass_deg) ? v.heading_compass_deg : 0.0;
+  r.velocity_mps = core::DirectionFromHeadingDeg(r.heading_compass_deg) * r.speed_mps;
+  if (std::isfinite(v.length_m) && std::isfinite(v.width_m) && v.length_m > 0 && v.width_m > 0) {
+    r.length_m = v.length_m;
+    r.width_m = v.width_m;
+    r.has_size = true;
+  }
+  if (v.exterior_lights) r.indicator = v2x::IndicatorFromExteriorLights(*v.exterior_lights);
+  return r;
+}
 
 CamInput::CamInput(const std::string& bind, int port, const core::GeoPosition& origin,
                    io::VehicleReportValidator* reports,
@@ -61,18 +79,7 @@ void CamInput::Loop() {
       known_pruned_us_ = now_us;
     }
     if (known_stations_.insert(v.station_id).second && on_new_station_) on_new_station_();
-    io::VehicleReport r;
-    r.id = "its-" + std::to_string(v.station_id);
-    r.t_s = static_cast<double>(v.t_us) / 1e6;
-    r.position_m = v.position_m;
-    r.speed_mps = std::isfinite(v.speed_mps) ? v.speed_mps : 0.0;
-    r.heading_compass_deg = std::isfinite(v.heading_compass_deg) ? v.heading_compass_deg : 0.0;
-    r.velocity_mps = core::DirectionFromHeadingDeg(r.heading_compass_deg) * r.speed_mps;
-    if (std::isfinite(v.length_m) && std::isfinite(v.width_m) && v.length_m > 0 && v.width_m > 0) {
-      r.length_m = v.length_m;
-      r.width_m = v.width_m;
-      r.has_size = true;
-    }
+    const io::VehicleReport r = VehicleReportFromCam(v);
     if (reports_->Submit(r, static_cast<double>(now_us) / 1e6).accepted) ++submitted_;
   }
 }

@@ -26,6 +26,12 @@ struct SecurityStats;
 
 namespace p2cws::service {
 
+// The validator's report of an accepted CAM: id "its-<station id>", generation time (UNIX
+// seconds), position, speed and heading (0 when unavailable), size when both are known, and the
+// turn indicator of its exteriorLights (v2x::IndicatorFromExteriorLights; the receiver holds a
+// station's last low-frequency container for exterior_lights_hold_ms).
+io::VehicleReport VehicleReportFromCam(const v2x::VehicleReport& v);
+
 class CamInput {
  public:
   // Binds `bind:port` (core::Error when it cannot); `reports` must outlive this object.

@@ -2,6 +2,13 @@
 
 namespace p2cws::v2x {
 
+core::Indicator IndicatorFromExteriorLights(uint8_t exterior_lights) {
+  const bool left = (exterior_lights & kLeftTurnSignalOn) != 0;
+  const bool right = (exterior_lights & kRightTurnSignalOn) != 0;
+  if (left == right) return core::Indicator::kNone;  // neither, or hazard lights
+  return left ? core::Indicator::kLeft : core::Indicator::kRight;
+}
+
 namespace {
 
 // ENUMERATED with an extension marker whose value may be an extension (stored as -1 - index).

@@ -19,6 +19,7 @@
 #include <optional>
 #include <vector>
 
+#include "core/types.h"
 #include "v2x/its_container.h"
 
 namespace p2cws::v2x {
@@ -87,6 +88,19 @@ constexpr size_t kProtectedZonesMax = 16;
 struct RsuContainerHighFrequency {
   std::vector<ProtectedCommunicationZone> protected_zones;  // SIZE(1..16); empty = absent
 };
+
+// DE ExteriorLights (ETSI TS 102 894-2 CDD), BIT STRING (SIZE(8)): bit 0 is the octet's MSB.
+constexpr uint8_t kLowBeamHeadlightsOn = 0x80;     // bit 0
+constexpr uint8_t kHighBeamHeadlightsOn = 0x40;    // bit 1
+constexpr uint8_t kLeftTurnSignalOn = 0x20;        // bit 2
+constexpr uint8_t kRightTurnSignalOn = 0x10;       // bit 3
+constexpr uint8_t kDaytimeRunningLightsOn = 0x08;  // bit 4
+constexpr uint8_t kReverseLightOn = 0x04;          // bit 5
+constexpr uint8_t kFogLightOn = 0x02;              // bit 6
+constexpr uint8_t kParkingLightsOn = 0x01;         // bit 7
+// The turn indicator of an exteriorLights value: left or right when that turn signal alone is
+// on; none when neither or both (hazard lights) are. The other lights do not matter.
+core::Indicator IndicatorFromExteriorLights(uint8_t exterior_lights);
 
 struct BasicVehicleContainerLowFrequency {
   int vehicle_role = 0;         // VehicleRole ENUMERATED (0..15)

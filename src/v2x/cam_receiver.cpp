@@ -154,6 +154,7 @@ std::optional<Rejection> MakeReport(const CamReceiverConfig& config,
   v.width_m = hf.vehicle_width >= 61 ? kNaN : hf.vehicle_width / 10.0;
   v.position_confidence_m =
       rp.semi_major_confidence >= 4094 ? kNaN : rp.semi_major_confidence / 100.0;
+  if (cam.low_frequency) v.exterior_lights = cam.low_frequency->exterior_lights;
   return std::nullopt;
 }
 
@@ -268,6 +269,9 @@ CamReceiver::CamReceiver(const CamReceiverConfig& config, const core::GeoPositio
   positive(static_cast<double>(config.expiry_ms), "expiry_ms");
   positive(static_cast<double>(config.max_stations), "max_stations");
   if (config.max_future_ms < 0) throw core::Error("v2x.cam_receiver.max_future_ms must be >= 0");
+  if (config.exterior_lights_hold_ms < 0) {
+    throw core::Error("v2x.cam_receiver.exterior_lights_hold_ms must be >= 0");
+  }
 }
 
 CamReceiver::Result CamReceiver::Reject(CamRejectReason r, std::string detail) {
@@ -331,13 +335,13 @@ CamReceiver::Result CamReceiver::AddStation(const VehicleReport& v, int64_t gen_
     }
   }
   Station s;
-  s.last = v;
+  s.last = WithLights(&s, v, gen_its);
   s.last_its_ms = gen_its;
   s.last_accepted_us = now_utc_us;
   s.tokens = config_.rate_limit_burst - 1.0;
   s.tokens_us = now_utc_us;
   stations_.emplace(v.station_id, s);
-  return Accept(v);
+  return Accept(s.last);
 }
 
 CamReceiver::Result CamReceiver::UpdateStation(Station* s, const VehicleReport& v, int64_t gen_its,
@@ -359,10 +363,20 @@ CamReceiver::Result CamReceiver::UpdateStation(Station* s, const VehicleReport& 
     return Reject(r->reason, std::move(r->detail));
   s->tokens = tokens - 1.0;
   s->tokens_us = now_utc_us;
-  s->last = v;
+  s->last = WithLights(s, v, gen_its);
   s->last_its_ms = gen_its;
   s->last_accepted_us = now_utc_us;
-  return Accept(v);
+  return Accept(s->last);
+}
+
+VehicleReport CamReceiver::WithLights(Station* s, VehicleReport v, int64_t gen_its) const {
+  if (v.exterior_lights) {
+    s->lights = v.exterior_lights;
+    s->lights_its_ms = gen_its;
+  } else if (s->lights && gen_its - s->lights_its_ms <= config_.exterior_lights_hold_ms) {
+    v.exterior_lights = s->lights;
+  }
+  return v;
 }
 
 CamReceiver::Result CamReceiver::Accept(const VehicleReport& v) {

@@ -84,6 +84,10 @@ struct CamReceiverConfig {
   int64_t expiry_ms = 1500;           // forget a station after this much silence
   size_t max_stations = 256;
   cv::Point2d rsu_position_m{0, 0};  // the RSU in site metres (distance check)
+  // A CAM carries the low-frequency container (exteriorLights) at most every 500 ms (EN 302
+  // 637-2, 6.1.3): a CAM without one reports the station's last exteriorLights generated at most
+  // this long before it.
+  int64_t exterior_lights_hold_ms = 1000;
 };
 
 struct VehicleReport {
@@ -100,6 +104,9 @@ struct VehicleReport {
   double width_m = 0;              // NaN when unavailable
   double longitudinal_acceleration_mps2 = 0;  // NaN when unavailable
   double position_confidence_m = 0;  // semi-major axis of the 95 % ellipse; NaN unavailable
+  // ExteriorLights (cam.h's bits) of this CAM's low-frequency container or, when it has none, of
+  // the station's last one generated at most exterior_lights_hold_ms before; nullopt otherwise.
+  std::optional<uint8_t> exterior_lights;
 };
 
 struct CamReceiverStats {
@@ -137,7 +144,11 @@ class CamReceiver {
     int64_t last_accepted_us = 0;
     double tokens = 0;
     int64_t tokens_us = 0;
+    std::optional<uint8_t> lights;  // the last low-frequency container's exteriorLights
+    int64_t lights_its_ms = 0;      // ... and its generation time (TimestampIts)
   };
+  // The station's exteriorLights kept (v has its own) or lent to a CAM without them.
+  VehicleReport WithLights(Station* s, VehicleReport v, int64_t gen_its) const;
   Result Reject(CamRejectReason r, std::string detail);
   Result Process(const uint8_t* datagram, size_t size, int64_t now_utc_us);
   // Check 8 for a report that passed checks 1-7 (generated at gen_its, TimestampIts ms).

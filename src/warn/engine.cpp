@@ -316,7 +316,9 @@ void WarningEngine::Ingest(const VehicleObservation& o, int64_t tick_us) {
   v.last_t_us = o.t_us;
   if (o.length_m) v.length_m = *o.length_m;
   if (o.width_m) v.width_m = *o.width_m;
-  if (o.indicator) v.indicator = o.indicator;
+  // The indicator as of the latest observation: unreported now is unknown (a CAM's is held for
+  // 1 s by the receiver, v2x/cam_receiver.h), not the last one ever seen.
+  v.indicator = o.indicator;
   if (o.speed_mps) {
     // A reported speed: along the reported heading, else along the estimated direction.
     std::optional<cv::Point2d> dir;

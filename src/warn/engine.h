@@ -88,7 +88,7 @@ class WarningEngine {
     double length_m = 0, width_m = 0;
     int lane = -1;
     std::optional<cv::Point2d> heading;    // last known direction of travel
-    std::optional<Indicator> indicator{};  // last reported
+    std::optional<Indicator> indicator{};  // as of the latest observation (nullopt: unreported)
   };
   // One vehicle prediction hypothesis (a route of the lane graph, or the single lane / heading).
   struct VehicleHypothesis {

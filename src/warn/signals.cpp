@@ -28,13 +28,6 @@ std::optional<SignalState> ParseSignalState(const std::string& text) {
   return std::nullopt;
 }
 
-std::optional<Indicator> ParseIndicator(const std::string& text) {
-  if (text == "none") return Indicator::kNone;
-  if (text == "left") return Indicator::kLeft;
-  if (text == "right") return Indicator::kRight;
-  return std::nullopt;
-}
-
 std::map<int, SignalInput> SignalPlan::StatesAt(double t_s) const {
   std::map<int, SignalInput> out;
   for (const auto& [group, list] : phases) {

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/geometry2d.h"
+#include "core/types.h"
 #include "core/warning.h"
 
 namespace p2cws::warn {
@@ -88,9 +89,9 @@ struct PedestrianObservation {
   bool tentative = false;
 };
 
-// A vehicle's turn indicator, as a CAM's exteriorLights reports it.
-enum class Indicator { kNone, kLeft, kRight };
-std::optional<Indicator> ParseIndicator(const std::string& text);  // "none" | "left" | "right"
+// A vehicle's turn indicator, as a CAM's exteriorLights reports it (core/types.h).
+using core::Indicator;
+using core::ParseIndicator;  // "none" | "left" | "right"
 
 struct VehicleObservation {
   int64_t id = -1;

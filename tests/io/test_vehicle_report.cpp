@@ -153,6 +153,57 @@ TEST(VehicleReportParse, SizeCapAndUnknownKeys) {
   EXPECT_EQ(v.Stats().accepted, 1);
 }
 
+TEST(VehicleReportParse, TheOptionalIndicator) {
+  VehicleReport r;
+  ASSERT_TRUE(Parse(Msg("1", 0, 0, 0, 5, 90), &r).accepted);
+  EXPECT_FALSE(r.indicator);  // not reported
+  for (const auto& [text, want] :
+       {std::pair{"left", core::Indicator::kLeft}, std::pair{"right", core::Indicator::kRight},
+        std::pair{"none", core::Indicator::kNone}}) {
+    const ReportOutcome o =
+        Parse(Msg("1", 0, 0, 0, 5, 90, std::string(R"(,"indicator":")") + text + "\""), &r);
+    ASSERT_TRUE(o.accepted) << o.detail;
+    EXPECT_FALSE(o.unknown_keys);  // a key of the format, not a vendor's
+    ASSERT_TRUE(r.indicator);
+    EXPECT_EQ(*r.indicator, want) << text;
+  }
+  ReportOutcome o = Parse(Msg("1", 0, 0, 0, 5, 90, R"(,"indicator":"Left")"));
+  EXPECT_EQ(o.reason, ReportReject::kBadValue);
+  EXPECT_EQ(o.detail, R"('indicator' 'Left' is not "left", "right" or "none")");
+  o = Parse(Msg("1", 0, 0, 0, 5, 90, R"(,"indicator":1)"));
+  EXPECT_EQ(o.reason, ReportReject::kWrongType);
+  EXPECT_EQ(o.detail, R"('indicator' must be a string ("left", "right" or "none"), got number)");
+  o = Parse(Msg("1", 0, 0, 0, 5, 90, R"(,"indicator":null)"));
+  EXPECT_EQ(o.reason, ReportReject::kWrongType);
+  // A long or unprintable value is not echoed.
+  o = Parse(Msg("1", 0, 0, 0, 5, 90, R"(,"indicator":"left\u0007")"));
+  EXPECT_EQ(o.reason, ReportReject::kBadValue);
+  EXPECT_EQ(o.detail, R"('indicator' is not "left", "right" or "none")");
+}
+
+TEST(VehicleReportFile, ABadIndicatorIsNamedWithFileLineAndKey) {
+  const std::string path = ::testing::TempDir() + "/indicator.jsonl";
+  {
+    std::ofstream f(path);
+    f << Msg("1", 0.0, 0, 0, 5, 90, R"(,"indicator":"left")") << "\n"
+      << Msg("1", 0.1, 0.5, 0, 5, 90, R"(,"indicator":"hazard")") << "\n"
+      << Msg("1", 0.2, 1.0, 0, 5, 90) << "\n";
+  }
+  const auto log = ReadVehicleReportFile(path, {});
+  ASSERT_EQ(log.reports.size(), 2u);
+  ASSERT_TRUE(log.reports[0].indicator);
+  EXPECT_EQ(*log.reports[0].indicator, core::Indicator::kLeft);
+  EXPECT_FALSE(log.reports[1].indicator);
+  ASSERT_EQ(log.errors.size(), 1u);
+  EXPECT_EQ(log.errors[0],
+            path + R"(:2: bad_value: 'indicator' 'hazard' is not "left", "right" or "none")");
+  // The validator keeps it with the report.
+  VehicleReportValidator v({});
+  ASSERT_TRUE(v.Submit(log.reports[0], 0.0).accepted);
+  ASSERT_EQ(v.Vehicles(0.0).size(), 1u);
+  EXPECT_EQ(v.Vehicles(0.0)[0].indicator, core::Indicator::kLeft);
+}
+
 TEST(VehicleReportValidator, TimeWindow) {
   VehicleReportValidator v({});
   // now = 10: stale beyond 2 s, future beyond 0.1 s.

@@ -4,7 +4,9 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(MOSQUITTO_TEST REQUIRED IMPORTED_TARGET libmosquitto)
 p2cws_add_test(test_mqtt SOURCES test_mqtt.cpp LIBS p2cws_service PkgConfig::MOSQUITTO_TEST)
 p2cws_add_test(test_fusion SOURCES test_fusion.cpp test_instance_lock.cpp test_security_metrics.cpp
-  LIBS p2cws_service p2cws_v2x_security)
+  test_cam_indicator.cpp
+  LIBS p2cws_service p2cws_v2x_security p2cws_v2x p2cws_warn)
+target_include_directories(test_fusion PRIVATE ${CMAKE_SOURCE_DIR}/tests/v2x)
 p2cws_add_test(test_serve SOURCES test_serve.cpp LIBS p2cws_core p2cws_site p2cws_v2x p2cws_v2x_security
   PkgConfig::MOSQUITTO_TEST nlohmann_json::nlohmann_json)
 add_dependencies(test_serve p2cws)

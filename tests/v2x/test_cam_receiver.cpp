@@ -239,6 +239,79 @@ TEST_F(CamReceiverTest, AnUnsetReceiverClockIsItsOwnReason) {
   EXPECT_STREQ(CamRejectReasonName(r.reason), "receiver_clock");
 }
 
+// ExteriorLights (ETSI TS 102 894-2): bit 0 = lowBeamHeadlightsOn is the octet's MSB, bit 2
+// leftTurnSignalOn = 0x20, bit 3 rightTurnSignalOn = 0x10. A hand-built CAM with each pattern
+// goes through our encoder and decoder and its turn indicator is read from the decoded octet.
+TEST(ExteriorLights, TheTurnSignalBitsGiveTheIndicator) {
+  EXPECT_EQ(kLowBeamHeadlightsOn, 0x80);
+  EXPECT_EQ(kLeftTurnSignalOn, 0x20);
+  EXPECT_EQ(kRightTurnSignalOn, 0x10);
+  EXPECT_EQ(kParkingLightsOn, 0x01);
+  const struct {
+    uint8_t lights;
+    core::Indicator want;
+  } cases[] = {
+      {0x00, core::Indicator::kNone},  {0x20, core::Indicator::kLeft},
+      {0x10, core::Indicator::kRight}, {0x30, core::Indicator::kNone},  // both: hazard lights
+      {0x88, core::Indicator::kNone},   // low beam + daytime running lights
+      {0xA8, core::Indicator::kLeft},   // low beam + left + daytime running
+      {0x5F, core::Indicator::kRight},  // everything but low beam and left
+      {0xFF, core::Indicator::kNone},   // every light, hazard included
+      {0x40, core::Indicator::kNone},   // high beam (bit 1), not a turn signal
+      {0x08, core::Indicator::kNone},   // bit 4: the left signal read LSB-first would be here
+  };
+  for (const auto& c : cases) {
+    Cam cam = PassengerCarCam(9, kTestEpochUs, 481372000, 115762000, 1000, 900);
+    BasicVehicleContainerLowFrequency lf;
+    lf.vehicle_role = 0;
+    lf.exterior_lights = c.lights;
+    cam.low_frequency = lf;
+    const std::vector<uint8_t> pdu = EncodeCam(cam);
+    const Cam back = DecodeCam(pdu.data(), pdu.size());
+    ASSERT_TRUE(back.low_frequency.has_value());
+    EXPECT_EQ(back.low_frequency->exterior_lights, c.lights);
+    EXPECT_EQ(IndicatorFromExteriorLights(back.low_frequency->exterior_lights), c.want)
+        << static_cast<int>(c.lights);
+  }
+}
+
+// The low-frequency container comes at most every 500 ms: a CAM without it reports the
+// station's last exteriorLights for up to 1 s after that container's generation.
+TEST_F(CamReceiverTest, ExteriorLightsAreHeldForOneSecond) {
+  const int64_t t0 = kTestEpochUs;
+  auto cam_at = [&](int k, std::optional<uint8_t> lights) {
+    const int64_t gen = t0 + k * 100 * kMs;
+    Cam cam = CarAt(51, gen, -40.0 + 1.0 * k, -1.75, 1000, 900);
+    if (lights) {
+      BasicVehicleContainerLowFrequency lf;
+      lf.exterior_lights = *lights;
+      cam.low_frequency = lf;
+    }
+    return Send(cam, gen, gen + 5 * kMs);
+  };
+  auto r = cam_at(0, std::nullopt);  // nothing reported yet
+  ASSERT_TRUE(r.report) << r.detail;
+  EXPECT_FALSE(r.report->exterior_lights);
+  r = cam_at(1, uint8_t{0x20});  // left
+  ASSERT_TRUE(r.report);
+  EXPECT_EQ(r.report->exterior_lights, uint8_t{0x20});
+  for (int k = 2; k <= 11; ++k) {  // 100 .. 1000 ms after it: held
+    r = cam_at(k, std::nullopt);
+    ASSERT_TRUE(r.report) << k;
+    EXPECT_EQ(r.report->exterior_lights, uint8_t{0x20}) << k;
+  }
+  r = cam_at(12, std::nullopt);  // 1100 ms after it: unknown
+  ASSERT_TRUE(r.report);
+  EXPECT_FALSE(r.report->exterior_lights);
+  r = cam_at(13, uint8_t{0x00});  // a new container: the indicator is off
+  ASSERT_TRUE(r.report);
+  EXPECT_EQ(r.report->exterior_lights, uint8_t{0x00});
+  r = cam_at(14, std::nullopt);
+  ASSERT_TRUE(r.report);
+  EXPECT_EQ(r.report->exterior_lights, uint8_t{0x00});
+  EXPECT_EQ(rx_.Active()[0].exterior_lights, uint8_t{0x00});
+}
+
 TEST(CamReceiverConfigTest, EveryReasonHasAName) {
   for (int i = 1; i < static_cast<int>(CamRejectReason::kCount); ++i) {
     EXPECT_STRNE(CamRejectReasonName(static_cast<CamRejectReason>(i)), "unknown") << i;
@@ -250,6 +323,9 @@ TEST(CamReceiverConfigTest, BadConfigurationIsRefused) {
   c.max_speed_mps = 0;
   EXPECT_THROW(CamReceiver(c, TestSiteOrigin()), core::Error);
   EXPECT_THROW(CamReceiver(CamReceiverConfig{}, core::GeoPosition{91, 0, 0}), core::Error);
+  CamReceiverConfig hold;
+  hold.exterior_lights_hold_ms = -1;
+  EXPECT_THROW(CamReceiver(hold, TestSiteOrigin()), core::Error);
 }
 
 }  // namespace

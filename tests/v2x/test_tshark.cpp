@@ -198,6 +198,44 @@ TEST(Tshark, DecodesTheScenarioCpmsAsSent) {
   EXPECT_EQ(cpms[0].at("cpm.type"), "3,1,1");
 }
 
+// ExteriorLights' turn signals as Wireshark reads them (its.ExteriorLights.left/rightTurnSignalOn,
+// its masks 0x20 / 0x10 of the octet), and our indicator of the same CAMs.
+TEST(Tshark, ReadsTheTurnSignalsOfOurExteriorLights) {
+  REQUIRE_TSHARK();
+  const std::string path = OutDir() + "/exterior_lights.pcap";
+  const int64_t t0 = kTestEpochUs;
+  const uint8_t lights[] = {0x20, 0x10, 0x30, 0x88};
+  {
+    GnConfig gn;
+    PcapWriter pcap(path);
+    for (size_t i = 0; i < 4; ++i) {
+      Cam cam = KitchenSinkCam(t0);
+      cam.low_frequency->exterior_lights = lights[i];
+      pcap.Write(t0 + static_cast<int64_t>(i), WrapEthernet(gn, testing::CamDatagram(cam, t0)));
+    }
+  }
+  const auto rows = TsharkFields(
+      path, {"its.ExteriorLights.leftTurnSignalOn", "its.ExteriorLights.rightTurnSignalOn",
+             "its.ExteriorLights.lowBeamHeadlightsOn"});
+  ASSERT_EQ(rows.size(), 4u);
+  auto on = [](const std::string& v) { return v == "1" || v == "True"; };
+  const core::Indicator want[] = {core::Indicator::kLeft, core::Indicator::kRight,
+                                  core::Indicator::kNone, core::Indicator::kNone};
+  for (size_t i = 0; i < 4; ++i) {
+    const bool left = on(rows[i].at("its.ExteriorLights.leftTurnSignalOn"));
+    const bool right = on(rows[i].at("its.ExteriorLights.rightTurnSignalOn"));
+    EXPECT_EQ(left, (lights[i] & 0x20) != 0) << i;
+    EXPECT_EQ(right, (lights[i] & 0x10) != 0) << i;
+    EXPECT_EQ(on(rows[i].at("its.ExteriorLights.lowBeamHeadlightsOn")), i == 3) << i;
+    // Wireshark's reading, mapped by the rule (one side alone), is our indicator.
+    const core::Indicator theirs = left == right ? core::Indicator::kNone
+                                   : left        ? core::Indicator::kLeft
+                                                 : core::Indicator::kRight;
+    EXPECT_EQ(theirs, want[i]) << i;
+    EXPECT_EQ(IndicatorFromExteriorLights(lights[i]), want[i]) << i;
+  }
+}
+
 TEST(Tshark, DecodesACamAndEveryOptionalComponentWithoutComplaint) {
   REQUIRE_TSHARK();
   const std::string path = OutDir() + "/coverage.pcap";
