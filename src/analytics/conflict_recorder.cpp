@@ -106,6 +106,10 @@ void ConflictRecorder::OnEvent(const core::WarningEvent& e, int64_t unix_ms,
     const auto p = Finite(*e.p_cross);
     if (p && (!c.p_cross_max || *p > *c.p_cross_max)) c.p_cross_max = p;
   }
+  if (core::HasLaneManeuver(e) && (!o.maneuver || e.level > o.maneuver_level)) {
+    o.maneuver = e.maneuver;
+    o.maneuver_level = e.level;
+  }
   const bool first_warning = !o.warned && e.level >= core::Level::kWarning;
   if (first_warning || !c.point_x_m) {
     c.vehicle_speed_mps = Finite(e.vehicle_speed_mps);
@@ -165,7 +169,8 @@ void ConflictRecorder::Finalise(Open& o, int64_t end_unix_ms, RecorderOutput* ou
   c.end_unix_ms = std::max(end_unix_ms, c.start_unix_ms);
   const auto& samples = o.c.samples;
 
-  // Manoeuvre: the direction of travel at the first and the last sample while moving.
+  // Manoeuvre: the engine's lane hypothesis when its events had one, else the direction of
+  // travel at the first and the last sample while moving.
   const ConflictSample* first = nullptr;
   const ConflictSample* last = nullptr;
   for (const auto& s : samples) {
@@ -184,6 +189,7 @@ void ConflictRecorder::Finalise(Open& o, int64_t end_unix_ms, RecorderOutput* ou
                  : turn_deg > 0                                  ? "left"
                                                                  : "right";
   }
+  if (o.maneuver) c.maneuver = core::ManeuverName(*o.maneuver);
 
   // PET: observed when both passed the conflict point, else the engine's prediction.
   c.pet_s = o.predicted_pet_s;

@@ -14,6 +14,7 @@
 
 #include <deque>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <utility>
@@ -71,6 +72,10 @@ class ConflictRecorder {
     bool warned = false;  // the first warning-level event was seen
     std::optional<double> predicted_pet_s;
     int64_t last_sample_ms = -1;
+    // The engine's maneuver (core::HasLaneManeuver) of the first event at the highest level
+    // that had one; the heading rule decides without.
+    std::optional<core::Maneuver> maneuver;
+    core::Level maneuver_level = core::Level::kNone;
   };
   struct Bucket {
     int64_t start_ms = -1;

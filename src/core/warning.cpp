@@ -37,6 +37,8 @@ const char* HypothesisName(PedestrianHypothesis h) {
   }
 }
 
+bool HasLaneManeuver(const WarningEvent& e) { return !e.lane_id.empty(); }
+
 const char* ManeuverName(Maneuver m) {
   switch (m) {
     case Maneuver::kLeft:

@@ -48,7 +48,7 @@ struct WarningEvent {
   std::optional<double> pet_s;    // predicted post-encroachment time at the crossing point
   std::optional<double> p_cross;  // the P(crossing) the decision used; none when unknown
   PedestrianHypothesis hypothesis = PedestrianHypothesis::kMoving;
-  Maneuver maneuver = Maneuver::kStraight;  // the vehicle hypothesis that decided
+  Maneuver maneuver = Maneuver::kStraight;  // the vehicle hypothesis that decided (see below)
   double maneuver_p = 1;                    // its probability
   bool red_light_runner = false;            // the vehicle cannot stop for its red
   Level level = Level::kNone;               // kNone only on cancel events
@@ -58,5 +58,10 @@ struct WarningEvent {
   // most kWarning (docs/WARNINGS.md, "Tentative pedestrians").
   bool tentative = false;
 };
+
+// Whether `maneuver` is the engine's hypothesis: the vehicle was matched to a lane (`lane_id`
+// set) and predicted along it (its routes through the lane graph, or the lane's own turn).
+// Without a lane it is predicted along its heading and `maneuver` is only the default, straight.
+bool HasLaneManeuver(const WarningEvent& e);
 
 }  // namespace p2cws::core

@@ -95,7 +95,8 @@ TEST(ConflictRecorder, OneConflictEveryColumnByHand) {
       if (level >= core::Level::kWarning) {
         e.crosswalk_id = "cw-1";
         e.lane_id = "east";
-        e.vehicle_speed_mps = t;  // so that the first warning's value is recognisable
+        e.maneuver = core::Maneuver::kLeft;  // the engine's hypothesis along its lane
+        e.vehicle_speed_mps = t;             // so that the first warning's value is recognisable
       }
       r.warnings.push_back(e);
       last = e;
@@ -135,7 +136,8 @@ TEST(ConflictRecorder, OneConflictEveryColumnByHand) {
   EXPECT_NEAR(c.min_distance_m.value_or(-1), 0.0, 1e-12);
   // P(crossing) only on the events before k = 30 (t < 2.0): the last, k = 27, 0.2 + 1.9 / 10.
   EXPECT_NEAR(c.p_cross_max.value_or(-1), 0.2 + 1.9 / 10, 1e-12);
-  // The car turned from east to north: +90 degrees, counter-clockwise = left.
+  // The engine's hypothesis (its events had a lane): left; the car's heading agrees (east to
+  // north, +90 degrees, counter-clockwise; TheEnginesManeuverFirstTheHeadingWithout).
   EXPECT_EQ(c.maneuver, "left");
   // Observed PET: the car's centre is at (0, 0) at t = 2.0 s, the pedestrian at t = 2.6 s; the
   // 100 ms samples are at the frames t = 1.0 + 3k/30 -> exactly 2.0 and 2.6.
@@ -158,6 +160,57 @@ TEST(ConflictRecorder, OneConflictEveryColumnByHand) {
   EXPECT_EQ(j["crosswalk_id"], "cw-1");
   EXPECT_TRUE(j["clip"].is_null());
   EXPECT_EQ(j.size(), 22u);
+}
+
+// The car of World turns left (east to north) by its heading. Events that carry the engine's
+// lane hypothesis decide the column whatever the heading says; without a lane the heading rule
+// does. Several hypotheses over the conflict: the first one at its highest level.
+TEST(ConflictRecorder, TheEnginesManeuverFirstTheHeadingWithout) {
+  struct Step {
+    double t;
+    core::Level level;
+    std::string lane;
+    core::Maneuver maneuver;
+  };
+  auto run = [](const std::vector<Step>& steps) {
+    ConflictRecorder rec(RecorderConfig{});
+    RecorderOutput out;
+    for (size_t k = 0; k < steps.size(); ++k) {
+      const Step& st = steps[k];
+      core::FrameResult r = Frame(st.t);
+      core::WarningEvent e =
+          Event(k == 0 ? core::EventKind::kNew : core::EventKind::kUpdate, st.t, st.level);
+      Decide(&e, st.t, 2.65 - st.t, 1.0, std::nullopt);
+      e.lane_id = st.lane;
+      e.maneuver = st.maneuver;
+      r.warnings.push_back(e);
+      r.active_warnings.push_back(e);
+      rec.Add(r, &out);
+    }
+    rec.Finish(kUnix0Us / 1000 + 4000, &out);
+    EXPECT_EQ(out.conflicts.size(), 1u);
+    return out.conflicts.empty() ? std::string() : out.conflicts[0].record.maneuver;
+  };
+  using core::Level;
+  using core::Maneuver;
+  const std::vector<double> ts = {1.0, 1.5, 2.0, 2.4, 2.8, 3.2};
+  auto steps = [&](const std::string& lane, Maneuver m) {
+    std::vector<Step> s;
+    for (double t : ts) s.push_back({t, t < 2 ? Level::kAdvisory : Level::kWarning, lane, m});
+    return s;
+  };
+  EXPECT_EQ(run(steps("", Maneuver::kStraight)), "left");          // no lane: the heading
+  EXPECT_EQ(run(steps("east", Maneuver::kRight)), "right");        // the engine's, not "left"
+  EXPECT_EQ(run(steps("east", Maneuver::kStraight)), "straight");  // straight is a hypothesis
+  // The advisory's hypothesis was straight, the warning's (the highest level) right, then
+  // straight again at that level: the first at the highest level decides.
+  std::vector<Step> mixed = steps("east", Maneuver::kStraight);
+  mixed[2].maneuver = Maneuver::kRight;
+  EXPECT_EQ(run(mixed), "right");
+  // Only the advisories had a lane: theirs.
+  std::vector<Step> early = steps("", Maneuver::kStraight);
+  early[0] = {1.0, Level::kAdvisory, "east", Maneuver::kRight};
+  EXPECT_EQ(run(early), "right");
 }
 
 TEST(ConflictRecorder, PredictedPetWithoutPassageStraightAndOpenAtTheEnd) {
