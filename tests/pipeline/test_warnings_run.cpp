@@ -3,6 +3,7 @@
 // crosswalk cw1 while people cross there (t = 11-15 s). And bad OBU report lines.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -235,6 +236,102 @@ TEST(WarningsRun, BadObuLinesAreNamedAndSkipped) {
                                     true);
   EXPECT_EQ(r2.status, 2) << r2.out;
   EXPECT_NE(r2.out.find("ground_plane"), std::string::npos) << r2.out;
+}
+
+// `p2cws run --signals` on real footage: vtest's eastbound lane (the scripted OBU car's; drawn
+// from the image's left edge, x >= -10.3 m) is extended 80 m back along its first segment (the
+// OBU path's straight approach) and gets signal group 1 with a stop line across it at its drawn
+// start, 10 m before the people it conflicts with (x >= 0). A replay holding group 1 green changes
+// nothing; one holding it red predicts the car to stop at the line while it can (ITE: 1.0 s x v +
+// v^2 / (2 x 3.0) = 19.9 m at its 8.33 m/s) — no conflict — and, as it does not slow, makes it a
+// red-light runner from there on to the line.
+TEST(WarningsRun, SignalsReplayRedStopsTheObuCarUntilItCannotThenARunner) {
+  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  P2CWS_REQUIRE_BINARY();
+  const std::string dir = ::testing::TempDir() + "/signals_run";
+  std::filesystem::create_directories(dir);
+  const site::Site base = site::LoadSite(kSrc + "/sites/vtest.yaml");
+  ASSERT_EQ(base.lanes.size(), 1u);
+  core::Polyline2d lane = base.lanes[0].centerline_m;
+  ASSERT_GE(lane.size(), 2u);
+  const cv::Point2d start = lane[0];
+  const cv::Point2d tangent = (lane[1] - lane[0]) * (1 / cv::norm(lane[1] - lane[0]));
+  ASSERT_GT(tangent.x, 0.9);  // eastwards
+  lane.insert(lane.begin(), start - 80.0 * tangent);
+  const cv::Point2d n(-tangent.y, tangent.x);
+  const cv::Point2d p1 = start + 1.75 * n, p2 = start - 1.75 * n;
+  std::ifstream in(kSrc + "/sites/vtest.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key = "    centerline_px: ";  // the lane's (the only one)
+  const size_t pos = text.find(key);
+  ASSERT_NE(pos, std::string::npos);
+  const size_t end = text.find('\n', pos);
+  std::string line = "    centerline_m: [";
+  char buf[128];
+  for (size_t i = 0; i < lane.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%s[%.4f, %.4f]", i ? ", " : "", lane[i].x, lane[i].y);
+    line += buf;
+  }
+  std::snprintf(buf, sizeof buf,
+                "]\n    signal_group: 1\n    stop_line_m: [[%.4f, %.4f], [%.4f, %.4f]]", p1.x, p1.y,
+                p2.x, p2.y);
+  line += buf;
+  text.replace(pos, end - pos, line);
+  std::ofstream(dir + "/site.yaml") << text;
+  std::ofstream(dir + "/red.jsonl") << R"({"t_s": 0.0, "group": 1, "state": "red"})"
+                                    << "\n";
+  std::ofstream(dir + "/green.jsonl") << R"({"t_s": 0.0, "group": 1, "state": "green"})"
+                                      << "\n";
+  const double s_stop = core::ProjectOntoPolyline(lane, start).s;
+
+  auto run = [&](const std::string& name, const std::string& signals) {
+    const std::string out = dir + "/" + name;
+    const auto r = testing::RunP2cws(
+        "run --site " + dir + "/site.yaml --vehicle-reports " + kSrc +
+            "/sites/vtest-obu.jsonl --max-frames 160 --no-video --no-pose --no-intent " +
+            (signals.empty() ? "" : "--signals " + dir + "/" + signals + " ") + "--out " + out,
+        true);
+    EXPECT_EQ(r.status, 0) << r.out;
+    std::vector<nlohmann::json> obu;
+    for (const auto& e : ReadJsonl(out + "/events.jsonl"))
+      if (e["vehicle"].value("label", "") == "obu-1") obu.push_back(e);
+    return obu;
+  };
+  // Front bumper (4.5 m car) to the stop line, metres, at an event.
+  auto to_line = [&](const nlohmann::json& e) {
+    const cv::Point2d v(e["vehicle"]["position_m"][0].get<double>(),
+                        e["vehicle"]["position_m"][1].get<double>());
+    return s_stop - (core::ProjectOntoPolyline(lane, v).s + 2.25);
+  };
+  const auto plain = run("plain", "");
+  const auto green = run("green", "green.jsonl");
+  const auto red = run("red", "red.jsonl");
+  ASSERT_FALSE(plain.empty());
+  // Green: the same events as without signals.
+  ASSERT_EQ(green.size(), plain.size());
+  for (size_t i = 0; i < plain.size(); ++i) {
+    EXPECT_EQ(green[i]["t_us"], plain[i]["t_us"]) << i;
+    EXPECT_EQ(green[i]["level"], plain[i]["level"]) << i;
+    EXPECT_EQ(green[i]["kind"], plain[i]["kind"]) << i;
+    EXPECT_FALSE(green[i].contains("red_light_runner")) << i;
+  }
+  // Without the red the car conflicts from 40 m before the line (first event at 8.3 s).
+  EXPECT_GT(to_line(plain.front()), 30.0) << plain.front().dump();
+  // Red: nothing while it can stop, then a runner while it approaches the line.
+  ASSERT_FALSE(red.empty());
+  EXPECT_GT(red.front()["t_us"].get<int64_t>(), plain.front()["t_us"].get<int64_t>());
+  EXPECT_TRUE(red.front().value("red_light_runner", false)) << red.front().dump();
+  int runner = 0;
+  for (const auto& e : red) {
+    const double d = to_line(e);
+    EXPECT_LE(d, 19.9 + 1.0) << e.dump();  // ITE's distance (+ the estimate's slack)
+    if (d > -0.5) {
+      EXPECT_TRUE(e.value("red_light_runner", false)) << e.dump();
+      ++runner;
+    }
+  }
+  EXPECT_GE(runner, 3);
 }
 
 }  // namespace
