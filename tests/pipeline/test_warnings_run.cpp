@@ -334,5 +334,99 @@ TEST(WarningsRun, SignalsReplayRedStopsTheObuCarUntilItCannotThenARunner) {
   EXPECT_GE(runner, 3);
 }
 
+// The OBU report's "indicator" through `p2cws run --vehicle-reports` into the engine: vtest's
+// eastbound lane (extended back as above) branches at its drawn end into straight on and a left
+// turn (radius 10 m). The conflicts with the people at x >= 0 lie before the branch, on both
+// hypotheses; without an indicator the more likely one decides (1/2 each, the straight one's
+// conflict the earlier); with the reports saying "left" on every line the left one has
+// 0.75 / (0.75 + 0.02) = 0.97 and straight on (0.03) is not assessed.
+TEST(WarningsRun, TheObuReportsIndicatorDecidesTheManeuverAtABranch) {
+  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
+  P2CWS_REQUIRE_BINARY();
+  const std::string dir = ::testing::TempDir() + "/indicator_run";
+  std::filesystem::create_directories(dir);
+  const site::Site base = site::LoadSite(kSrc + "/sites/vtest.yaml");
+  ASSERT_EQ(base.lanes.size(), 1u);
+  core::Polyline2d lane = base.lanes[0].centerline_m;
+  ASSERT_GE(lane.size(), 2u);
+  const cv::Point2d t0 = (lane[1] - lane[0]) * (1 / cv::norm(lane[1] - lane[0]));
+  lane.insert(lane.begin(), lane[0] - 80.0 * t0);
+  const cv::Point2d end = lane.back();
+  const cv::Point2d t = (end - lane[lane.size() - 2]) * (1 / cv::norm(end - lane[lane.size() - 2]));
+  const cv::Point2d n(-t.y, t.x);  // left of the heading
+  auto points = [](const core::Polyline2d& l) {
+    std::string out = "[";
+    char buf[64];
+    for (size_t i = 0; i < l.size(); ++i) {
+      std::snprintf(buf, sizeof buf, "%s[%.4f, %.4f]", i ? ", " : "", l[i].x, l[i].y);
+      out += buf;
+    }
+    return out + "]";
+  };
+  const double r = 10;
+  core::Polyline2d left;
+  for (int i = 0; i <= 15; ++i) {
+    const double a = 1.5707963267948966 * i / 15;
+    left.push_back(end + r * n + r * (-std::cos(a) * n + std::sin(a) * t));
+  }
+  left.push_back(left.back() + 30.0 * n);
+  std::ifstream in(kSrc + "/sites/vtest.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t pos = text.find("    centerline_px: ");
+  ASSERT_NE(pos, std::string::npos);
+  text.replace(pos, text.find('\n', pos) - pos,
+               "    centerline_m: " + points(lane) + "\n    next: [eb-straight, eb-left]");
+  const std::string width = "    width_m: 3.5\n";
+  const size_t wpos = text.find(width, pos);
+  ASSERT_NE(wpos, std::string::npos);
+  text.insert(wpos + width.size(),
+              "  - id: eb-straight\n    centerline_m: " + points({end, end + 30.0 * t}) +
+                  "\n    width_m: 3.5\n  - id: eb-left\n    centerline_m: " + points(left) +
+                  "\n    width_m: 3.5\n");
+  std::ofstream(dir + "/site.yaml") << text;
+  {
+    std::ifstream obu(kSrc + "/sites/vtest-obu.jsonl");
+    std::ofstream with(dir + "/obu-left.jsonl");
+    std::string line;
+    while (std::getline(obu, line)) {
+      ASSERT_EQ(line.back(), '}');
+      line.insert(line.size() - 1, R"(, "indicator": "left")");
+      with << line << "\n";
+    }
+  }
+  auto run = [&](const std::string& name, const std::string& reports) {
+    const std::string out = dir + "/" + name;
+    const auto res =
+        testing::RunP2cws("run --site " + dir + "/site.yaml --vehicle-reports " + reports +
+                              " --max-frames 160 --no-video --no-pose --no-intent "
+                              "--out " +
+                              out,
+                          true);
+    EXPECT_EQ(res.status, 0) << res.out;
+    std::vector<nlohmann::json> obu;
+    for (const auto& e : ReadJsonl(out + "/events.jsonl"))
+      if (e["vehicle"].value("label", "") == "obu-1" && e["kind"] != "cancel") obu.push_back(e);
+    return obu;
+  };
+  const auto plain = run("plain", kSrc + "/sites/vtest-obu.jsonl");
+  const auto shown = run("left", dir + "/obu-left.jsonl");
+  ASSERT_FALSE(plain.empty());
+  ASSERT_FALSE(shown.empty());
+  // Without: 1/2 each, or 2/3 for the left while the filter sees a deceleration (x 2).
+  int straight = 0;
+  for (const auto& e : plain) {
+    straight += e["maneuver"] == "straight";
+    EXPECT_LE(e["maneuver_p"].get<double>(), 2 / 3.0 + 1e-6) << e.dump();
+  }
+  EXPECT_GE(straight, 1);
+  // With: 0.75 / (0.75 + 0.02) = 0.974, or 1.5 / (1.5 + 0.02) = 0.987 with that deceleration.
+  for (const auto& e : shown) {
+    EXPECT_EQ(e["maneuver"], "left") << e.dump();
+    EXPECT_GE(e["maneuver_p"].get<double>(), 0.75 / 0.77 - 1e-3) << e.dump();
+    EXPECT_LE(e["maneuver_p"].get<double>(), 1.5 / 1.52 + 1e-3) << e.dump();
+  }
+}
+
 }  // namespace
 }  // namespace p2cws::pipeline
