@@ -196,6 +196,7 @@ TEST(ConflictRecorder, TheEnginesManeuverFirstTheHeadingWithout) {
   const std::vector<double> ts = {1.0, 1.5, 2.0, 2.4, 2.8, 3.2};
   auto steps = [&](const std::string& lane, Maneuver m) {
     std::vector<Step> s;
+    s.reserve(ts.size());
     for (double t : ts) s.push_back({t, t < 2 ? Level::kAdvisory : Level::kWarning, lane, m});
     return s;
   };
