@@ -40,8 +40,9 @@ endfunction()
 p2cws_add_fuzzer(vehicle_report CORPUS vehicle_report MAX_LEN 8192
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_vehicle_report.cpp
           ${CMAKE_SOURCE_DIR}/src/io/vehicle_report.cpp ${CMAKE_SOURCE_DIR}/src/core/geo.cpp
-          ${CMAKE_SOURCE_DIR}/src/core/geometry2d.cpp
-  HEADERS ${CMAKE_SOURCE_DIR}/src/io/vehicle_report.h ${CMAKE_SOURCE_DIR}/src/core/geo.h)
+          ${CMAKE_SOURCE_DIR}/src/core/geometry2d.cpp ${CMAKE_SOURCE_DIR}/src/core/types.cpp
+  HEADERS ${CMAKE_SOURCE_DIR}/src/io/vehicle_report.h ${CMAKE_SOURCE_DIR}/src/core/geo.h
+          ${CMAKE_SOURCE_DIR}/src/core/types.h)
 
 # The site editor's JSON -> YAML path (POST /api/site; src/service/site_json.h), with the site
 # validation of what it emits. 64 KiB inputs: the bodies the gate reads whole.
