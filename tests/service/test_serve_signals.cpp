@@ -146,8 +146,8 @@ TEST(ServeSignals, SignedRedSpatemMakesTheCarARedLightRunnerAndUnsignedGreenIsIg
     ++obu;
     if (w.value("red_light_runner", false)) ++runner;
   }
-  EXPECT_GT(obu, 0) << sub.Messages().size() << " messages, the first: "
-                    << sub.Messages().front().payload;
+  EXPECT_GT(obu, 0) << sub.Messages().size()
+                    << " messages, the first: " << sub.Messages().front().payload;
   // Every warning about the car while it is on the signalled lane says so; with the unsigned
   // green let through it would say false.
   EXPECT_GT(runner, 0) << "no red-light-runner warning among " << obu;
