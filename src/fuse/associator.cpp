@@ -211,7 +211,49 @@ std::vector<FusedObject> Associator::Update(double t_s, const std::vector<Observ
   }
   for (size_t i : rest)
     if (!placed.count(i)) members[next_id_++] = {i};
-  // 4. Update links and objects; drop the stale.
+  // 4. Objects of different cameras that agree for merge_after_steps steps in a row merge into
+  //    the older one (ids are increasing: the smaller is older).
+  std::map<std::pair<int64_t, int64_t>, int> agree;
+  std::set<int64_t> merged;
+  for (auto a = members.begin(); a != members.end(); ++a) {
+    if (a->second.empty() || merged.count(a->first)) continue;
+    for (auto b = std::next(a); b != members.end(); ++b) {
+      if (b->second.empty() || merged.count(b->first)) continue;
+      std::set<std::string> cams_a, cams_b;
+      std::vector<const Observation*> oa, ob;
+      for (size_t i : a->second) {
+        cams_a.insert(in[i].camera);
+        oa.push_back(&in[i]);
+      }
+      bool disjoint = true;
+      for (size_t i : b->second) {
+        disjoint = disjoint && !cams_a.count(in[i].camera);
+        ob.push_back(&in[i]);
+      }
+      if (!disjoint || !SameGroup(in[a->second.front()].cls, in[b->second.front()].cls)) continue;
+      const Combined ca = Combine(oa), cb = Combine(ob);
+      Observation probe;
+      probe.ground_m = ca.ground_m;
+      probe.velocity_mps = ca.velocity_mps;
+      probe.has_velocity = ca.has_velocity;
+      probe.sigma_m = ca.sigma_m;
+      double cost = 0;
+      if (!Gated(probe, cb.ground_m, cb.sigma_m, cb.velocity_mps, cb.has_velocity, &cost)) continue;
+      const std::pair<int64_t, int64_t> key{a->first, b->first};
+      const auto prev = agree_steps_.find(key);
+      const int n = (prev == agree_steps_.end() ? 0 : prev->second) + 1;
+      if (n < config_.merge_after_steps) {
+        agree[key] = n;
+        continue;
+      }
+      a->second.insert(a->second.end(), b->second.begin(), b->second.end());
+      b->second.clear();
+      objects_.erase(b->first);
+      merged.insert(b->first);
+    }
+  }
+  agree_steps_ = std::move(agree);  // a pair that did not agree this step starts again
+  // 5. Update links and objects; drop the stale.
   std::vector<FusedObject> out;
   for (auto& [id, idx] : members) {
     if (idx.empty()) continue;

@@ -14,7 +14,11 @@
 //            velocity_gate_mps) that no other track of the same camera holds this step, else it
 //            starts one together with the closest gated new track of another camera, else alone.
 //            A track that disagrees with the rest of its object for split_after_steps steps in
-//            a row leaves it. Objects no camera has seen for stale_s are dropped.
+//            a row leaves it; two objects made of different cameras that agree (the same gate)
+//            for merge_after_steps steps in a row become one, the older id staying (a person
+//            first seen at a crop's edge, where the cut box puts the foot point metres off,
+//            starts an object of its own and would otherwise stay two). Objects no camera has
+//            seen for stale_s are dropped.
 //            Persons and vehicles (car, bus, truck, cyclist) are never associated with each other.
 //   Threads: one Associator per intersection, called from one thread.
 #pragma once
@@ -62,6 +66,7 @@ struct AssociatorConfig {
   double max_gate_m = 2.5;         // never further apart than this, whatever the uncertainty
   double velocity_gate_mps = 1.5;  // when both have a velocity
   int split_after_steps = 5;       // consecutive disagreeing steps before a track leaves
+  int merge_after_steps = 1;       // consecutive agreeing steps before two objects merge
   double stale_s = 2.0;            // an object nobody sees for this long is dropped
 };
 
@@ -93,6 +98,7 @@ class Associator {
   AssociatorConfig config_;
   std::map<TrackKey, Track> tracks_;
   std::map<int64_t, Object> objects_;
+  std::map<std::pair<int64_t, int64_t>, int> agree_steps_;  // (older, younger) object ids
   int64_t next_id_ = 1;
 };
 

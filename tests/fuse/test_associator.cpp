@@ -158,6 +158,44 @@ TEST(Associator, AWrongJoinSplitsAfterTheConfiguredSteps) {
   EXPECT_EQ(split_step, first_disagree + cfg.split_after_steps - 1);
 }
 
+// A person camera "b" first sees at its image edge, where the cut box puts the foot point 1.5 m
+// off (outside the gate): b's track starts an object of its own; once its positions agree with
+// the object camera "a" holds, the two become one at once, with a's older id. Two objects that
+// share a camera (that camera sees two people there) never merge.
+TEST(Associator, ObjectsOfDifferentCamerasThatAgreeMergeIntoTheOlderId) {
+  Associator as;
+  const cv::Point2d v(1.0, 0);
+  std::vector<FusedObject> f = as.Update(0.0, {Obs("a", 1, {0, 0}, v)});
+  ASSERT_EQ(f.size(), 1u);
+  const int64_t older = f[0].id;
+  f = as.Update(0.1, {Obs("a", 1, {0.1, 0}, v), Obs("b", 5, {1.6, 0}, v)});
+  ASSERT_EQ(f.size(), 2u);  // 1.5 m apart: outside the 3-sigma gate (0.64 m)
+  f = as.Update(0.2, {Obs("a", 1, {0.2, 0}, v), Obs("b", 5, {1.0, 0}, v)});
+  ASSERT_EQ(f.size(), 2u);  // 0.8 m: still outside
+  f = as.Update(0.3, {Obs("a", 1, {0.3, 0}, v), Obs("b", 5, {0.4, 0}, v)});
+  ASSERT_EQ(f.size(), 1u);  // agree: one object, the older id, both cameras
+  EXPECT_EQ(f[0].id, older);
+  ASSERT_EQ(f[0].members.size(), 2u);
+  EXPECT_EQ(f[0].members[1].camera, "b");
+  f = as.Update(0.4, {Obs("a", 1, {0.4, 0}, v), Obs("b", 5, {0.45, 0}, v)});
+  ASSERT_EQ(f.size(), 1u);  // and stays one
+  EXPECT_EQ(f[0].id, older);
+
+  // Camera "a" sees two people 0.3 m apart, "b" sees only one of them: a's two objects share a
+  // camera and stay two; b joins the nearer.
+  Associator two;
+  f = two.Update(0.0, {Obs("a", 1, {0, 0}, v), Obs("a", 2, {0, 0.3}, v)});
+  ASSERT_EQ(f.size(), 2u);
+  for (int k = 1; k <= 5; ++k) {
+    const double t = 0.1 * k, x = 0.1 * k;
+    f = two.Update(t,
+                   {Obs("a", 1, {x, 0}, v), Obs("a", 2, {x, 0.3}, v), Obs("b", 9, {x, 0.02}, v)});
+    ASSERT_EQ(f.size(), 2u) << "t " << t;
+  }
+  for (const FusedObject& o : f)
+    if (o.members.size() == 2) EXPECT_EQ(o.members[0].track_id, 1);  // b is with a's track 1
+}
+
 TEST(Associator, PersonsAndVehiclesNeverMix) {
   Associator as;
   const auto f = as.Update(0, {Obs("a", 1, {0, 0}, {0, 0}),
