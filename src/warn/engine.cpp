@@ -849,7 +849,9 @@ void WarningEngine::Decide(const PairKey& key, const Decision* d, int64_t t,
       if (d->a.has_candidate) {  // while a conflict only holds, the hypothesis that raised it
         e.maneuver = d->maneuver;
         e.maneuver_p = d->maneuver_p;
-        e.red_light_runner = d->runner;
+        // Once a conflict's vehicle was a red-light runner it stays one for that conflict: past
+        // its stop line the route has no signal ahead, which must not read as "not a runner".
+        e.red_light_runner = d->runner || (st.active && st.last.red_light_runner);
       }
       e.tentative = d->tentative;
       e.min_distance_m = d->a.min_distance_m;

@@ -322,16 +322,24 @@ TEST(WarningsRun, SignalsReplayRedStopsTheObuCarUntilItCannotThenARunner) {
   ASSERT_FALSE(red.empty());
   EXPECT_GT(red.front()["t_us"].get<int64_t>(), plain.front()["t_us"].get<int64_t>());
   EXPECT_TRUE(red.front().value("red_light_runner", false)) << red.front().dump();
-  int runner = 0;
+  int runner = 0, past_line = 0;
+  std::set<int64_t> runners;  // conflicts whose vehicle was a runner
   for (const auto& e : red) {
     const double d = to_line(e);
     EXPECT_LE(d, 19.9 + 1.0) << e.dump();  // ITE's distance (+ the estimate's slack)
+    const int64_t id = e["conflict_id"].get<int64_t>();
     if (d > -0.5) {
       EXPECT_TRUE(e.value("red_light_runner", false)) << e.dump();
       ++runner;
+      runners.insert(id);
+    } else if (runners.count(id)) {
+      // Past the line the same conflict keeps the flag (no signal ahead is not "not a runner").
+      EXPECT_TRUE(e.value("red_light_runner", false)) << e.dump();
+      ++past_line;
     }
   }
   EXPECT_GE(runner, 3);
+  EXPECT_GT(past_line, 0);  // the car crosses the line while its conflicts go on
 }
 
 // The OBU report's "indicator" through `p2cws run --vehicle-reports` into the engine: vtest's
