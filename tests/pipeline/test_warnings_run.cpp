@@ -29,6 +29,37 @@ std::vector<nlohmann::json> ReadJsonl(const std::string& path) {
   return out;
 }
 
+// Points as a YAML flow list, [[x, y], ...].
+std::string PointsYaml(const core::Polyline2d& l) {
+  std::string out = "[";
+  char buf[64];
+  for (size_t i = 0; i < l.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%s[%.4f, %.4f]", i ? ", " : "", l[i].x, l[i].y);
+    out += buf;
+  }
+  return out + "]";
+}
+
+// vtest's eastbound lane (the scripted OBU car's; drawn from the image's left edge) extended
+// 80 m back along its first segment: the OBU path's straight approach.
+core::Polyline2d ExtendedDemoLane(const core::Polyline2d& drawn) {
+  core::Polyline2d lane = drawn;
+  const cv::Point2d tangent = (lane[1] - lane[0]) * (1 / cv::norm(lane[1] - lane[0]));
+  lane.insert(lane.begin(), lane[0] - 80.0 * tangent);
+  return lane;
+}
+
+// sites/vtest.yaml with its lane's `centerline_px:` line replaced by `lane_keys` ("" when the
+// file no longer has that line).
+std::string DemoSiteWithLane(const std::string& lane_keys) {
+  std::ifstream in(kSrc + "/sites/vtest.yaml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t pos = text.find("    centerline_px: ");  // the lane's (the only one)
+  if (pos == std::string::npos) return "";
+  text.replace(pos, text.find('\n', pos) - pos, lane_keys);
+  return text;
+}
+
 cv::Point2d FootPx(const nlohmann::json& box) {
   return {box[0].get<double>() + 0.5 * box[2].get<double>(),
           box[1].get<double>() + box[3].get<double>()};
@@ -246,38 +277,23 @@ TEST(WarningsRun, BadObuLinesAreNamedAndSkipped) {
 // v^2 / (2 x 3.0) = 19.9 m at its 8.33 m/s) — no conflict — and, as it does not slow, makes it a
 // red-light runner from there on to the line.
 TEST(WarningsRun, SignalsReplayRedStopsTheObuCarUntilItCannotThenARunner) {
-  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
   P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
   P2CWS_REQUIRE_BINARY();
   const std::string dir = ::testing::TempDir() + "/signals_run";
   std::filesystem::create_directories(dir);
   const site::Site base = site::LoadSite(kSrc + "/sites/vtest.yaml");
   ASSERT_EQ(base.lanes.size(), 1u);
-  core::Polyline2d lane = base.lanes[0].centerline_m;
-  ASSERT_GE(lane.size(), 2u);
-  const cv::Point2d start = lane[0];
-  const cv::Point2d tangent = (lane[1] - lane[0]) * (1 / cv::norm(lane[1] - lane[0]));
+  ASSERT_GE(base.lanes[0].centerline_m.size(), 2u);
+  const cv::Point2d start = base.lanes[0].centerline_m[0];
+  const core::Polyline2d lane = ExtendedDemoLane(base.lanes[0].centerline_m);
+  const cv::Point2d tangent = (start - lane[0]) * (1 / cv::norm(start - lane[0]));
   ASSERT_GT(tangent.x, 0.9);  // eastwards
-  lane.insert(lane.begin(), start - 80.0 * tangent);
   const cv::Point2d n(-tangent.y, tangent.x);
-  const cv::Point2d p1 = start + 1.75 * n, p2 = start - 1.75 * n;
-  std::ifstream in(kSrc + "/sites/vtest.yaml");
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::string key = "    centerline_px: ";  // the lane's (the only one)
-  const size_t pos = text.find(key);
-  ASSERT_NE(pos, std::string::npos);
-  const size_t end = text.find('\n', pos);
-  std::string line = "    centerline_m: [";
-  char buf[128];
-  for (size_t i = 0; i < lane.size(); ++i) {
-    std::snprintf(buf, sizeof buf, "%s[%.4f, %.4f]", i ? ", " : "", lane[i].x, lane[i].y);
-    line += buf;
-  }
-  std::snprintf(buf, sizeof buf,
-                "]\n    signal_group: 1\n    stop_line_m: [[%.4f, %.4f], [%.4f, %.4f]]", p1.x, p1.y,
-                p2.x, p2.y);
-  line += buf;
-  text.replace(pos, end - pos, line);
+  const std::string text = DemoSiteWithLane("    centerline_m: " + PointsYaml(lane) +
+                                            "\n    signal_group: 1\n    stop_line_m: " +
+                                            PointsYaml({start + 1.75 * n, start - 1.75 * n}));
+  ASSERT_FALSE(text.empty());
   std::ofstream(dir + "/site.yaml") << text;
   std::ofstream(dir + "/red.jsonl") << R"({"t_s": 0.0, "group": 1, "state": "red"})"
                                     << "\n";
@@ -349,29 +365,18 @@ TEST(WarningsRun, SignalsReplayRedStopsTheObuCarUntilItCannotThenARunner) {
 // conflict the earlier); with the reports saying "left" on every line the left one has
 // 0.75 / (0.75 + 0.02) = 0.97 and straight on (0.03) is not assessed.
 TEST(WarningsRun, TheObuReportsIndicatorDecidesTheManeuverAtABranch) {
-  if (!core::FileExists(core::DemoVideo())) GTEST_SKIP() << "demo video missing";
+  P2CWS_REQUIRE_VIDEO(core::DemoVideo());
   P2CWS_REQUIRE_MODEL(testing::Model("centernet.onnx"));
   P2CWS_REQUIRE_BINARY();
   const std::string dir = ::testing::TempDir() + "/indicator_run";
   std::filesystem::create_directories(dir);
   const site::Site base = site::LoadSite(kSrc + "/sites/vtest.yaml");
   ASSERT_EQ(base.lanes.size(), 1u);
-  core::Polyline2d lane = base.lanes[0].centerline_m;
-  ASSERT_GE(lane.size(), 2u);
-  const cv::Point2d t0 = (lane[1] - lane[0]) * (1 / cv::norm(lane[1] - lane[0]));
-  lane.insert(lane.begin(), lane[0] - 80.0 * t0);
+  ASSERT_GE(base.lanes[0].centerline_m.size(), 2u);
+  const core::Polyline2d lane = ExtendedDemoLane(base.lanes[0].centerline_m);
   const cv::Point2d end = lane.back();
   const cv::Point2d t = (end - lane[lane.size() - 2]) * (1 / cv::norm(end - lane[lane.size() - 2]));
   const cv::Point2d n(-t.y, t.x);  // left of the heading
-  auto points = [](const core::Polyline2d& l) {
-    std::string out = "[";
-    char buf[64];
-    for (size_t i = 0; i < l.size(); ++i) {
-      std::snprintf(buf, sizeof buf, "%s[%.4f, %.4f]", i ? ", " : "", l[i].x, l[i].y);
-      out += buf;
-    }
-    return out + "]";
-  };
   const double r = 10;
   core::Polyline2d left;
   for (int i = 0; i <= 15; ++i) {
@@ -379,18 +384,15 @@ TEST(WarningsRun, TheObuReportsIndicatorDecidesTheManeuverAtABranch) {
     left.push_back(end + r * n + r * (-std::cos(a) * n + std::sin(a) * t));
   }
   left.push_back(left.back() + 30.0 * n);
-  std::ifstream in(kSrc + "/sites/vtest.yaml");
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const size_t pos = text.find("    centerline_px: ");
-  ASSERT_NE(pos, std::string::npos);
-  text.replace(pos, text.find('\n', pos) - pos,
-               "    centerline_m: " + points(lane) + "\n    next: [eb-straight, eb-left]");
+  std::string text = DemoSiteWithLane("    centerline_m: " + PointsYaml(lane) +
+                                      "\n    next: [eb-straight, eb-left]");
+  ASSERT_FALSE(text.empty());
   const std::string width = "    width_m: 3.5\n";
-  const size_t wpos = text.find(width, pos);
+  const size_t wpos = text.find(width, text.find("  - id: eastbound"));
   ASSERT_NE(wpos, std::string::npos);
   text.insert(wpos + width.size(),
-              "  - id: eb-straight\n    centerline_m: " + points({end, end + 30.0 * t}) +
-                  "\n    width_m: 3.5\n  - id: eb-left\n    centerline_m: " + points(left) +
+              "  - id: eb-straight\n    centerline_m: " + PointsYaml({end, end + 30.0 * t}) +
+                  "\n    width_m: 3.5\n  - id: eb-left\n    centerline_m: " + PointsYaml(left) +
                   "\n    width_m: 3.5\n");
   std::ofstream(dir + "/site.yaml") << text;
   {
